@@ -1,0 +1,38 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>tactile_servo</name>
+  <version>0.1.0</version>
+  <description>
+    Tactile servoing on a simulated robot skin: skin readout emulation (PyBullet), tactile features,
+    data-driven MPC and Jacobian-estimator servo controllers, IK to joint commands, MCAP recording.
+  </description>
+  <maintainer email="tactile-servo@example.org">tactile_servo developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <buildtool_depend>ament_python</buildtool_depend>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+  <exec_depend>proxsuite</exec_depend>
+  <!-- pybullet, mcap and mcap-ros2-support have no rosdep key we could verify: they come with
+       `pip install .` (setup.py install_requires), see README. -->
+
+  <test_depend>python3-pytest</test_depend>
+  <!-- rosbags, colcon-common-extensions: the pip extra `test`. -->
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,72 @@
+"""ament_python package tactile_servo (also installable with plain pip)."""
+from pathlib import Path
+
+from setuptools import setup
+
+PACKAGE = "tactile_servo"
+HERE = Path(__file__).parent
+
+
+def config_data_files():
+    """Install config/ (recursively) to share/tactile_servo/config."""
+    out = {}
+    for path in sorted((HERE / "config").rglob("*")):
+        if path.is_file():
+            dest = Path("share", PACKAGE, path.parent.relative_to(HERE))
+            out.setdefault(str(dest), []).append(str(path.relative_to(HERE)))
+    return list(out.items())
+
+
+NODES = {
+    # ros2 run tactile_servo <name>
+    "bottle_sim": "sim_bridge.bottle_sim_node:main",
+}
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=["tactile_servo", "tactile_servo.core", "tactile_servo.ros", "sim_bridge"],
+    package_data={"sim_bridge": ["urdf/*.urdf"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        *config_data_files(),
+    ],
+    python_requires=">=3.10",
+    install_requires=[
+        "numpy>=1.24",
+        "scipy>=1.10",
+        "pyyaml",
+        "pybullet>=3.2.5",
+        "pin>=2.7",
+        "proxsuite>=0.6",
+        "mcap>=1.1",
+        "mcap-ros2-support>=0.5",
+        "matplotlib>=3.6",
+        "tqdm",
+    ],
+    extras_require={
+        # ROS 2 Jazzy from PyPI wheels; machines with an apt ROS install skip this extra.
+        "ros": [
+            "ros-jazzy-rclpy",
+            "ros-jazzy-common-interfaces",
+            "ros-jazzy-rmw-fastrtps-cpp",
+        ],
+        "test": [
+            "pytest>=7",
+            "rosbags>=0.9.19",
+            "colcon-common-extensions",
+        ],
+    },
+    zip_safe=True,
+    maintainer="tactile_servo developers",
+    maintainer_email="tactile-servo@example.org",
+    description="Tactile servoing on a simulated robot skin (ROS 2 Jazzy, Python).",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            *(f"{name} = {target}" for name, target in NODES.items()),
+            "tactile-servo = tactile_servo.cli:main",
+        ],
+    },
+)

@@ -1,0 +1,223 @@
+"""ROS 2 node ``bottle_sim``: the bottle-on-forearm world read out by the emulated skin.
+
+Publishes (relative names; remap as usual):
+
+* ``skin/frame`` (sensor_msgs/Image, 32FC1, rows x cols of the layout): force per tactel [N]
+  (cell area pitch^2), 0 in cut-outs. ``header.stamp`` is the scan start; tactel ``i``'s row was
+  sampled ``sample_offset_s`` later (see ``skin/layout``). Published when the scan completes.
+* ``skin/layout`` (sensor_msgs/PointCloud2, latched / transient local): one point per tactel with
+  calibrated position, row, col, sample_offset_s, dead (see tactile_servo.ros.messages).
+* ``joint_states`` (sensor_msgs/JointState): measured positions [rad], velocities [rad/s].
+* ``sim/contact_truth`` (nav_msgs/Odometry, frame ``forearm_skin``): ground truth for evaluation
+  only: ``pose.position.x`` = contact position c [m], ``.y`` = lateral position [m], ``.z`` = gap
+  between bottle and skin [m] (0 in contact); ``twist.linear.x`` = dc/dt [m/s].
+* ``/clock`` (rosgraph_msgs/Clock): the simulation time, in both clock modes.
+
+Subscribes: ``joint_commands`` (sensor_msgs/JointState, names + positions, partial allowed) and
+``sim/bottle_impulse`` (geometry_msgs/Vector3Stamped, N s, frame ``forearm_skin`` or ``world``).
+Bad messages are rejected with a throttled error naming the field; the last valid command holds.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image, JointState, PointCloud2
+
+from sim_bridge.arm_world import JOINT_NAMES
+from sim_bridge.skin_sim import SimulationConfig, SkinSimulation
+from tactile_servo.core.commands import CommandError, JointLimits, merge_joint_command
+from tactile_servo.core.config import ConfigError, param
+from tactile_servo.ros.messages import image_32fc1, layout_cloud, to_time
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+
+SKIN_FRAME = "forearm_skin"
+MAX_IMPULSE_N_S = 10.0
+
+
+@dataclass
+class ClockConfig:
+    mode: str = param("lockstep", "lockstep: as fast as allowed, deterministic; realtime: paced "
+                      "by the wall clock", choices=("lockstep", "realtime"))
+    max_realtime_factor: float = param(
+        0.0, "lockstep only: upper bound on sim time / wall time (0 = unbounded)", low=0.0,
+        high=1000.0)
+    duration_s: float = param(0.0, "stop after this much sim time (0 = run until shut down)",
+                              unit="s", low=0.0)
+
+
+@dataclass
+class BottleSimParams:
+    clock: ClockConfig = field(default_factory=ClockConfig)
+    sim: SimulationConfig = field(default_factory=SimulationConfig)
+
+
+class BottleSimNode(Node):
+    """Thin node around :class:`sim_bridge.skin_sim.SkinSimulation`."""
+
+    def __init__(self, **kwargs):
+        super().__init__("bottle_sim", **kwargs)
+        self.params: BottleSimParams = declare_config(self, BottleSimParams)
+        reject_unknown_parameters(self)
+        try:
+            self.sim = SkinSimulation(self.params.sim)
+        except ConfigError as exc:
+            raise exc.with_prefix("sim.") from exc
+        world = self.sim.world
+        self.limits = JointLimits(JOINT_NAMES, world.lower, world.upper)
+        self.command = np.array(self.params.sim.world.arm.initial_positions_rad, dtype=float)
+        self.rejected_messages = 0
+
+        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                              history=HistoryPolicy.KEEP_LAST)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.pub_frame = self.create_publisher(Image, "skin/frame", reliable)
+        self.pub_layout = self.create_publisher(PointCloud2, "skin/layout", latched)
+        self.pub_joints = self.create_publisher(JointState, "joint_states", reliable)
+        self.pub_truth = self.create_publisher(Odometry, "sim/contact_truth", reliable)
+        self.pub_clock = self.create_publisher(Clock, "/clock", reliable)
+        self.create_subscription(JointState, "joint_commands", self.on_joint_command, reliable)
+        self.create_subscription(Vector3Stamped, "sim/bottle_impulse", self.on_impulse, reliable)
+
+        cal = self.sim.calibration
+        rows, cols = cal.layout.cell_index
+        self.pub_layout.publish(layout_cloud(cal.positions_m, rows, cols,
+                                             self.sim.skin.sample_offsets_s, cal.dead, SKIN_FRAME,
+                                             to_time(0.0)))
+        self._frame_msg = Image()
+        self._frame_msg.header.frame_id = SKIN_FRAME
+        self.get_logger().info(
+            f"bottle world up: {cal.layout.count} tactels ({cal.layout.rows}x{cal.layout.cols}), "
+            f"physics {self.params.sim.world.physics.rate_hz:g} Hz, scan "
+            f"{self.params.sim.skin.scan.frame_rate_hz:g} Hz, clock {self.params.clock.mode}")
+
+    # -- inputs -----------------------------------------------------------------------------------
+    def _reject(self, topic: str, error: Exception) -> None:
+        self.rejected_messages += 1
+        self.get_logger().error(f"rejected message on '{topic}': {error}",
+                                throttle_duration_sec=1.0)
+
+    def on_joint_command(self, msg: JointState) -> None:
+        try:
+            self.command = merge_joint_command(msg.name, msg.position, self.limits, self.command)
+        except CommandError as exc:
+            self._reject("joint_commands", exc)
+            return
+        self.sim.world.set_joint_command(self.command)
+
+    def on_impulse(self, msg: Vector3Stamped) -> None:
+        v = np.array([msg.vector.x, msg.vector.y, msg.vector.z])
+        frame = msg.header.frame_id or SKIN_FRAME
+        if frame not in (SKIN_FRAME, "world"):
+            self._reject("sim/bottle_impulse",
+                         CommandError("header.frame_id", f"'{frame}' is neither "
+                                                         f"'{SKIN_FRAME}' nor 'world'"))
+            return
+        for axis, value in zip("xyz", v):
+            if not math.isfinite(value) or abs(value) > MAX_IMPULSE_N_S:
+                self._reject("sim/bottle_impulse",
+                             CommandError(f"vector.{axis}", f"{value} N s is not finite or beyond "
+                                                            f"+-{MAX_IMPULSE_N_S} N s"))
+                return
+        if frame == SKIN_FRAME:
+            world = self.sim.world
+            v = sum(v[i] * world.skin_axis_world(i) for i in range(3))
+        self.sim.world.apply_impulse(v)
+
+    # -- one frame --------------------------------------------------------------------------------
+    def step_and_publish(self) -> None:
+        result = self.sim.step_frame()
+        now = to_time(self.sim.time_s)
+        self.pub_clock.publish(Clock(clock=now))
+
+        msg = image_32fc1(self.sim.calibration.layout.to_image(result.frame.forces_n),
+                          self._frame_msg)
+        msg.header.stamp = to_time(result.frame.stamp_s)
+        self.pub_frame.publish(msg)
+
+        joints = JointState()
+        joints.header.stamp = now
+        joints.name = list(JOINT_NAMES)
+        joints.position = result.joint_positions.tolist()
+        joints.velocity = result.joint_velocities.tolist()
+        self.pub_joints.publish(joints)
+
+        truth = Odometry()
+        truth.header.stamp = now
+        truth.header.frame_id = SKIN_FRAME
+        truth.child_frame_id = "bottle_contact"
+        truth.pose.pose.position.x = result.truth.position_m
+        truth.pose.pose.position.y = result.truth.lateral_m
+        truth.pose.pose.position.z = result.truth.gap_m
+        truth.pose.pose.orientation.w = 1.0
+        truth.twist.twist.linear.x = result.truth.velocity_m_s
+        self.pub_truth.publish(truth)
+
+    def finished(self) -> bool:
+        duration = self.params.clock.duration_s
+        return duration > 0.0 and self.sim.time_s >= duration - 1e-9
+
+    def close(self) -> None:
+        self.sim.close()
+
+
+def run(node: BottleSimNode, executor) -> None:
+    """The node's own loop: serve callbacks, step one frame, pace by the clock mode."""
+    period = node.sim.frame_period_s
+    cfg = node.params.clock
+    pace = 1.0 if cfg.mode == "realtime" else cfg.max_realtime_factor
+    start_wall = time.perf_counter()
+    overruns = 0
+    while rclpy.ok() and not node.finished():
+        executor.spin_once(timeout_sec=0.0)
+        node.step_and_publish()
+        if pace > 0.0:
+            due = start_wall + node.sim.time_s / pace
+            lag = time.perf_counter() - due
+            if lag < 0.0:
+                time.sleep(-lag)
+            elif lag > period and cfg.mode == "realtime":
+                overruns += 1
+                start_wall += lag  # do not burst to catch up; count it instead
+    wall = time.perf_counter() - start_wall
+    node.get_logger().info(f"stopped at sim time {node.sim.time_s:.3f} s after {wall:.2f} s wall "
+                           f"({node.sim.time_s / max(wall, 1e-9):.1f}x real time), "
+                           f"{overruns} real-time overruns, {node.rejected_messages} rejected "
+                           f"messages")
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = BottleSimNode()
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        run(node, executor)
+    except ValueError as exc:  # ConfigError, LayoutError and the world's own checks
+        print(f"bottle_sim: invalid parameter: {exc}", file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

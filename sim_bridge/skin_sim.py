@@ -1,0 +1,116 @@
+"""Couples the physics world and the skin emulator: one call, one scanned frame (no ROS)."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sim_bridge.arm_world import BottleWorld, ContactTruth, WorldConfig
+from sim_bridge.skin import SkinConfig, SkinEmulator, SkinFrame
+from tactile_servo.core.config import ConfigError, param
+from tactile_servo.core.skin_layout import SkinCalibration, SkinLayout
+from tactile_servo.paths import resolve_config_path
+
+__all__ = ["SkinFilesConfig", "SimulationConfig", "SkinSimulation", "FrameResult"]
+
+
+@dataclass
+class SkinFilesConfig:
+    layout_file: str = param("skin/forearm_layout.yaml",
+                             "tactel layout (relative paths: the package's config/)")
+    calibration_file: str = param("skin/forearm_calibration.csv",
+                                  "per-tactel calibration (positions, dead tactels)")
+
+
+@dataclass
+class SimulationConfig:
+    seed: int = param(1, "seed of the read-out noise and gain mismatch", low=0, high=2**31 - 1,
+                      integer=True)
+    world: WorldConfig = field(default_factory=WorldConfig)
+    skin: SkinConfig = field(default_factory=SkinConfig)
+    skin_files: SkinFilesConfig = field(default_factory=SkinFilesConfig)
+
+
+@dataclass(frozen=True)
+class FrameResult:
+    frame: SkinFrame
+    truth: ContactTruth  # at the end of the scan (the frame's publication time)
+    joint_positions: np.ndarray
+    joint_velocities: np.ndarray
+
+
+class SkinSimulation:
+    """Steps physics ``steps_per_frame`` times per scan and reads one frame out.
+
+    Keeps the wall time spent in physics and in the skin model (``physics_time_s``,
+    ``skin_time_s``) for the benchmark.
+    """
+
+    def __init__(self, config: SimulationConfig, calibration: SkinCalibration | None = None):
+        self.config = config
+        if calibration is None:
+            layout = SkinLayout.load(resolve_config_path(config.skin_files.layout_file))
+            calibration = SkinCalibration.load(
+                resolve_config_path(config.skin_files.calibration_file), layout)
+        self.calibration = calibration
+        try:
+            self.world = BottleWorld(config.world)
+        except ConfigError as exc:
+            raise exc.with_prefix("world.") from exc
+        try:
+            self.skin = SkinEmulator(calibration, config.skin, self.world.dt,
+                                     self.world.foam_bounds_m, config.seed)
+        except ConfigError as exc:
+            self.world.close()
+            raise exc.with_prefix("skin.") from exc
+        self._check_layout_fits()
+        self.physics_time_s = 0.0
+        self.skin_time_s = 0.0
+        self._last_state = self.skin.contact_forces(self.world.contact_patches())
+
+    def _check_layout_fits(self):
+        """Tactel centres must lie on the skinned face, give or take the default 5 mm cell
+        (a hand-mounted sheet can overhang an edge by its mounting error)."""
+        x_lo, x_hi, y_lo, y_hi = self.world.foam_bounds_m
+        xy = self.calibration.xy
+        tol = 0.005
+        if xy[:, 0].min() < x_lo - tol or xy[:, 0].max() > x_hi + tol \
+                or xy[:, 1].min() < y_lo - tol or xy[:, 1].max() > y_hi + tol:
+            raise ValueError(f"skin layout '{self.calibration.layout.name}' does not fit on the "
+                             f"skinned face {self.world.foam_bounds_m} m")
+
+    @property
+    def time_s(self) -> float:
+        return self.world.time_s
+
+    @property
+    def frame_period_s(self) -> float:
+        return self.skin.frame_period_s
+
+    def step_frame(self) -> FrameResult:
+        """Advance one scan period and return the frame scanned during it."""
+        samples = self.skin.samples_per_frame
+        steps_per_sample = self.skin.steps_per_frame // samples
+        states = np.empty((samples + 1, self.skin.n))
+        states[0] = self._last_state
+        stamp = self.world.time_s
+        for m in range(1, samples + 1):
+            t0 = time.perf_counter()
+            for _ in range(steps_per_sample):
+                self.world.step()
+            patches = self.world.contact_patches()
+            t1 = time.perf_counter()
+            states[m] = self.skin.contact_forces(patches)
+            self.skin_time_s += time.perf_counter() - t1
+            self.physics_time_s += t1 - t0
+        t1 = time.perf_counter()
+        frame = self.skin.read_frame(stamp, states)
+        self.skin_time_s += time.perf_counter() - t1
+        self._last_state = states[-1]
+        q, qd = self.world.joint_state()
+        return FrameResult(frame, self.world.ground_truth(), q, qd)
+
+    def close(self):
+        self.world.close()

@@ -1,0 +1,50 @@
+"""Where the package's installed data lives (config/), in every kind of install.
+
+Order: the ament index (colcon or apt install: ``share/tactile_servo``), then ``share/`` of the
+running Python prefix (``pip install .``), then the source tree (``pip install -e .``, which does
+not install ``data_files``). No ROS import: ament_index_python is used only if present.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+PACKAGE = "tactile_servo"
+SOURCE_ROOT = Path(__file__).resolve().parents[1]
+
+
+def _share_candidates() -> list[Path]:
+    out = []
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+        try:
+            out.append(Path(get_package_share_directory(PACKAGE)))
+        except (PackageNotFoundError, LookupError, ValueError, OSError):
+            pass
+    except ImportError:
+        pass
+    out.append(Path(sys.prefix) / "share" / PACKAGE)
+    return out
+
+
+def config_dir() -> Path:
+    """The package's config/ folder."""
+    for share in _share_candidates():
+        if (share / "config").is_dir():
+            return share / "config"
+    if (SOURCE_ROOT / "config").is_dir():
+        return SOURCE_ROOT / "config"
+    raise FileNotFoundError(f"no config/ folder of {PACKAGE} found in "
+                            f"{[str(p) for p in _share_candidates()]} or {SOURCE_ROOT}")
+
+
+def resolve_config_path(path: str | Path) -> Path:
+    """An absolute path as is; a relative one inside the package's config/ folder.
+
+    A relative path that exists from the working directory is taken from there first, so users
+    can point at their own files with ordinary relative paths.
+    """
+    path = Path(path)
+    if path.is_absolute() or path.exists():
+        return path
+    return config_dir() / path

@@ -1,0 +1,96 @@
+"""Declare a config dataclass as ROS parameters (with descriptors) and read it back validated."""
+from __future__ import annotations
+
+import typing
+from typing import Any
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType)
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterException, ParameterUninitializedException)
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from tactile_servo.core.config import ConfigError, ParamInfo, flatten, from_flat
+
+__all__ = ["declare_config", "reject_unknown_parameters", "ConfigError"]
+
+_TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
+          float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
+_ARRAY_TYPES = {bool: ParameterType.PARAMETER_BOOL_ARRAY,
+                int: ParameterType.PARAMETER_INTEGER_ARRAY,
+                float: ParameterType.PARAMETER_DOUBLE_ARRAY,
+                str: ParameterType.PARAMETER_STRING_ARRAY}
+
+
+def _descriptor(info: ParamInfo) -> ParameterDescriptor:
+    if typing.get_origin(info.type) is list:
+        (elem,) = typing.get_args(info.type)
+        ptype = _ARRAY_TYPES[elem]
+    else:
+        elem = info.type
+        ptype = _TYPES[elem]
+    d = ParameterDescriptor(description=info.description(), type=ptype, read_only=True,
+                            additional_constraints=f"allowed: {info.allowed()}")
+    # Doubles also take integer literals from YAML (``rate_hz: 1200``): dynamic typing lets
+    # them through and from_flat() converts and range-checks them.
+    d.dynamic_typing = elem is float
+    if typing.get_origin(info.type) is not list and info.low is not None \
+            and info.high is not None:
+        if elem is float:
+            d.floating_point_range = [FloatingPointRange(from_value=float(info.low),
+                                                         to_value=float(info.high))]
+        elif elem is int:
+            d.integer_range = [IntegerRange(from_value=int(info.low), to_value=int(info.high))]
+    return d
+
+
+def declare_config(node: Node, cls: type, prefix: str = "") -> Any:
+    """Declare every field of ``cls`` as a read-only parameter and return the validated config.
+
+    Raises :class:`ConfigError` naming the parameter and its allowed range or type.
+    """
+    values = {}
+    for info in flatten(cls):
+        name = prefix + info.name
+        try:
+            node.declare_parameter(name, info.value, _descriptor(info))
+        except InvalidParameterTypeException as exc:
+            raise ConfigError(name, _override(node, name), _type_text(info)) from exc
+        except InvalidParameterValueException as exc:
+            raise ConfigError(name, _override(node, name), info.allowed()) from exc
+        except ParameterException as exc:
+            raise ConfigError(name, None, f"{info.allowed()} ({exc})") from exc
+        try:
+            values[info.name] = node.get_parameter(name).value
+        except ParameterUninitializedException:
+            # An empty YAML list ``[]`` carries no type: ROS leaves the parameter unset.
+            node.set_parameters([Parameter(name, value=info.value)])
+            values[info.name] = info.value
+    try:
+        return from_flat(cls, values)
+    except ConfigError as exc:
+        raise ConfigError(prefix + exc.name, exc.value, exc.allowed) from exc
+
+
+def _override(node: Node, name: str) -> Any:
+    override = node._parameter_overrides.get(name)  # noqa: SLF001  (for the error message only)
+    return None if override is None else override.value
+
+
+def _type_text(info: ParamInfo) -> str:
+    if typing.get_origin(info.type) is list:
+        (elem,) = typing.get_args(info.type)
+        return f"a list of {elem.__name__} values {info.allowed()}"
+    return f"a {info.type.__name__} {info.allowed()}"
+
+
+def reject_unknown_parameters(node: Node) -> None:
+    """Raise ConfigError for a parameter given on the command line or in a params file that the
+    node never declared (ROS would silently ignore the typo)."""
+    declared = set(node._parameters)  # noqa: SLF001
+    unknown = sorted(set(node._parameter_overrides) - declared)  # noqa: SLF001
+    if unknown:
+        raise ConfigError(unknown[0], _override(node, unknown[0]),
+                          f"a parameter of node '{node.get_name()}' (unknown parameter; "
+                          f"{len(unknown)} unknown in all: {', '.join(unknown[:5])})")
