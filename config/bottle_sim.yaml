@@ -10,6 +10,14 @@ bottle_sim:
       max_realtime_factor: 0.0
       # stop after this much sim time (0 = run until shut down) [s]; allowed [0, inf] s
       duration_s: 0.0
+      # hold sim time at 0 until each of these published topics has a subscriber (a graph that
+      # records from the first frame); allowed [-inf, inf]
+      start_when_subscribed: []
+      # give up waiting for those subscribers after this long [s]; allowed [0, inf] s
+      start_timeout_s: 30.0
+      # wall time to wait after they matched (the reader may match the writer later than the writer
+      # matches the reader) [s]; allowed [0, 10] s
+      start_settle_s: 0.5
     sim:
       # seed of the read-out noise and gain mismatch; allowed [0, 2.14748e+09]
       seed: 1

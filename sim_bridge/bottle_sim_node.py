@@ -54,6 +54,14 @@ class ClockConfig:
         high=1000.0)
     duration_s: float = param(0.0, "stop after this much sim time (0 = run until shut down)",
                               unit="s", low=0.0)
+    start_when_subscribed: list[str] = param(
+        [], "hold sim time at 0 until each of these published topics has a subscriber (a graph "
+        "that records from the first frame)")
+    start_timeout_s: float = param(30.0, "give up waiting for those subscribers after this long",
+                                   unit="s", low=0.0)
+    start_settle_s: float = param(
+        0.5, "wall time to wait after they matched (the reader may match the writer later than "
+        "the writer matches the reader)", unit="s", low=0.0, high=10.0)
 
 
 @dataclass
@@ -77,6 +85,7 @@ class BottleSimNode(Node):
         self.limits = JointLimits(JOINT_NAMES, world.lower, world.upper)
         self.command = np.array(self.params.sim.world.arm.initial_positions_rad, dtype=float)
         self.rejected_messages = 0
+        self._last_logged: dict[tuple[str, str], float] = {}
 
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
@@ -103,10 +112,15 @@ class BottleSimNode(Node):
             f"{self.params.sim.skin.scan.frame_rate_hz:g} Hz, clock {self.params.clock.mode}")
 
     # -- inputs -----------------------------------------------------------------------------------
-    def _reject(self, topic: str, error: Exception) -> None:
+    def _reject(self, topic: str, error: CommandError) -> None:
+        """Log a rejection, at most once per second for each topic and field."""
         self.rejected_messages += 1
-        self.get_logger().error(f"rejected message on '{topic}': {error}",
-                                throttle_duration_sec=1.0)
+        key = (topic, error.field)
+        now = time.monotonic()
+        if now - self._last_logged.get(key, -math.inf) >= 1.0:
+            self._last_logged[key] = now
+            self.get_logger().error(f"rejected message on '{topic}' ({self.rejected_messages} so "
+                                    f"far), last valid command held: {error}")
 
     def on_joint_command(self, msg: JointState) -> None:
         try:
@@ -172,8 +186,33 @@ class BottleSimNode(Node):
         self.sim.close()
 
 
+def wait_for_subscribers(node: BottleSimNode, executor) -> None:
+    """Hold the simulation until the topics in ``clock.start_when_subscribed`` have readers."""
+    cfg = node.params.clock
+    if not cfg.start_when_subscribed:
+        return
+    publishers = {p.topic_name.lstrip("/"): p for p in
+                  (node.pub_frame, node.pub_layout, node.pub_joints, node.pub_truth,
+                   node.pub_clock)}
+    missing = [t for t in cfg.start_when_subscribed if t.lstrip("/") not in publishers]
+    if missing:
+        raise ConfigError("clock.start_when_subscribed", cfg.start_when_subscribed,
+                          f"topics this node publishes ({', '.join(sorted(publishers))})")
+    wanted = [publishers[t.lstrip("/")] for t in cfg.start_when_subscribed]
+    deadline = time.monotonic() + cfg.start_timeout_s
+    while rclpy.ok() and any(p.get_subscription_count() == 0 for p in wanted):
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"no subscriber on {[p.topic_name for p in wanted if p.get_subscription_count() == 0]} "
+                               f"after {cfg.start_timeout_s:g} s (clock.start_when_subscribed)")
+        executor.spin_once(timeout_sec=0.01)
+    settle_until = time.monotonic() + cfg.start_settle_s
+    while rclpy.ok() and time.monotonic() < settle_until:
+        executor.spin_once(timeout_sec=0.01)
+
+
 def run(node: BottleSimNode, executor) -> None:
     """The node's own loop: serve callbacks, step one frame, pace by the clock mode."""
+    wait_for_subscribers(node, executor)
     period = node.sim.frame_period_s
     cfg = node.params.clock
     pace = 1.0 if cfg.mode == "realtime" else cfg.max_realtime_factor
@@ -209,6 +248,9 @@ def main(args=None) -> int:
     except ValueError as exc:  # ConfigError, LayoutError and the world's own checks
         print(f"bottle_sim: invalid parameter: {exc}", file=sys.stderr)
         code = 2
+    except TimeoutError as exc:
+        print(f"bottle_sim: {exc}", file=sys.stderr)
+        code = 3
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -101,16 +101,29 @@ def flatten(obj_or_cls: Any, prefix: str = "") -> Iterator[ParamInfo]:
                         m["choices"], m["integer"])
 
 
+def _element_type(info: ParamInfo) -> type:
+    if typing.get_origin(info.type) is list:
+        return typing.get_args(info.type)[0]
+    return info.type
+
+
 def _check_scalar(info: ParamInfo, name: str, v: Any) -> None:
-    if isinstance(v, bool) or isinstance(v, str):
+    elem = _element_type(info)
+    if elem is bool:
+        if not isinstance(v, bool):
+            raise ConfigError(name, v, "true or false")
+        return
+    if elem is str:
+        if not isinstance(v, str):
+            raise ConfigError(name, v, "a string")
         if info.choices is not None and v not in info.choices:
             raise ConfigError(name, v, info.allowed())
         return
-    if not isinstance(v, (int, float)):
-        raise ConfigError(name, v, "a number")
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(name, v, f"a {elem.__name__} number {info.allowed()}")
     if not math.isfinite(v):
         raise ConfigError(name, v, "a finite number " + info.allowed())
-    if info.integer and int(v) != v:
+    if (info.integer or elem is int) and int(v) != v:
         raise ConfigError(name, v, "an integer " + info.allowed())
     if (info.low is not None and v < info.low) or (info.high is not None and v > info.high):
         raise ConfigError(name, v, info.allowed())
@@ -126,7 +139,9 @@ def validate(cfg: Any) -> Any:
     called after the leaf checks.
     """
     for info in flatten(cfg):
-        if isinstance(info.value, (list, tuple)):
+        if typing.get_origin(info.type) is list:
+            if not isinstance(info.value, (list, tuple)):
+                raise ConfigError(info.name, info.value, f"a list {info.allowed()}")
             for i, v in enumerate(info.value):
                 _check_scalar(info, f"{info.name}[{i}]", v)
         else:

@@ -53,8 +53,15 @@ def declare_config(node: Node, cls: type, prefix: str = "") -> Any:
     values = {}
     for info in flatten(cls):
         name = prefix + info.name
+        descriptor = _descriptor(info)
+        # rclpy types an empty list as a byte array whatever the descriptor says: declare
+        # empty-list parameters by type instead (unset unless overridden; default used then).
+        initial = info.value
+        if isinstance(info.value, list) and not info.value:
+            initial = Parameter.Type(descriptor.type)
+            descriptor.dynamic_typing = False  # rclpy forbids it with a declared type
         try:
-            node.declare_parameter(name, info.value, _descriptor(info))
+            node.declare_parameter(name, initial, descriptor)
         except InvalidParameterTypeException as exc:
             raise ConfigError(name, _override(node, name), _type_text(info)) from exc
         except InvalidParameterValueException as exc:
@@ -62,11 +69,11 @@ def declare_config(node: Node, cls: type, prefix: str = "") -> Any:
         except ParameterException as exc:
             raise ConfigError(name, None, f"{info.allowed()} ({exc})") from exc
         try:
-            values[info.name] = node.get_parameter(name).value
+            value = node.get_parameter(name).value
         except ParameterUninitializedException:
-            # An empty YAML list ``[]`` carries no type: ROS leaves the parameter unset.
-            node.set_parameters([Parameter(name, value=info.value)])
-            values[info.name] = info.value
+            value = None
+        # An empty YAML list ``[]`` carries no type: ROS leaves the parameter unset (None).
+        values[info.name] = info.value if value is None else value
     try:
         return from_flat(cls, values)
     except ConfigError as exc:

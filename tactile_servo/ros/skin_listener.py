@@ -6,6 +6,7 @@ import rclpy
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState, PointCloud2
 
 from tactile_servo.ros.messages import LAYOUT_FIELDS, from_time, image_to_array
@@ -34,6 +35,9 @@ class SkinListener:
         self.node.create_subscription(Odometry, "sim/contact_truth", self._on_truth, reliable)
         self.node.create_subscription(JointState, "joint_states", self._on_joints, reliable)
         self.node.create_subscription(PointCloud2, "skin/layout", self._on_layout, latched)
+        self.clock: list[float] = []
+        self.node.create_subscription(Clock, "/clock", lambda m: self.clock.append(
+            from_time(m.clock)), reliable)
 
     def _on_frame(self, msg: Image) -> None:
         self.frames.append((from_time(msg.header.stamp), image_to_array(msg).copy()))

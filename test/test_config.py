@@ -1,0 +1,65 @@
+"""Typed config dataclasses: ranges, cross-field checks, dotted names in errors."""
+import pytest
+
+from sim_bridge.arm_world import WorldConfig
+from sim_bridge.skin import SkinConfig
+from sim_bridge.skin_sim import SimulationConfig
+from tactile_servo.core.config import ConfigError, flatten, from_flat, to_ros_yaml, validate
+
+
+def test_defaults_are_valid_and_every_leaf_is_documented():
+    cfg = validate(SimulationConfig())
+    infos = list(flatten(cfg))
+    assert len(infos) > 30
+    assert all(i.doc for i in infos)
+    assert "world.physics.rate_hz" in {i.name for i in infos}
+
+
+@pytest.mark.parametrize("name, value, fragment", [
+    ("skin.readout.noise_counts", -1.0, "[0, 100000] counts"),
+    ("world.physics.rate_hz", 50.0, "[1000, 20000] Hz"),
+    ("skin.scan.frame_rate_hz", float("nan"), "finite"),
+    ("world.physics.solver_iterations", 2.5, "integer"),
+    ("skin.readout.stuck_tactels", [3, -2], "[0, inf]"),
+])
+def test_out_of_range_values_are_rejected_with_their_name(name, value, fragment):
+    with pytest.raises(ConfigError) as err:
+        from_flat(SimulationConfig, {name: value})
+    expected = name + ("[1]" if isinstance(value, list) else "")
+    assert err.value.name == expected
+    assert fragment in str(err.value)
+
+
+def test_cross_field_checks_name_the_full_path():
+    with pytest.raises(ConfigError) as err:
+        from_flat(SimulationConfig, {"world.disturbance.times_s": [1.0, 2.0],
+                                     "world.disturbance.impulses_n_s": [0.1]})
+    assert err.value.name == "world.disturbance.impulses_n_s"
+    with pytest.raises(ConfigError) as err:
+        from_flat(WorldConfig, {"arm.initial_positions_rad": [0.0] * 6})
+    assert err.value.name == "arm.initial_positions_rad"
+
+
+def test_integers_are_accepted_for_floats():
+    cfg = from_flat(SimulationConfig, {"world.physics.rate_hz": 2400})
+    assert isinstance(cfg.world.physics.rate_hz, float) and cfg.world.physics.rate_hz == 2400.0
+
+
+def test_noise_free_switches_every_readout_effect_off():
+    r = SkinConfig().noise_free().readout
+    assert (r.noise_counts, r.drift_counts, r.gain_mismatch_std, r.quantize,
+            r.dead_from_calibration) == (0.0, 0.0, 0.0, False, False)
+
+
+def test_ros_yaml_lists_every_parameter():
+    import yaml
+
+    doc = yaml.safe_load(to_ros_yaml(SimulationConfig, "n"))["n"]["ros__parameters"]
+
+    def leaves(d, prefix=""):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                yield from leaves(v, f"{prefix}{k}.")
+            else:
+                yield prefix + k
+    assert set(leaves(doc)) == {i.name for i in flatten(SimulationConfig)}

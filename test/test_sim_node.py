@@ -1,0 +1,134 @@
+"""bottle_sim as a process (its installed executable, as ros2 run starts it), watched from here."""
+import math
+import re
+import time
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from tactile_servo.graph import NodeProcess, wait_until
+from tactile_servo.paths import resolve_config_path
+from tactile_servo.ros.skin_listener import SkinListener
+
+PARAMS = [resolve_config_path("bottle_sim.yaml")]
+ALL_TOPICS = ["skin/frame", "skin/layout", "joint_states", "sim/contact_truth", "/clock"]
+
+
+def run_node(tmp_path, name, **overrides):
+    return NodeProcess("bottle_sim", PARAMS, overrides, log_path=tmp_path / f"{name}.log")
+
+
+def wait_for_match(listener, publisher):
+    """Until the node's subscription matched ours, plus a moment: the writer can see the reader
+    before the reader has matched the writer, and a sample sent then is dropped."""
+    assert wait_until(lambda: listener.spin_once(0.01) or publisher.get_subscription_count() > 0,
+                      30, poll_s=0.0)
+    end = time.monotonic() + 0.3
+    while time.monotonic() < end:
+        listener.spin_once(0.02)
+
+
+def spin_until_exit(listener, proc, timeout_s):
+    assert wait_until(lambda: listener.spin_once(0.01) or proc.poll() is not None, timeout_s,
+                      poll_s=0.0), "node did not finish"
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:
+        listener.spin_once(0.02)
+
+
+def test_frames_layout_truth_and_clock_reach_another_process(tmp_path):
+    with SkinListener() as listener:
+        proc = run_node(tmp_path, "frames", **{"clock.duration_s": 1.0,
+                                               "clock.max_realtime_factor": 2.0,
+                                               "clock.start_when_subscribed": ALL_TOPICS})
+        spin_until_exit(listener, proc, 60)
+        assert proc.stop() == 0, proc.output()
+        d = listener.arrays()
+    assert len(d["frames"]) == 300  # reliable: every frame of 1 s at 300 Hz
+    assert d["frames"].shape[1:] == (45, 16) and d["frames"].dtype == np.float32
+    assert np.allclose(np.diff(d["frame_t"]), 1 / 300, atol=2e-9)
+    assert d["layout_xy"].shape == (706, 2) and d["layout_mask"].sum() == 706
+    assert d["layout_offsets"].max() == pytest.approx(14 / 15 / 300, rel=1e-5)
+    assert len(d["truth_t"]) == 300 and np.all(np.abs(d["truth_c"] - 0.13) < 0.01)
+    assert len(listener.joints) == 300
+    assert listener.clock[-1] == pytest.approx(1.0) and len(listener.clock) == 300
+    # the frame is the contact's: its force sits at the true position
+    frame = d["frames"][-1][d["layout_mask"]]
+    cop = (frame @ d["layout_xy"][:, 0]) / frame.sum()
+    assert abs(cop - d["truth_c"][-1]) < 2e-3
+
+
+@pytest.mark.parametrize("override, fragment", [
+    ({"sim.skin.readout.noise_counts": -1.0}, r"'sim\.skin\.readout\.noise_counts'.*\[0, 100000\]"),
+    ({"clock.mode": "fast"}, r"'clock\.mode'.*'lockstep', 'realtime'"),
+    ({"sim.skin.readout.noise": 3.0}, r"'sim\.skin\.readout\.noise'.*unknown parameter"),
+    ({"sim.world.physics.rate_hz": "fast"}, r"'sim\.world\.physics\.rate_hz'.*float"),
+    ({"sim.world.arm.initial_positions_rad": [0.0, 1.0]},
+     r"'sim\.world\.arm\.initial_positions_rad'.*7 values"),
+    ({"sim.world.arm.initial_positions_rad": [0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0]},
+     r"'sim\.world\.arm\.initial_positions_rad\[3\]'.*\[-0\.6, 2\] rad"),
+    ({"sim.world.physics.rate_hz": 1000.0}, r"'sim\.skin\.scan\.frame_rate_hz'.*1000 Hz"),
+    ({"clock.start_when_subscribed": ["skin/frames"]},
+     r"'clock\.start_when_subscribed'.*topics this node publishes"),
+])
+def test_invalid_parameters_stop_the_node_naming_the_parameter(tmp_path, override, fragment):
+    proc = run_node(tmp_path, "bad_param", **override)
+    code = proc.wait(60)
+    out = proc.output()
+    proc.stop()
+    assert code == 2, out
+    assert re.search(fragment, out), out
+
+
+def test_bad_commands_are_rejected_and_the_last_valid_one_is_held(tmp_path):
+    reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    with SkinListener() as listener:
+        pub = listener.node.create_publisher(JointState, "joint_commands", reliable)
+        push = listener.node.create_publisher(Vector3Stamped, "sim/bottle_impulse", reliable)
+        proc = run_node(tmp_path, "commands", **{"clock.duration_s": 3.0,
+                                                 "clock.max_realtime_factor": 1.0})
+        wait_for_match(listener, pub)
+        wait_for_match(listener, push)
+
+        def send(names, positions):
+            pub.publish(JointState(name=names, position=positions))
+            listener.spin_once(0.05)
+
+        send(["elbow"], [0.75])
+        for names, positions in ([["elbow"], [math.nan]], [["knee"], [0.1]],
+                                 [["elbow", "wrist_yaw"], [0.7]], [["elbow"], [3.0]],
+                                 [[], []]):
+            send(names, positions)
+        bad = Vector3Stamped()
+        bad.vector.x = math.inf
+        push.publish(bad)
+        spin_until_exit(listener, proc, 60)
+        assert proc.stop() == 0
+    out = proc.output()
+    for field in ("position[0]", "name[0]", "position'", "name'"):
+        assert f"field '{field}" in out, (field, out)
+    assert "vector.x" in out
+    assert "6 rejected messages" in out
+    elbow = [q[3] for _, q in listener.joints[-30:]]
+    assert np.allclose(elbow, 0.75, atol=2e-3)  # held at the valid command, not 3.0 or NaN
+
+
+def test_impulse_topic_pushes_the_bottle(tmp_path):
+    reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    with SkinListener() as listener:
+        push = listener.node.create_publisher(Vector3Stamped, "sim/bottle_impulse", reliable)
+        proc = run_node(tmp_path, "impulse", **{"clock.duration_s": 2.0,
+                                                "clock.max_realtime_factor": 1.0})
+        wait_for_match(listener, push)
+        msg = Vector3Stamped()
+        msg.header.frame_id = "forearm_skin"
+        msg.vector.x = 0.02
+        push.publish(msg)
+        spin_until_exit(listener, proc, 60)
+        assert proc.stop() == 0
+    v = np.array([t[2] for t in sorted(listener.truth)])
+    jump = np.diff(v).max()  # the push acts within one physics step
+    assert jump == pytest.approx(0.02 / (1.5 * 0.5), rel=0.15)
