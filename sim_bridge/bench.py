@@ -74,7 +74,46 @@ def run(duration_s: float = 5.0, warmup_s: float = 0.5, seed: int = 1,
     return rows
 
 
+def reference_steps_per_s(steps: int = 1000, repeats: int = 5) -> float:
+    """PyBullet steps per second of the shared sim notes' reference scene (a box as forearm, a
+    cylinder across it, 2 degree tilt, 50 solver iterations, 1/1200 s), measured in this run: how
+    fast this machine is right now. The cylinder rolls for about 1.5 s before it leaves the
+    box: each repeat is a fresh scene measured over its first ``steps`` steps (median)."""
+    import math
+
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
+
+    from sim_bridge.arm_world import _quiet_stdout
+
+    rates = []
+    for _ in range(repeats):
+        with _quiet_stdout():
+            p = BulletClient(connection_mode=pybullet.DIRECT)
+        p.setTimeStep(1 / 1200)
+        p.setPhysicsEngineParameter(numSolverIterations=50)
+        p.setGravity(0, 0, -9.81)
+        tilt = p.getQuaternionFromEuler([0, math.radians(2), 0])
+        box = p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[0.15, 0.04, 0.02])
+        p.createMultiBody(0, box, basePosition=[0, 0, 0], baseOrientation=tilt)
+        cyl = p.createCollisionShape(pybullet.GEOM_CYLINDER, radius=0.035, height=0.2)
+        body = p.createMultiBody(0.5, cyl, basePosition=[0, 0, 0.02 + 0.035 + 0.001],
+                                 baseOrientation=p.getQuaternionFromEuler([math.pi / 2, 0, 0]))
+        for b in (body, 0):
+            p.changeDynamics(b, -1, lateralFriction=0.8)
+        for _ in range(100):
+            p.stepSimulation()
+        assert p.getContactPoints(body), "reference scene: the cylinder must lie on the box"
+        start = time.perf_counter()
+        for _ in range(steps):
+            p.stepSimulation()
+        rates.append(steps / (time.perf_counter() - start))
+        p.disconnect()
+    return statistics.median(rates)
+
+
 def main(args) -> int:
+    reference = reference_steps_per_s()
     rows = run(duration_s=args.duration)
     header = ("tactels", "frames/s", "x real time", "physics ms", "skin ms", "other ms",
               "skin cost x", "tactels x")
@@ -85,8 +124,12 @@ def main(args) -> int:
               f"{r.physics_ms_per_frame:.3f} | {r.skin_ms_per_frame:.3f} | "
               f"{r.other_ms_per_frame:.3f} | {r.skin_cost_ratio_vs_706:.2f} | "
               f"{r.tactel_ratio_vs_706:.1f} |")
+    print(f"machine reference, measured in this run: {reference:.0f} PyBullet steps/s of the shared "
+          f"notes' box-and-cylinder scene; the arm world's physics: "
+          f"{4e3 / rows[0].physics_ms_per_frame:.0f} steps/s with its contact query")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump([asdict(r) for r in rows], f, indent=2)
+            json.dump([{**asdict(r), "reference_steps_per_s": reference} for r in rows], f,
+                      indent=2)
         print(f"wrote {args.json}")
     return 0

@@ -29,6 +29,7 @@ import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -218,22 +219,24 @@ def run(node: BottleSimNode, executor) -> None:
     pace = 1.0 if cfg.mode == "realtime" else cfg.max_realtime_factor
     start_wall = time.perf_counter()
     overruns = 0
-    while rclpy.ok() and not node.finished():
-        executor.spin_once(timeout_sec=0.0)
-        node.step_and_publish()
-        if pace > 0.0:
-            due = start_wall + node.sim.time_s / pace
-            lag = time.perf_counter() - due
-            if lag < 0.0:
-                time.sleep(-lag)
-            elif lag > period and cfg.mode == "realtime":
-                overruns += 1
-                start_wall += lag  # do not burst to catch up; count it instead
-    wall = time.perf_counter() - start_wall
-    node.get_logger().info(f"stopped at sim time {node.sim.time_s:.3f} s after {wall:.2f} s wall "
-                           f"({node.sim.time_s / max(wall, 1e-9):.1f}x real time), "
-                           f"{overruns} real-time overruns, {node.rejected_messages} rejected "
-                           f"messages")
+    try:
+        while rclpy.ok() and not node.finished():
+            executor.spin_once(timeout_sec=0.0)
+            node.step_and_publish()
+            if pace > 0.0:
+                due = start_wall + node.sim.time_s / pace
+                lag = time.perf_counter() - due
+                if lag < 0.0:
+                    time.sleep(-lag)
+                elif lag > period and cfg.mode == "realtime":
+                    overruns += 1
+                    start_wall += lag  # do not burst to catch up; count it instead
+    finally:  # also on Ctrl-C / SIGINT
+        wall = time.perf_counter() - start_wall
+        node.get_logger().info(
+            f"stopped at sim time {node.sim.time_s:.3f} s after {wall:.2f} s wall "
+            f"({node.sim.time_s / max(wall, 1e-9):.1f}x real time), {overruns} real-time "
+            f"overruns, {node.rejected_messages} rejected messages")
 
 
 def main(args=None) -> int:
@@ -242,7 +245,9 @@ def main(args=None) -> int:
     code = 0
     try:
         node = BottleSimNode()
-        executor = rclpy.executors.SingleThreadedExecutor()
+        # EventsExecutor: spin_once(0) costs ~0.1 ms here against ~0.4 ms for the
+        # SingleThreadedExecutor (shared ros-wheels notes); its spin() never returns, spin_once does.
+        executor = EventsExecutor()
         executor.add_node(node)
         run(node, executor)
     except ValueError as exc:  # ConfigError, LayoutError and the world's own checks

@@ -24,6 +24,7 @@ def main(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     overrides = {"clock.duration_s": args.duration, "clock.max_realtime_factor": 2.0,
+                 "clock.start_when_subscribed": ["skin/frame", "sim/contact_truth"],
                  "sim.world.disturbance.times_s": [1.0],
                  "sim.world.disturbance.impulses_n_s": [0.012]}
     with SkinListener() as listener:

@@ -132,3 +132,15 @@ def test_impulse_topic_pushes_the_bottle(tmp_path):
     v = np.array([t[2] for t in sorted(listener.truth)])
     jump = np.diff(v).max()  # the push acts within one physics step
     assert jump == pytest.approx(0.02 / (1.5 * 0.5), rel=0.15)
+
+
+def test_sigint_stops_a_free_running_node_cleanly(tmp_path):
+    with SkinListener() as listener:
+        proc = run_node(tmp_path, "sigint")  # duration 0: runs until shut down
+        assert wait_until(lambda: listener.spin_once(0.01) or len(listener.frames) > 30, 60,
+                          poll_s=0.0)
+        t0 = time.monotonic()
+        code = proc.stop(timeout_s=10)
+    assert code == 0, proc.output()
+    assert time.monotonic() - t0 < 5  # SIGINT was enough
+    assert "stopped at sim time" in proc.output()
