@@ -201,10 +201,13 @@ def wait_for_subscribers(node: BottleSimNode, executor) -> None:
                           f"topics this node publishes ({', '.join(sorted(publishers))})")
     wanted = [publishers[t.lstrip("/")] for t in cfg.start_when_subscribed]
     deadline = time.monotonic() + cfg.start_timeout_s
-    while rclpy.ok() and any(p.get_subscription_count() == 0 for p in wanted):
+    while rclpy.ok():
+        unmatched = [p.topic_name for p in wanted if p.get_subscription_count() == 0]
+        if not unmatched:
+            break
         if time.monotonic() > deadline:
-            raise TimeoutError(f"no subscriber on {[p.topic_name for p in wanted if p.get_subscription_count() == 0]} "
-                               f"after {cfg.start_timeout_s:g} s (clock.start_when_subscribed)")
+            raise TimeoutError(f"no subscriber on {unmatched} after {cfg.start_timeout_s:g} s "
+                               f"(clock.start_when_subscribed)")
         executor.spin_once(timeout_sec=0.01)
     settle_until = time.monotonic() + cfg.start_settle_s
     while rclpy.ok() and time.monotonic() < settle_until:
