@@ -20,12 +20,17 @@ def config_data_files():
 NODES = {
     # ros2 run tactile_servo <name>
     "bottle_sim": "sim_bridge.bottle_sim_node:main",
+    "tactile_features": "tactile_servo.nodes.tactile_features:main",
+    "pid_controller": "tactile_servo.nodes.pid_controller:main",
+    "forearm_ik": "tactile_servo.nodes.forearm_ik:main",
+    "bag_recorder": "tactile_servo.nodes.bag_recorder:main",
 }
 
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=["tactile_servo", "tactile_servo.core", "tactile_servo.ros", "sim_bridge"],
+    packages=["tactile_servo", "tactile_servo.core", "tactile_servo.ros", "tactile_servo.nodes",
+              "sim_bridge"],
     package_data={"sim_bridge": ["urdf/*.urdf"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),

@@ -10,8 +10,15 @@ bottle_sim:
       max_realtime_factor: 0.0
       # stop after this much sim time (0 = run until shut down) [s]; allowed [0, inf] s
       duration_s: 0.0
-      # hold sim time at 0 until each of these published topics has a subscriber (a graph that
-      # records from the first frame); allowed [-inf, inf]
+      # lockstep only: after each frame, wait for a joint command stamped at or after it (the
+      # controller graph's answer), so the loop closes the same way at any speed; allowed true or
+      # false
+      wait_for_command: false
+      # wall time to wait for that command before going on (counted and logged) [s]; allowed [0.001,
+      # 600] s
+      command_timeout_s: 2.0
+      # hold sim time at 0 until each of these published topics has a subscriber, or 'topic:N' N of
+      # them (a graph that records from the first frame); allowed [-inf, inf]
       start_when_subscribed: []
       # give up waiting for those subscribers after this long [s]; allowed [0, inf] s
       start_timeout_s: 30.0

@@ -15,7 +15,6 @@ import math
 import os
 import sys
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pybullet
@@ -23,13 +22,13 @@ from pybullet_utils.bullet_client import BulletClient
 
 from sim_bridge.skin import ContactPatch, patch_from_points
 from tactile_servo.core.config import ConfigError, param
+from tactile_servo.core.robot import ARM_JOINT_NAMES, arm_urdf_path
 
 __all__ = ["PhysicsConfig", "ArmConfig", "BottleConfig", "DisturbanceConfig", "WorldConfig",
            "ContactTruth", "BottleWorld", "URDF_PATH", "JOINT_NAMES"]
 
-URDF_PATH = Path(__file__).with_name("urdf") / "trx_arm.urdf"
-JOINT_NAMES = ("shoulder_pitch", "shoulder_roll", "upper_arm_yaw", "elbow", "forearm_roll",
-               "wrist_pitch", "wrist_yaw")
+URDF_PATH = arm_urdf_path()
+JOINT_NAMES = ARM_JOINT_NAMES
 SKIN_LINK = "forearm_skin"
 SKINNED_LINK = "forearm_link"
 

@@ -39,8 +39,9 @@ from sim_bridge.arm_world import JOINT_NAMES
 from sim_bridge.skin_sim import SimulationConfig, SkinSimulation
 from tactile_servo.core.commands import CommandError, JointLimits, merge_joint_command
 from tactile_servo.core.config import ConfigError, param
-from tactile_servo.ros.messages import image_32fc1, layout_cloud, to_time
+from tactile_servo.ros.messages import from_time, image_32fc1, layout_cloud, to_time
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.throttle import RejectLog
 
 SKIN_FRAME = "forearm_skin"
 MAX_IMPULSE_N_S = 10.0
@@ -55,9 +56,14 @@ class ClockConfig:
         high=1000.0)
     duration_s: float = param(0.0, "stop after this much sim time (0 = run until shut down)",
                               unit="s", low=0.0)
+    wait_for_command: bool = param(
+        False, "lockstep only: after each frame, wait for a joint command stamped at or after "
+        "it (the controller graph's answer), so the loop closes the same way at any speed")
+    command_timeout_s: float = param(2.0, "wall time to wait for that command before going on "
+                                     "(counted and logged)", unit="s", low=0.001, high=600.0)
     start_when_subscribed: list[str] = param(
-        [], "hold sim time at 0 until each of these published topics has a subscriber (a graph "
-        "that records from the first frame)")
+        [], "hold sim time at 0 until each of these published topics has a subscriber, or "
+        "'topic:N' N of them (a graph that records from the first frame)")
     start_timeout_s: float = param(30.0, "give up waiting for those subscribers after this long",
                                    unit="s", low=0.0)
     start_settle_s: float = param(
@@ -85,8 +91,10 @@ class BottleSimNode(Node):
         world = self.sim.world
         self.limits = JointLimits(JOINT_NAMES, world.lower, world.upper)
         self.command = np.array(self.params.sim.world.arm.initial_positions_rad, dtype=float)
-        self.rejected_messages = 0
-        self._last_logged: dict[tuple[str, str], float] = {}
+        self.rejects = RejectLog(self.get_logger())
+        self.last_command_stamp = -math.inf  # of any message on joint_commands, valid or not
+        self.last_frame_stamp = -math.inf
+        self.command_timeouts = 0
 
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
@@ -97,7 +105,9 @@ class BottleSimNode(Node):
         self.pub_joints = self.create_publisher(JointState, "joint_states", reliable)
         self.pub_truth = self.create_publisher(Odometry, "sim/contact_truth", reliable)
         self.pub_clock = self.create_publisher(Clock, "/clock", reliable)
-        self.create_subscription(JointState, "joint_commands", self.on_joint_command, reliable)
+        sub = self.create_subscription(JointState, "joint_commands", self.on_joint_command,
+                                       reliable)
+        self.command_topic = sub.topic_name
         self.create_subscription(Vector3Stamped, "sim/bottle_impulse", self.on_impulse, reliable)
 
         cal = self.sim.calibration
@@ -114,16 +124,10 @@ class BottleSimNode(Node):
 
     # -- inputs -----------------------------------------------------------------------------------
     def _reject(self, topic: str, error: CommandError) -> None:
-        """Log a rejection, at most once per second for each topic and field."""
-        self.rejected_messages += 1
-        key = (topic, error.field)
-        now = time.monotonic()
-        if now - self._last_logged.get(key, -math.inf) >= 1.0:
-            self._last_logged[key] = now
-            self.get_logger().error(f"rejected message on '{topic}' ({self.rejected_messages} so "
-                                    f"far), last valid command held: {error}")
+        self.rejects.reject(topic, error.field, str(error), "last valid command held")
 
     def on_joint_command(self, msg: JointState) -> None:
+        self.last_command_stamp = max(self.last_command_stamp, from_time(msg.header.stamp))
         try:
             self.command = merge_joint_command(msg.name, msg.position, self.limits, self.command)
         except CommandError as exc:
@@ -159,6 +163,7 @@ class BottleSimNode(Node):
         msg = image_32fc1(self.sim.calibration.layout.to_image(result.frame.forces_n),
                           self._frame_msg)
         msg.header.stamp = to_time(result.frame.stamp_s)
+        self.last_frame_stamp = result.frame.stamp_s
         self.pub_frame.publish(msg)
 
         joints = JointState()
@@ -187,26 +192,50 @@ class BottleSimNode(Node):
         self.sim.close()
 
 
+def wait_for_command(node: BottleSimNode, executor) -> None:
+    """Lockstep handshake: serve callbacks until a command answers the last frame."""
+    timeout = node.params.clock.command_timeout_s
+    deadline = time.monotonic() + timeout
+    # a command stamped within the frame (features carry the rows' sample time) answers it
+    while rclpy.ok() and node.last_command_stamp < node.last_frame_stamp - 1e-9:
+        if time.monotonic() > deadline:
+            node.command_timeouts += 1
+            node.get_logger().warning(
+                f"no joint command for the frame at {node.last_frame_stamp:.4f} s within "
+                f"{timeout:g} s ({node.command_timeouts} timeouts): going on",
+                throttle_duration_sec=1.0)
+            return
+        executor.spin_once(timeout_sec=0.01)
+
+
 def wait_for_subscribers(node: BottleSimNode, executor) -> None:
-    """Hold the simulation until the topics in ``clock.start_when_subscribed`` have readers."""
+    """Hold the simulation until the topics in ``clock.start_when_subscribed`` have readers
+    (and, with ``clock.wait_for_command``, ``joint_commands`` has a writer)."""
     cfg = node.params.clock
-    if not cfg.start_when_subscribed:
+    lockstep_ack = cfg.wait_for_command and cfg.mode == "lockstep"
+    if not cfg.start_when_subscribed and not lockstep_ack:
         return
     publishers = {p.topic_name.lstrip("/"): p for p in
                   (node.pub_frame, node.pub_layout, node.pub_joints, node.pub_truth,
                    node.pub_clock)}
-    missing = [t for t in cfg.start_when_subscribed if t.lstrip("/") not in publishers]
-    if missing:
-        raise ConfigError("clock.start_when_subscribed", cfg.start_when_subscribed,
-                          f"topics this node publishes ({', '.join(sorted(publishers))})")
-    wanted = [publishers[t.lstrip("/")] for t in cfg.start_when_subscribed]
+    wanted = []  # (publisher, fewest subscribers); an entry is "topic" or "topic:count"
+    for entry in cfg.start_when_subscribed:
+        topic, _, count = entry.partition(":")
+        if topic.lstrip("/") not in publishers or (count and not count.isdigit()):
+            raise ConfigError("clock.start_when_subscribed", cfg.start_when_subscribed,
+                              f"entries 'topic' or 'topic:count' for topics this node "
+                              f"publishes ({', '.join(sorted(publishers))})")
+        wanted.append((publishers[topic.lstrip("/")], int(count or 1)))
     deadline = time.monotonic() + cfg.start_timeout_s
     while rclpy.ok():
-        unmatched = [p.topic_name for p in wanted if p.get_subscription_count() == 0]
+        unmatched = [f"{p.topic_name} ({p.get_subscription_count()}/{n} subscribers)"
+                     for p, n in wanted if p.get_subscription_count() < n]
+        if lockstep_ack and node.count_publishers(node.command_topic) == 0:
+            unmatched.append(node.command_topic + " (no publisher)")
         if not unmatched:
             break
         if time.monotonic() > deadline:
-            raise TimeoutError(f"no subscriber on {unmatched} after {cfg.start_timeout_s:g} s "
+            raise TimeoutError(f"still waiting for {unmatched} after {cfg.start_timeout_s:g} s "
                                f"(clock.start_when_subscribed)")
         executor.spin_once(timeout_sec=0.01)
     settle_until = time.monotonic() + cfg.start_settle_s
@@ -220,12 +249,15 @@ def run(node: BottleSimNode, executor) -> None:
     period = node.sim.frame_period_s
     cfg = node.params.clock
     pace = 1.0 if cfg.mode == "realtime" else cfg.max_realtime_factor
+    handshake = cfg.mode == "lockstep" and cfg.wait_for_command
     start_wall = time.perf_counter()
     overruns = 0
     try:
         while rclpy.ok() and not node.finished():
             executor.spin_once(timeout_sec=0.0)
             node.step_and_publish()
+            if handshake:
+                wait_for_command(node, executor)
             if pace > 0.0:
                 due = start_wall + node.sim.time_s / pace
                 lag = time.perf_counter() - due
@@ -239,7 +271,8 @@ def run(node: BottleSimNode, executor) -> None:
         node.get_logger().info(
             f"stopped at sim time {node.sim.time_s:.3f} s after {wall:.2f} s wall "
             f"({node.sim.time_s / max(wall, 1e-9):.1f}x real time), {overruns} real-time "
-            f"overruns, {node.rejected_messages} rejected messages")
+            f"overruns, {node.rejects.count} rejected messages, "
+            f"{node.command_timeouts} command timeouts")
 
 
 def main(args=None) -> int:

@@ -14,6 +14,10 @@ def _bench_skin(args) -> int:
     return importlib.import_module("sim_bridge.bench").main(args)
 
 
+def _tune_pid(args) -> int:
+    return importlib.import_module("sim_bridge.tuning").main(args)
+
+
 def _skin_calibrate(args) -> int:
     from tactile_servo.core.skin_layout import SkinLayout, make_calibration
     from tactile_servo.paths import resolve_config_path
@@ -30,7 +34,13 @@ def _skin_calibrate(args) -> int:
 
 
 # node name -> (module, params dataclass); the documented defaults file of each node
-NODE_PARAMS = {"bottle_sim": ("sim_bridge.bottle_sim_node", "BottleSimParams")}
+NODE_PARAMS = {
+    "bottle_sim": ("sim_bridge.bottle_sim_node", "BottleSimParams"),
+    "tactile_features": ("tactile_servo.nodes.tactile_features", "TactileFeaturesParams"),
+    "pid_controller": ("tactile_servo.nodes.pid_controller", "PidControllerParams"),
+    "forearm_ik": ("tactile_servo.nodes.forearm_ik", "ForearmIkParams"),
+    "bag_recorder": ("tactile_servo.nodes.bag_recorder", "BagRecorderParams"),
+}
 
 
 def _params(args) -> int:
@@ -47,6 +57,12 @@ def _params(args) -> int:
     else:
         print(text, end="")
     return 0
+
+
+def _experiment(args) -> int:
+    from tactile_servo import experiment
+
+    return experiment.main(args)
 
 
 def _demo(args) -> int:
@@ -67,6 +83,18 @@ def build_parser() -> argparse.ArgumentParser:
                       help="sim seconds measured per configuration (default 5)")
     skin.set_defaults(func=_bench_skin)
 
+    tune = sub.add_parser("tune", help="gain searches on training seeds")
+    tune_sub = tune.add_subparsers(dest="tune", required=True)
+    tune_pid = tune_sub.add_parser("pid", help="grid search of the PID baseline (in-process loop)")
+    tune_pid.add_argument("experiment", nargs="?", default="experiments/bottle_pid.yaml")
+    tune_pid.add_argument("--seeds", default="101,102,103", help="training seeds (not 1-5)")
+    tune_pid.add_argument("--jobs", type=int, default=2)
+    tune_pid.add_argument("--top", type=int, default=10)
+    tune_pid.add_argument("--out", default="tuning")
+    tune_pid.add_argument("--grid", action="append", metavar="KEY=V1,V2,...",
+                          help="replace one axis of the grid (kp, kd, ki, velocity)")
+    tune_pid.set_defaults(func=_tune_pid)
+
     skin_cmd = sub.add_parser("skin", help="skin layout tools")
     skin_sub = skin_cmd.add_subparsers(dest="skin", required=True)
     cal = skin_sub.add_parser("calibrate", help="write an emulated 3D-scan calibration file")
@@ -80,6 +108,16 @@ def build_parser() -> argparse.ArgumentParser:
     params.add_argument("node", choices=sorted(NODE_PARAMS))
     params.add_argument("--out", help="write to this file instead of stdout")
     params.set_defaults(func=_params)
+
+    exp = sub.add_parser("experiment", help="run an experiment file's node graph, record, score")
+    exp.add_argument("experiment", help="config/experiments/NAME.yaml (relative: config/)")
+    exp.add_argument("--out", required=True, help="output folder (bag/, metrics.json, plots)")
+    exp.add_argument("--seed", type=int, help="simulation seed (default: the file's)")
+    exp.add_argument("--duration", type=float, help="sim seconds (default: the file's)")
+    exp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                     help="override a node parameter (YAML value); repeatable")
+    exp.add_argument("--realtime", action="store_true", help="run against the wall clock")
+    exp.set_defaults(func=_experiment)
 
     demo = sub.add_parser("demo", help="run the bottle world and plot a frame and the contact")
     demo.add_argument("--out", default="demo_out", help="output folder (default demo_out)")

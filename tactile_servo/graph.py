@@ -8,6 +8,7 @@ No rclpy import: this module only prepares environments and manages child proces
 from __future__ import annotations
 
 import fcntl
+import json
 import os
 import random
 import shutil
@@ -142,11 +143,14 @@ class NodeProcess:
 
 
 def _ros_literal(v) -> str:
+    """A ``-p name:=value`` value: YAML, strings quoted (``skin/frame:2``, ``yes`` stay strings)."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, (list, tuple)):
         return "[" + ",".join(_ros_literal(x) for x in v) + "]"
-    return str(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    return repr(v) if isinstance(v, float) else str(v)
 
 
 def wait_until(predicate, timeout_s: float, poll_s: float = 0.01) -> bool:

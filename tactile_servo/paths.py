@@ -42,9 +42,12 @@ def resolve_config_path(path: str | Path) -> Path:
     """An absolute path as is; a relative one inside the package's config/ folder.
 
     A relative path that exists from the working directory is taken from there first, so users
-    can point at their own files with ordinary relative paths.
+    can point at their own files with ordinary relative paths; a leading ``config/`` is the
+    package's config folder (so the README's ``config/experiments/...`` works from anywhere).
     """
     path = Path(path)
     if path.is_absolute() or path.exists():
         return path
+    if path.parts and path.parts[0] == "config":  # "config/experiments/x.yaml" from anywhere
+        path = Path(*path.parts[1:])
     return config_dir() / path

@@ -7,15 +7,13 @@ from typing import Sequence
 
 import numpy as np
 
+from tactile_servo.core.errors import InputError
+
 __all__ = ["CommandError", "JointLimits", "merge_joint_command"]
 
 
-class CommandError(ValueError):
+class CommandError(InputError):
     """A command was rejected; ``field`` names the offending message field."""
-
-    def __init__(self, field: str, reason: str):
-        self.field = field
-        super().__init__(f"field '{field}': {reason}")
 
 
 @dataclass(frozen=True)

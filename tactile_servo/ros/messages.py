@@ -7,14 +7,16 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import Image, PointCloud2, PointField
 
+from tactile_servo.core.errors import InputError
+
 __all__ = ["to_time", "from_time", "image_32fc1", "image_to_array", "ImageError",
            "layout_cloud", "LAYOUT_FIELDS"]
 
 LAYOUT_FIELDS = ("x", "y", "z", "row", "col", "sample_offset_s", "dead")
 
 
-class ImageError(ValueError):
-    """A tactile frame is malformed; the message names the field."""
+class ImageError(InputError):
+    """A tactile frame is malformed; ``field`` names the field."""
 
 
 def to_time(t_s: float) -> Time:
@@ -42,15 +44,14 @@ def image_32fc1(values: np.ndarray, msg: Image | None = None) -> Image:
 def image_to_array(msg: Image, shape: tuple[int, int] | None = None) -> np.ndarray:
     """(rows, cols) float32 view of a 32FC1 image; ImageError names the offending field."""
     if msg.encoding != "32FC1":
-        raise ImageError(f"field 'encoding' is '{msg.encoding}', expected '32FC1'")
+        raise ImageError("encoding", f"is '{msg.encoding}', expected '32FC1'")
     if shape is not None and (msg.height, msg.width) != tuple(shape):
-        raise ImageError(f"fields 'height' x 'width' are {msg.height} x {msg.width}, expected "
-                         f"{shape[0]} x {shape[1]}")
+        raise ImageError("height", f"height x width is {msg.height} x {msg.width}, expected "
+                                   f"{shape[0]} x {shape[1]}")
     if msg.step != msg.width * 4:
-        raise ImageError(f"field 'step' is {msg.step}, expected {msg.width * 4}")
+        raise ImageError("step", f"is {msg.step}, expected {msg.width * 4}")
     if len(msg.data) != msg.height * msg.step:
-        raise ImageError(f"field 'data' has {len(msg.data)} bytes, expected "
-                         f"{msg.height * msg.step}")
+        raise ImageError("data", f"has {len(msg.data)} bytes, expected {msg.height * msg.step}")
     dtype = ">f4" if msg.is_bigendian else "<f4"
     return np.frombuffer(bytes(msg.data), dtype=dtype).reshape(msg.height, msg.width)
 

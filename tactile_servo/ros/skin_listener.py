@@ -9,7 +9,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState, PointCloud2
 
-from tactile_servo.ros.messages import LAYOUT_FIELDS, from_time, image_to_array
+from tactile_servo.ros.messages import LAYOUT_FIELDS, ImageError, from_time, image_to_array
 
 __all__ = ["SkinListener"]
 
@@ -27,6 +27,7 @@ class SkinListener:
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.frames: list[tuple[float, np.ndarray]] = []
+        self.malformed_frames = 0
         self.truth: list[tuple[float, float, float, float]] = []
         self.joints: list[tuple[float, list[float]]] = []
         self.layout: np.ndarray | None = None
@@ -40,7 +41,10 @@ class SkinListener:
             from_time(m.clock)), reliable)
 
     def _on_frame(self, msg: Image) -> None:
-        self.frames.append((from_time(msg.header.stamp), image_to_array(msg).copy()))
+        try:
+            self.frames.append((from_time(msg.header.stamp), image_to_array(msg).copy()))
+        except ImageError:
+            self.malformed_frames += 1
 
     def _on_truth(self, msg: Odometry) -> None:
         p = msg.pose.pose.position

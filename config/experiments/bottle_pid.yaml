@@ -1,0 +1,38 @@
+# Experiment bottle_pid: the paper's baseline (000, section IV). The tuned incremental PID keeps
+# the bottle at c_ref = 0.13 m on the forearm for 20 s with the default skin noise and three
+# pushes of different size and direction.
+#   tactile-servo experiment config/experiments/bottle_pid.yaml --out runs/pid
+# Each section below is a ROS 2 parameter file section of one node (see config/<node>.yaml for
+# every parameter with its meaning); the experiment section is read by the runner only.
+experiment:
+  ros__parameters:
+    name: bottle_pid
+    controller: pid
+    duration_s: 20.0
+    seed: 1
+    nodes: [bottle_sim, tactile_features, pid_controller, forearm_ik, bag_recorder]
+    settling_band_m: 0.005
+
+bottle_sim:
+  ros__parameters:
+    sim:
+      world:
+        bottle:
+          initial_position_m: 0.13
+        disturbance:
+          times_s: [5.0, 10.0, 15.0]
+          impulses_n_s: [0.03, -0.045, 0.02]
+
+tactile_features:
+  ros__parameters:
+    velocity:
+      kind: lowpass
+      lowpass_time_constant_s: 0.03
+
+pid_controller:
+  ros__parameters:
+    pid:
+      reference_m: 0.13
+      kp: 4.0
+      ki: 3.0
+      kd: 0.3

@@ -1,0 +1,204 @@
+"""ROS 2 bags as MCAP in a rosbag2 folder: writing raw CDR, reading back, repairing (no rclpy).
+
+A bag is a folder with ``bag_0.mcap`` (profile ``ros2``; each channel's schema is the message's
+full ``ros2msg`` definition with its dependencies, messages are the CDR bytes as received) and a
+rosbag2 ``metadata.yaml`` (version 8), so ``ros2 bag info/play``, Foxglove and the ``rosbags``
+library open it. :class:`BagWriter` flushes a chunk at least every ``flush_period_s``: a recorder
+killed with SIGKILL leaves a file readable up to its last flush (``read_messages`` reads such a
+file to its last complete record; :func:`repair_bag` rewrites it with summary and metadata).
+"""
+from __future__ import annotations
+
+import os
+import re
+import struct
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+import yaml
+from mcap.exceptions import EndOfFile, McapError
+from mcap.reader import NonSeekingReader
+from mcap.writer import CompressionType, Writer
+
+__all__ = ["message_definition", "BagWriter", "BagMessage", "read_messages", "repair_bag",
+           "write_metadata"]
+
+MCAP_NAME = "bag_0.mcap"
+_PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
+               "int32", "uint32", "int64", "uint64", "string", "wstring"}
+_SEPARATOR = "=" * 80
+
+
+def _share_dirs() -> list[Path]:
+    return [Path(p) / "share" for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)
+            if p]
+
+
+def _msg_file(package: str, name: str) -> Path:
+    for share in _share_dirs():
+        path = share / package / "msg" / f"{name}.msg"
+        if path.is_file():
+            return path
+    raise FileNotFoundError(f"no definition of {package}/msg/{name} under AMENT_PREFIX_PATH")
+
+
+def _dependencies(package: str, text: str) -> list[tuple[str, str]]:
+    """Nested message types of a .msg text, as (package, name)."""
+    deps = []
+    for raw in text.splitlines():
+        parts = raw.split("#", 1)[0].split()
+        if len(parts) < 2 or "=" in parts[1] or (len(parts) > 2 and parts[2].startswith("=")):
+            continue  # blank, or a constant (always of a primitive type)
+        base = re.sub(r"<=\d+$", "", re.sub(r"\[[^\]]*\]$", "", parts[0]))
+        if base not in _PRIMITIVES:
+            pkg, _, name = base.rpartition("/")
+            deps.append((pkg or package, name))
+    return deps
+
+
+def message_definition(type_name: str) -> str:
+    """The concatenated ``ros2msg`` definition of ``pkg/msg/Type`` (as rosbag2 stores it): its
+    own text, then every nested type once as ``=====...\\nMSG: pkg/Type\\n<text>``."""
+    package, _, name = type_name.replace("/msg/", "/").partition("/")
+    root = _msg_file(package, name).read_text()
+    parts, seen, todo = [root.rstrip("\n")], set(), _dependencies(package, root)
+    while todo:
+        pkg, dep = todo.pop(0)
+        if (pkg, dep) in seen:
+            continue
+        seen.add((pkg, dep))
+        text = _msg_file(pkg, dep).read_text()
+        parts.append(f"{_SEPARATOR}\nMSG: {pkg}/{dep}\n{text.rstrip(chr(10))}")
+        todo.extend(_dependencies(pkg, text))
+    return "\n".join(parts) + "\n"
+
+
+@dataclass
+class _Topic:
+    type: str
+    channel_id: int
+    qos_yaml: str
+    count: int = 0
+
+
+@dataclass
+class BagWriter:
+    """Appends raw CDR messages to ``folder/bag_0.mcap``; :meth:`close` writes the summary and
+    ``metadata.yaml``."""
+
+    folder: Path
+    flush_period_s: float = 1.0
+    topics: dict[str, _Topic] = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.folder = Path(self.folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        if (self.folder / MCAP_NAME).exists():
+            raise FileExistsError(f"{self.folder / MCAP_NAME} exists already")
+        self._file = open(self.folder / MCAP_NAME, "wb")
+        # small chunks, flushed on a timer: a crash loses at most flush_period_s
+        self._writer = Writer(self._file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
+        self._writer.start(profile="ros2", library="tactile_servo")
+        self._last_flush = time.monotonic()
+        self.first_ns: int | None = None
+        self.last_ns = 0
+
+    def add_topic(self, topic: str, type_name: str, qos_yaml: str = "") -> None:
+        if topic in self.topics:
+            return
+        schema = self._writer.register_schema(type_name, "ros2msg",
+                                              message_definition(type_name).encode())
+        channel = self._writer.register_channel(topic, "cdr", schema)
+        self.topics[topic] = _Topic(type_name, channel, qos_yaml)
+
+    def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
+        t = self.topics[topic]
+        self._writer.add_message(t.channel_id, log_time=log_time_ns, data=bytes(data),
+                                 publish_time=log_time_ns, sequence=t.count)
+        t.count += 1
+        self.first_ns = log_time_ns if self.first_ns is None else min(self.first_ns, log_time_ns)
+        self.last_ns = max(self.last_ns, log_time_ns)
+        if time.monotonic() - self._last_flush >= self.flush_period_s:
+            self.flush()
+
+    def flush(self) -> None:
+        self._writer.flush()
+        self._last_flush = time.monotonic()
+
+    def close(self) -> None:
+        if self._file.closed:
+            return
+        self._writer.finish()
+        self._file.close()
+        write_metadata(self.folder, {k: (v.type, v.count, v.qos_yaml) for k, v in
+                                     self.topics.items()}, self.first_ns or 0, self.last_ns)
+
+
+def write_metadata(folder: Path, topics: dict[str, tuple[str, int, str]], first_ns: int,
+                   last_ns: int) -> None:
+    """A rosbag2 ``metadata.yaml`` (version 8, storage mcap) for ``folder/bag_0.mcap``."""
+    total = sum(count for _, count, _ in topics.values())
+    duration = max(0, last_ns - first_ns)
+    info = {"rosbag2_bagfile_information": {
+        "version": 8,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": first_ns},
+        "message_count": total,
+        "topics_with_message_count": [
+            {"topic_metadata": {"name": name, "type": type_, "serialization_format": "cdr",
+                                "offered_qos_profiles": qos, "type_description_hash": ""},
+             "message_count": count}
+            for name, (type_, count, qos) in sorted(topics.items())],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [MCAP_NAME],
+        "files": [{"path": MCAP_NAME, "starting_time": {"nanoseconds_since_epoch": first_ns},
+                   "duration": {"nanoseconds": duration}, "message_count": total}],
+        "custom_data": {},
+        "ros_distro": "jazzy",
+    }}
+    (Path(folder) / "metadata.yaml").write_text(yaml.safe_dump(info, sort_keys=False))
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    topic: str
+    type: str
+    log_time_ns: int
+    data: bytes
+
+
+def read_messages(folder_or_file: str | Path) -> Iterator[BagMessage]:
+    """Every message of a bag in file order, up to the last complete record (works on a file
+    whose writer was killed)."""
+    path = Path(folder_or_file)
+    if path.is_dir():
+        path = path / MCAP_NAME
+    with open(path, "rb") as f:
+        reader = NonSeekingReader(f, validate_crcs=False)
+        try:
+            # file order: log-time order would read to the end before yielding anything
+            for schema, channel, message in reader.iter_messages(log_time_order=False):
+                yield BagMessage(channel.topic, schema.name, message.log_time, message.data)
+        except (EndOfFile, McapError, struct.error, ValueError):
+            return  # the truncated tail of a killed recording: stop there
+
+
+def repair_bag(folder: str | Path) -> int:
+    """Rewrite a bag whose recorder died (no summary, no metadata.yaml) with both; returns the
+    number of messages kept."""
+    folder = Path(folder)
+    broken = folder / (MCAP_NAME + ".broken")
+    (folder / MCAP_NAME).rename(broken)
+    writer = BagWriter(folder)
+    n = 0
+    for m in read_messages(broken):
+        writer.add_topic(m.topic, m.type)
+        writer.write(m.topic, m.data, m.log_time_ns)
+        n += 1
+    writer.close()
+    broken.unlink()
+    return n

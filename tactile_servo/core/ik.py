@@ -1,0 +1,154 @@
+"""Forearm tilt to joint commands by damped least squares on a pinocchio model, no ROS.
+
+The controllers command ``alpha``, the forearm's tilt (paper 000, Fig. 6: positive lifts the
+wrist end). The task frame is ``forearm_link`` (origin on the elbow axis, x along the forearm):
+
+* orientation: ``R_des = R_y(-alpha) R_ref``, the reference orientation (level, skin up) pitched
+  about the world y axis by ``alpha``;
+* position: the origin stays at ``p_ref`` (by default where it starts; a reference trajectory can
+  move it, e.g. to carry the forearm level while balancing, Fig. 9).
+
+Each solve iterates the weighted damped least-squares step over the active joints
+(shoulder x 3, elbow, forearm roll; the wrist is held):
+
+.. math:: \\Delta q = (J^T W J + \\lambda I)^{-1} J^T W e, \\qquad
+          e = \\begin{bmatrix} p_{ref} - p \\\\ \\log_3(R_{des} R^T) \\end{bmatrix}
+
+(``J`` the frame Jacobian in the world-aligned frame), clipping to the joint limits after each
+step. The result is then limited to the joint velocity limits relative to the previous command.
+A target the arm cannot reach within ``reach_tolerance`` raises :class:`IkError`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from tactile_servo.core.config import param
+from tactile_servo.core.errors import InputError
+
+__all__ = ["IkConfig", "IkError", "ForearmIk", "ACTIVE_JOINTS", "TASK_FRAME"]
+
+ACTIVE_JOINTS = ("shoulder_pitch", "shoulder_roll", "upper_arm_yaw", "elbow", "forearm_roll")
+TASK_FRAME = "forearm_link"
+
+
+class IkError(InputError):
+    """The target cannot be met; ``field`` names the input that asked for it."""
+
+
+@dataclass
+class IkConfig:
+    alpha_limit_rad: float = param(0.35, "largest |alpha| accepted", unit="rad", low=0.0,
+                                   high=1.5)
+    damping: float = param(1e-6, "damping lambda of the least-squares step", low=0.0, high=1.0)
+    iterations: int = param(20, "most DLS iterations per solve", low=1, high=1000, integer=True)
+    tolerance: float = param(1e-9, "stop iterating below this task error", low=0.0, high=1.0)
+    position_weight: float = param(1.0, "weight of the position error", unit="1/m", low=0.0,
+                                   high=1e6)
+    orientation_weight: float = param(1.0, "weight of the orientation error", unit="1/rad",
+                                      low=0.0, high=1e6)
+    reach_tolerance_m: float = param(0.002, "largest position error of a reachable target "
+                                     "(orientation: this over 0.1 m)", unit="m", low=0.0,
+                                     high=1.0)
+    velocity_limit_scale: float = param(1.0, "scale on the URDF velocity limits", low=0.01,
+                                        high=1.0)
+
+
+class ForearmIk:
+    """DLS inverse kinematics of the forearm tilt for the URDF at ``urdf_path``."""
+
+    def __init__(self, urdf_path: str | Path, config: IkConfig, joint_names: tuple[str, ...],
+                 q_initial: np.ndarray):
+        self.config = config
+        self.model = pin.buildModelFromUrdf(str(urdf_path))
+        self.data = self.model.createData()
+        self.joint_names = tuple(joint_names)
+        # index of each of joint_names in pinocchio's configuration vector
+        self.q_index = np.array([self.model.idx_qs[self.model.getJointId(n)] for n in joint_names])
+        missing = [n for n in joint_names if not self.model.existJointName(n)]
+        if missing:
+            raise ValueError(f"joints {missing} are not in {urdf_path}")
+        self.active = np.array([joint_names.index(n) for n in ACTIVE_JOINTS])
+        self.v_index = np.array([self.model.idx_vs[self.model.getJointId(n)] for n in ACTIVE_JOINTS])
+        self.lower = self.model.lowerPositionLimit[self.q_index]
+        self.upper = self.model.upperPositionLimit[self.q_index]
+        self.max_velocity = self.model.velocityLimit[self.q_index] * config.velocity_limit_scale
+        self.frame = self.model.getFrameId(TASK_FRAME)
+        self.q_initial = np.asarray(q_initial, dtype=float).copy()
+        p, R = self.forward(self.q_initial)
+        self.reference_position = p
+        self.reference_rotation = R
+        w = [config.position_weight] * 3 + [config.orientation_weight] * 3
+        self.W = np.diag(w)
+
+    def _pin_q(self, q: np.ndarray) -> np.ndarray:
+        full = pin.neutral(self.model)
+        full[self.q_index] = q
+        return full
+
+    def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Position and rotation of the task frame in the world for joint vector ``q``."""
+        pin.framesForwardKinematics(self.model, self.data, self._pin_q(q))
+        placement = self.data.oMf[self.frame]
+        return placement.translation.copy(), placement.rotation.copy()
+
+    def frame_pose(self, q: np.ndarray, frame: str) -> tuple[np.ndarray, np.ndarray]:
+        pin.framesForwardKinematics(self.model, self.data, self._pin_q(q))
+        placement = self.data.oMf[self.model.getFrameId(frame)]
+        return placement.translation.copy(), placement.rotation.copy()
+
+    def target_rotation(self, alpha_rad: float) -> np.ndarray:
+        c, s = math.cos(-alpha_rad), math.sin(-alpha_rad)
+        pitch = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        return pitch @ self.reference_rotation
+
+    def tilt(self, q: np.ndarray) -> float:
+        """alpha of joint vector ``q``: the forearm x axis' elevation above the horizontal."""
+        _, R = self.forward(q)
+        return math.asin(max(-1.0, min(1.0, R[2, 0])))
+
+    def solve(self, alpha_rad: float, q_previous: np.ndarray, dt_s: float,
+              position: np.ndarray | None = None) -> np.ndarray:
+        """Joint command for tilt ``alpha_rad`` (and task-frame ``position``), starting from and
+        velocity-limited against ``q_previous`` over ``dt_s``. Raises IkError if unreachable."""
+        cfg = self.config
+        if not math.isfinite(alpha_rad) or abs(alpha_rad) > cfg.alpha_limit_rad:
+            raise IkError("position[0]", f"alpha {alpha_rad} rad is not finite or beyond "
+                                         f"+-{cfg.alpha_limit_rad} rad")
+        p_ref = self.reference_position if position is None else np.asarray(position, float)
+        if not np.all(np.isfinite(p_ref)):
+            raise IkError("pose.position", "is not finite")
+        R_des = self.target_rotation(alpha_rad)
+        q = np.array(q_previous, dtype=float)
+        err = self._task_error(q, p_ref, R_des)
+        for _ in range(cfg.iterations):
+            if float(err @ err) < cfg.tolerance**2:
+                break
+            J = self._jacobian(q)
+            H = J.T @ self.W @ J + cfg.damping * np.eye(len(self.active))
+            q[self.active] += np.linalg.solve(H, J.T @ self.W @ err)
+            q = np.clip(q, self.lower, self.upper)
+            err = self._task_error(q, p_ref, R_des)
+        position_error = float(np.linalg.norm(err[:3]))
+        rotation_error = float(np.linalg.norm(err[3:]))
+        if position_error > cfg.reach_tolerance_m or rotation_error * 0.1 > cfg.reach_tolerance_m:
+            raise IkError("pose.position" if position is not None else "position[0]",
+                          f"target out of reach (position error {position_error:.4f} m, "
+                          f"orientation error {rotation_error:.4f} rad)")
+        step = np.clip(q - q_previous, -self.max_velocity * dt_s, self.max_velocity * dt_s)
+        return np.clip(np.asarray(q_previous) + step, self.lower, self.upper)
+
+    def _task_error(self, q, p_ref, R_des) -> np.ndarray:
+        p, R = self.forward(q)
+        return np.concatenate([p_ref - p, pin.log3(R_des @ R.T)])
+
+    def _jacobian(self, q) -> np.ndarray:
+        full = self._pin_q(q)
+        pin.computeJointJacobians(self.model, self.data, full)
+        pin.updateFramePlacements(self.model, self.data)
+        J = pin.getFrameJacobian(self.model, self.data, self.frame, pin.LOCAL_WORLD_ALIGNED)
+        return J[:, self.v_index]

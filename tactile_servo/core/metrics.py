@@ -1,0 +1,79 @@
+"""Closed-loop metrics of a balancing run, from ground truth and commands (no ROS).
+
+All errors use the ground truth (never the noisy features). Definitions (also in the README):
+
+* on skin: the bottle touches the forearm (|gap| < ``gap_tolerance_m``) with its contact line on
+  the forearm (0 <= c <= ``forearm_length_m``); ``bottle_fell`` once it is not, and
+  ``time_on_skin_s`` is the time until then (the whole run if it never fell);
+* ``rms_position_error_m``, ``max_abs_position_error_m``: of ``c - c_ref`` while on skin;
+* ``command_total_variation_rad``: ``sum |alpha_k - alpha_k-1|`` over the run;
+* ``command_rms_rate_rad_s``: RMS of ``(alpha_k - alpha_k-1) / dt``;
+* ``settling_time_s`` per push: time from the push until ``|c - c_ref|`` enters and then stays
+  within ``settling_band_m`` up to the next push (or the end); null if it never settles.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = ["RunMetrics", "compute_metrics"]
+
+
+@dataclass
+class RunMetrics:
+    controller: str
+    seed: int
+    duration_s: float
+    bottle_fell: bool
+    time_on_skin_s: float
+    rms_position_error_m: float
+    max_abs_position_error_m: float
+    command_total_variation_rad: float
+    command_rms_rate_rad_s: float
+    realtime_factor: float
+    settling_time_s: list[float | None]
+    disturbance_times_s: list[float]
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def compute_metrics(*, controller: str, seed: int, t: np.ndarray, c_true: np.ndarray,
+                    gap: np.ndarray, t_cmd: np.ndarray, alpha: np.ndarray, reference_m: float,
+                    disturbance_times_s: list[float], duration_s: float, wall_time_s: float,
+                    settling_band_m: float = 0.005, gap_tolerance_m: float = 0.005,
+                    forearm_length_m: float = 0.27) -> RunMetrics:
+    t, c_true, gap = (np.asarray(a, dtype=float) for a in (t, c_true, gap))
+    on = (np.abs(gap) < gap_tolerance_m) & (c_true >= 0.0) & (c_true <= forearm_length_m)
+    fell = not bool(on.all())
+    first_off = int(np.argmin(on)) if fell else len(t)
+    time_on = float(t[first_off] - t[0]) if fell and len(t) else float(duration_s)
+    err = c_true[:first_off] - reference_m
+    rms = float(np.sqrt(np.mean(err**2))) if len(err) else float("nan")
+    max_abs = float(np.max(np.abs(err))) if len(err) else float("nan")
+    alpha = np.asarray(alpha, dtype=float)
+    t_cmd = np.asarray(t_cmd, dtype=float)
+    d_alpha = np.diff(alpha)
+    dt = np.diff(t_cmd)
+    ok = dt > 0
+    tv = float(np.abs(d_alpha).sum())
+    rate = float(np.sqrt(np.mean((d_alpha[ok] / dt[ok]) ** 2))) if ok.any() else 0.0
+    settling: list[float | None] = []
+    ends = list(disturbance_times_s[1:]) + [t[-1] if len(t) else duration_s]
+    for start, end in zip(disturbance_times_s, ends):
+        window = (t >= start) & (t <= end) & (np.arange(len(t)) < first_off)
+        if not window.any() or (fell and t[first_off] <= end):
+            settling.append(None)
+            continue
+        tw, ew = t[window], np.abs(c_true[window] - reference_m)
+        outside = np.flatnonzero(ew > settling_band_m)
+        if len(outside) == 0:
+            settling.append(0.0)
+        elif outside[-1] == len(ew) - 1:
+            settling.append(None)  # still outside at the end of the window
+        else:
+            settling.append(float(tw[outside[-1] + 1] - start))
+    return RunMetrics(controller, int(seed), float(duration_s), fell, time_on, rms, max_abs, tv,
+                      rate, float(duration_s / wall_time_s) if wall_time_s > 0 else float("nan"),
+                      settling, list(disturbance_times_s))

@@ -1,0 +1,68 @@
+"""Incremental PID on the contact position: the baseline of paper 000 (section IV), no ROS.
+
+Error ``e = c - c_ref`` (positive: the bottle is towards the wrist of where it should be), output
+the forearm tilt ``alpha`` (positive: wrist end up, which rolls the bottle back towards the
+elbow). The incremental (velocity) form updates the command by
+
+.. math:: \\Delta\\alpha_k = K_p (e_k - e_{k-1}) + K_i\\,T\\,e_k + K_d (\\dot e_k - \\dot e_{k-1})
+
+with ``e_dot = c_dot`` the measured tactile velocity (the paper's "high gain on the derivative
+term" acts on it), then saturates ``alpha_k = clip(alpha_{k-1} + clip(Delta, +-r T), +-alpha_max)``.
+Saturating the accumulated output is the incremental form's anti-windup. Without contact the
+command decays to ``alpha_rest`` at the rate limit, and the increments restart on the next contact.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from tactile_servo.core.config import param
+
+__all__ = ["PidConfig", "IncrementalPid"]
+
+
+@dataclass
+class PidConfig:
+    reference_m: float = param(0.13, "desired contact position c_ref along the forearm",
+                               unit="m", low=0.0, high=1.0)
+    kp: float = param(3.0, "proportional gain", unit="rad/m", low=0.0, high=1000.0)
+    ki: float = param(0.0, "integral gain", unit="rad/(m s)", low=0.0, high=10000.0)
+    kd: float = param(1.0, "derivative gain on the tactile velocity", unit="rad s/m", low=0.0,
+                      high=1000.0)
+    alpha_limit_rad: float = param(0.25, "output saturation |alpha|", unit="rad", low=0.0,
+                                   high=1.5)
+    alpha_rate_limit_rad_s: float = param(2.0, "output rate limit", unit="rad/s", low=0.0,
+                                          high=100.0)
+    alpha_rest_rad: float = param(0.0, "command without contact", unit="rad", low=-1.5,
+                                  high=1.5)
+
+
+class IncrementalPid:
+    """The incremental PID above; call :meth:`step` once per feature sample."""
+
+    def __init__(self, config: PidConfig, alpha0_rad: float = 0.0):
+        self.config = config
+        self.alpha = float(alpha0_rad)
+        self._prev: tuple[float, float] | None = None  # (e, e_dot) of the last step
+
+    def step(self, in_contact: bool, position_m: float, velocity_m_s: float, dt_s: float) -> float:
+        """The new tilt command [rad], finite and within the limits whatever the input."""
+        cfg = self.config
+        max_step = cfg.alpha_rate_limit_rad_s * max(dt_s, 0.0)
+        if not (in_contact and math.isfinite(position_m) and math.isfinite(velocity_m_s)
+                and dt_s > 0.0):
+            self._prev = None
+            delta = cfg.alpha_rest_rad - self.alpha
+        else:
+            e, e_dot = position_m - cfg.reference_m, velocity_m_s
+            if self._prev is None:
+                self._prev = (e, e_dot)
+                # first sample of a contact: no history for the increments; act on P and D once
+                delta = cfg.kp * e + cfg.kd * e_dot - (self.alpha - cfg.alpha_rest_rad)
+            else:
+                e0, e_dot0 = self._prev
+                delta = cfg.kp * (e - e0) + cfg.ki * dt_s * e + cfg.kd * (e_dot - e_dot0)
+                self._prev = (e, e_dot)
+        delta = min(max(delta, -max_step), max_step)
+        self.alpha = min(max(self.alpha + delta, -cfg.alpha_limit_rad), cfg.alpha_limit_rad)
+        return self.alpha

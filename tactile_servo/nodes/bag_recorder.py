@@ -1,0 +1,125 @@
+"""ROS 2 node ``bag_recorder``: every topic of the graph, as serialized messages, into an MCAP bag.
+
+Discovers topics every ``discovery_period_s`` (wall clock), subscribes to each with ``raw=True``
+(no deserialization: the CDR bytes go to disk as received) and a QoS that matches its publishers
+(best effort if any publisher is; transient local if all are, so latched topics arrive), and
+writes them with tactile_servo.bag.BagWriter: a rosbag2 folder (``bag_0.mcap`` +
+``metadata.yaml``). Log times come from the node's clock (sim time with ``use_sim_time``).
+A chunk is flushed at least every ``flush_period_s``, so a SIGKILL loses at most that much.
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from tactile_servo.bag import BagWriter
+from tactile_servo.core.config import ConfigError, param
+from tactile_servo.ros.node_main import spin_node
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+
+
+@dataclass
+class BagRecorderParams:
+    output_dir: str = param("", "the bag folder to create (must not hold a bag yet)")
+    topics: list[str] = param([], "topics to record (empty: every topic discovered)")
+    exclude: list[str] = param(["/rosout", "/parameter_events"], "topics never recorded")
+    discovery_period_s: float = param(0.2, "how often to look for new topics (wall clock)",
+                                      unit="s", low=0.01, high=60.0)
+    flush_period_s: float = param(1.0, "longest time between flushes to disk (wall clock)",
+                                  unit="s", low=0.01, high=60.0)
+
+    def check(self):
+        if not self.output_dir:
+            raise ConfigError("output_dir", self.output_dir, "a folder path")
+
+
+def _message_class(type_name: str):
+    package, _, name = type_name.replace("/msg/", "/").partition("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+def _qos_yaml(infos) -> str:
+    """offered_qos_profiles for metadata.yaml (rosbag2's format)."""
+    items = []
+    for i in infos:
+        q = i.qos_profile
+        items.append(f"- history: {int(q.history)}\n  depth: {int(q.depth)}\n"
+                     f"  reliability: {int(q.reliability)}\n  durability: {int(q.durability)}\n"
+                     "  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n"
+                     "  lifespan:\n    sec: 2147483647\n    nsec: 4294967295\n"
+                     f"  liveliness: {int(q.liveliness)}\n"
+                     "  liveliness_lease_duration:\n    sec: 2147483647\n    nsec: 4294967295\n"
+                     "  avoid_ros_namespace_conventions: false")
+    return "\n".join(items)
+
+
+class BagRecorderNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("bag_recorder", **kwargs)
+        self.params: BagRecorderParams = declare_config(self, BagRecorderParams)
+        reject_unknown_parameters(self)
+        try:
+            self.writer = BagWriter(Path(self.params.output_dir), self.params.flush_period_s)
+        except (FileExistsError, OSError) as exc:
+            raise ConfigError("output_dir", self.params.output_dir, f"a new bag folder ({exc})")
+        self.subscriptions_by_topic = {}
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(self.params.discovery_period_s, self.discover, clock=wall)
+        self.create_timer(self.params.flush_period_s, self.writer.flush, clock=wall)
+        self.discover()
+        self.get_logger().info(f"recording to {self.params.output_dir}")
+
+    def discover(self) -> None:
+        wanted = set(self.params.topics)
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subscriptions_by_topic or topic in self.params.exclude:
+                continue
+            if wanted and topic not in wanted:
+                continue
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
+            type_name = types[0]
+            try:
+                cls = _message_class(type_name)
+                self.writer.add_topic(topic, type_name, _qos_yaml(infos))
+            except (ImportError, AttributeError, FileNotFoundError) as exc:
+                self.get_logger().warning(f"not recording {topic} ({type_name}): {exc}",
+                                          throttle_duration_sec=10.0)
+                continue
+            best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+                              for i in infos)
+            latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                          for i in infos)
+            # explicit depth: a profile copied from the publisher info has depth 0 (notes)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                             reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
+                             else ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                             else DurabilityPolicy.VOLATILE)
+            self.subscriptions_by_topic[topic] = self.create_subscription(
+                cls, topic, lambda data, t=topic: self.on_message(t, data), qos, raw=True)
+            self.get_logger().info(f"recording {topic} ({type_name})")
+
+    def on_message(self, topic: str, data: bytes) -> None:
+        self.writer.write(topic, data, self.get_clock().now().nanoseconds)
+
+    def close(self) -> None:
+        self.writer.close()
+        counts = {t: v.count for t, v in self.writer.topics.items()}
+        self.get_logger().info(f"bag closed: {sum(counts.values())} messages on "
+                               f"{len(counts)} topics")
+
+
+def main(args=None) -> int:
+    return spin_node(BagRecorderNode, "bag_recorder", args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

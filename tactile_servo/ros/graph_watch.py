@@ -1,0 +1,64 @@
+"""The experiment runner's own node: graph queries and a progress bar on /clock."""
+from __future__ import annotations
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from tqdm import tqdm
+
+from tactile_servo.ros.messages import from_time
+
+__all__ = ["GraphWatch"]
+
+
+class GraphWatch:
+    def __init__(self):
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context)
+        self.node = Node("experiment_runner", context=self.context)
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.bar: tqdm | None = None
+        self.sim_time = 0.0
+
+    def spin(self, timeout_s: float = 0.01) -> bool:
+        """Serve callbacks; False, so it can sit in a polling predicate."""
+        self.executor.spin_once(timeout_sec=timeout_s)
+        return False
+
+    def connected(self, topic: str, publishers: int, subscribers: int) -> bool:
+        name = topic if topic.startswith("/") else "/" + topic
+        return (self.node.count_publishers(name) >= publishers
+                and self.node.count_subscribers(name) >= subscribers)
+
+    def describe(self, edges: dict) -> str:
+        return ", ".join(f"{t}: {self.node.count_publishers('/' + t)} publishers, "
+                         f"{self.node.count_subscribers('/' + t)} subscribers" for t in edges)
+
+    def follow_clock(self, duration_s: float, show: bool = True) -> None:
+        if show:
+            self.bar = tqdm(total=round(duration_s, 3), unit="sim s", desc="experiment",
+                            bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}]")
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.node.create_subscription(Clock, "/clock", self._on_clock, qos)
+
+    def _on_clock(self, msg: Clock) -> None:
+        t = from_time(msg.clock)
+        if self.bar is not None and t - self.bar.n >= 0.05:
+            self.bar.update(round(t - self.bar.n, 3))
+        self.sim_time = t
+
+    def close_progress(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+    def __enter__(self) -> "GraphWatch":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close_progress()
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)

@@ -1,0 +1,34 @@
+"""The closed loop as a ROS graph (every node its own process), lockstep: tactile-servo experiment."""
+import json
+
+import pytest
+from rosbags.rosbag2 import Reader
+
+from tactile_servo.experiment import run_experiment
+
+EXPECTED_TOPICS = {"/skin/frame", "/skin/layout", "/joint_states", "/sim/contact_truth", "/clock",
+                   "/tactile/features", "/tactile/contact_info", "/controller/forearm_tilt",
+                   "/joint_commands"}
+METRIC_KEYS = {"controller", "seed", "duration_s", "bottle_fell", "time_on_skin_s",
+               "rms_position_error_m", "max_abs_position_error_m", "command_total_variation_rad",
+               "command_rms_rate_rad_s", "realtime_factor", "settling_time_s"}
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_pid_keeps_the_bottle_on_for_20_s_with_noise_and_three_pushes(tmp_path, seed):
+    metrics = run_experiment("config/experiments/bottle_pid.yaml", tmp_path, seed=seed,
+                             progress=False)
+    assert METRIC_KEYS <= set(metrics)
+    assert metrics["duration_s"] == 20.0 and len(metrics["settling_time_s"]) == 3
+    assert not metrics["bottle_fell"], metrics
+    assert metrics["time_on_skin_s"] == 20.0
+    assert json.loads((tmp_path / "metrics.json").read_text())["seed"] == seed
+    assert (tmp_path / "run.png").stat().st_size > 10_000
+    # every topic of the graph is in the bag, 300 Hz topics complete (lockstep loses nothing)
+    with Reader(tmp_path / "bag") as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert EXPECTED_TOPICS <= set(counts)
+    for topic in EXPECTED_TOPICS - {"/skin/layout"}:
+        assert counts[topic] == 6000, (topic, counts[topic])
+    assert counts["/skin/layout"] == 1
+    assert "0 command timeouts" in (tmp_path / "logs" / "bottle_sim.log").read_text()

@@ -1,0 +1,90 @@
+"""Pinocchio IK on the simulator's URDF: FK against PyBullet, Jacobian, limits, bad targets."""
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from sim_bridge.arm_world import BottleWorld, WorldConfig
+from tactile_servo.core.ik import ForearmIk, IkConfig, IkError
+from tactile_servo.core.robot import ARM_JOINT_NAMES, arm_urdf_path
+
+Q0 = np.array([-0.7, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def ik():
+    return ForearmIk(arm_urdf_path(), IkConfig(), ARM_JOINT_NAMES, Q0)
+
+
+def test_pinocchio_and_pybullet_agree_on_forward_kinematics(ik):
+    world = BottleWorld(WorldConfig())
+    p = world.sim
+    links = {p.getJointInfo(world.arm, j)[12].decode(): j for j in range(p.getNumJoints(world.arm))}
+    rng = np.random.default_rng(0)
+    worst_p = worst_r = 0.0
+    for _ in range(20):
+        q = rng.uniform(world.lower, world.upper)
+        for j, qj in zip(world.joint_ids, q):
+            p.resetJointState(world.arm, j, qj)
+        for name, index in links.items():
+            state = p.getLinkState(world.arm, index, computeForwardKinematics=1)
+            pos, rot = ik.frame_pose(q, name)
+            worst_p = max(worst_p, float(np.abs(np.array(state[4]) - pos).max()))
+            R_bullet = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+            worst_r = max(worst_r, float(np.abs(R_bullet - rot).max()))
+    world.close()
+    assert worst_p < 1e-6 and worst_r < 1e-6
+
+
+def test_jacobian_matches_finite_differences(ik):
+    q = Q0 + np.array([0.1, -0.2, 0.3, 0.2, 0.1, 0.0, 0.0])
+    J = ik._jacobian(q)
+    p0, R0 = ik.forward(q)
+    h = 1e-7
+    for col, i in enumerate(ik.active):
+        dq = q.copy()
+        dq[i] += h
+        p1, R1 = ik.forward(dq)
+        assert np.allclose((p1 - p0) / h, J[:3, col], atol=1e-5)
+        assert np.allclose(pin.log3(R1 @ R0.T) / h, J[3:, col], atol=1e-5)
+
+
+@pytest.mark.parametrize("alpha", [-0.3, -0.1, 0.0, 0.05, 0.2, 0.3])
+def test_tilt_is_reached_wrist_held_elbow_point_kept(ik, alpha):
+    q = Q0.copy()
+    for _ in range(200):  # velocity-limited: converge over several commands
+        q = ik.solve(alpha, q, 1 / 300)
+    assert ik.tilt(q) == pytest.approx(alpha, abs=1e-6)
+    assert np.allclose(q[5:], Q0[5:])
+    p, R = ik.forward(q)
+    assert np.allclose(p, ik.reference_position, atol=1e-6)
+    assert abs(R[1, 0]) < 1e-6 and R[2, 2] > 0.9  # no yaw, skin still up
+
+
+def test_commands_respect_velocity_and_position_limits(ik):
+    q = ik.solve(0.3, Q0, 1 / 300)
+    assert np.all(np.abs(q - Q0) <= ik.max_velocity / 300 + 1e-12)
+    assert np.all(q >= ik.lower) and np.all(q <= ik.upper)
+
+
+def test_bad_targets_are_rejected_naming_the_field(ik):
+    for alpha in (math.nan, math.inf, 0.5):
+        with pytest.raises(IkError) as err:
+            ik.solve(alpha, Q0, 1 / 300)
+        assert err.value.field == "position[0]"
+    with pytest.raises(IkError) as err:
+        ik.solve(0.0, Q0, math.inf, position=np.array([2.0, 0.0, 0.9]))  # 2 m away
+    assert err.value.field == "pose.position"
+
+
+def test_a_reference_trajectory_moves_the_forearm_level(ik):
+    # the elbow point can only move on the sphere the upper arm sweeps: a target on it
+    target, _ = ik.forward(Q0 + np.array([0.15, 0.1, 0.0, -0.15, 0.0, 0.0, 0.0]))
+    assert np.linalg.norm(target - ik.reference_position) > 0.04
+    q = Q0.copy()
+    for _ in range(300):
+        q = ik.solve(0.0, q, 1 / 300, position=target)
+    p, _ = ik.forward(q)
+    assert np.allclose(p, target, atol=1e-4)
+    assert ik.tilt(q) == pytest.approx(0.0, abs=1e-4)

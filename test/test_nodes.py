@@ -1,0 +1,130 @@
+"""tactile_features, pid_controller and forearm_ik as processes, fed bad input by this test."""
+import math
+import time
+
+import numpy as np
+import pytest
+from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image, JointState
+
+from tactile_servo.graph import NodeProcess, wait_until
+from tactile_servo.ros.messages import image_32fc1, to_time
+from tactile_servo.ros.skin_listener import SkinListener
+
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class Harness:
+    def __init__(self, listener, pub_topic, pub_type, sub_topic, sub_type):
+        self.listener = listener
+        self.received = []
+        self.pub = listener.node.create_publisher(pub_type, pub_topic, QOS)
+        self.sub = listener.node.create_subscription(sub_type, sub_topic, self.received.append,
+                                                     QOS)
+
+    def wait_connected(self):
+        """Both ways: the node reads what we send, we read what it sends."""
+        assert wait_until(lambda: self.listener.spin_once(0.01) or (
+            self.pub.get_subscription_count() > 0
+            and self.listener.node.count_publishers(self.sub.topic_name) > 0), 30, poll_s=0.0)
+        end = time.monotonic() + 0.3
+        while time.monotonic() < end:
+            self.listener.spin_once(0.02)
+
+    def send(self, msg, expect_reply=True):
+        before = len(self.received)
+        self.pub.publish(msg)
+        got = wait_until(lambda: self.listener.spin_once(0.01) or len(self.received) > before,
+                         5.0 if expect_reply else 0.5, poll_s=0.0)
+        return self.received[-1] if got and len(self.received) > before else None
+
+
+def line_frame(stamp, row=20, value=0.2):
+    img = np.zeros((45, 16), dtype=np.float32)
+    img[row - 1:row + 2, 1:15] = value
+    msg = image_32fc1(img)
+    msg.header.stamp = to_time(stamp)
+    return msg
+
+
+def test_features_node_rejects_bad_frames_and_keeps_going(tmp_path):
+    with SkinListener() as listener:
+        h = Harness(listener, "skin/frame", Image, "tactile/features", Odometry)
+        with NodeProcess("tactile_features", log_path=tmp_path / "f.log") as proc:
+            h.wait_connected()
+            good = h.send(line_frame(0.01))
+            assert good is not None and good.child_frame_id == "contact"
+            assert good.pose.pose.position.x == pytest.approx(0.0225 + 0.005 * 20, abs=2e-3)
+            bad_encoding = line_frame(0.02)
+            bad_encoding.encoding = "mono8"
+            small = image_32fc1(np.zeros((10, 16), dtype=np.float32))
+            nan = line_frame(0.03)
+            data = np.frombuffer(bytes(nan.data), np.float32).copy()
+            data[5 * 16 + 3] = np.nan
+            nan.data = data.tobytes()
+            for msg in (bad_encoding, small, nan):
+                assert h.send(msg, expect_reply=False) is None
+            assert h.send(line_frame(0.04)) is not None  # still running
+            proc.stop()
+    out = proc.output()
+    for field in ("encoding", "height", "data"):
+        assert f"field '{field}'" in out, (field, out)
+
+
+def features(stamp, c, v, contact=True):
+    msg = Odometry()
+    msg.header.stamp = to_time(stamp)
+    msg.child_frame_id = "contact" if contact else "no_contact"
+    msg.pose.pose.position.x = c
+    msg.twist.twist.linear.x = v
+    return msg
+
+
+def test_pid_node_never_publishes_nan_or_beyond_its_limit(tmp_path):
+    with SkinListener() as listener:
+        h = Harness(listener, "tactile/features", Odometry, "controller/forearm_tilt", JointState)
+        with NodeProcess("pid_controller", overrides={"pid.alpha_limit_rad": 0.1},
+                         log_path=tmp_path / "p.log") as proc:
+            h.wait_connected()
+            outs = [h.send(features(0.01, 0.20, 0.5)),  # far off: saturates
+                    h.send(features(0.02, math.nan, 0.0)),
+                    h.send(features(0.03, 0.13, math.inf)),
+                    h.send(features(0.005, 0.13, 0.0)),  # stamp before the last accepted one
+                    h.send(features(0.04, 0.13, 0.0, contact=False))]
+            proc.stop()
+    alphas = [o.position[0] for o in outs]
+    assert all(math.isfinite(a) and abs(a) <= 0.1 for a in alphas)
+    # the first step is rate-limited (2 rad/s default, 1/300 s)
+    assert alphas[0] == pytest.approx(2.0 / 300) and alphas[1:4] == [alphas[0]] * 3
+    out = proc.output()
+    for field in ("pose.pose.position.x", "twist.twist.linear.x", "header.stamp"):
+        assert f"field '{field}'" in out, (field, out)
+
+
+def tilt(stamp, alpha, name="forearm_tilt"):
+    msg = JointState(name=[name], position=[alpha])
+    msg.header.stamp = to_time(stamp)
+    return msg
+
+
+def test_ik_node_holds_the_last_valid_command_on_bad_input(tmp_path):
+    with SkinListener() as listener:
+        h = Harness(listener, "controller/forearm_tilt", JointState, "joint_commands", JointState)
+        with NodeProcess("forearm_ik", log_path=tmp_path / "ik.log") as proc:
+            h.wait_connected()
+            first = h.send(tilt(0.01, 0.001))
+            held = np.array(first.position)
+            for msg in (tilt(0.02, math.nan), tilt(0.03, 1.2), tilt(0.04, 0.01, name="elbow")):
+                out = h.send(msg)
+                assert out is not None and np.array_equal(out.position, held)
+                assert out.header.stamp == msg.header.stamp  # the lockstep answer still comes
+            moved = h.send(tilt(0.05, 0.002))
+            proc.stop()
+    assert list(first.name)[:5] == ["shoulder_pitch", "shoulder_roll", "upper_arm_yaw", "elbow",
+                                    "forearm_roll"]
+    assert not np.array_equal(moved.position, held)
+    assert np.all(np.isfinite(moved.position))
+    out = proc.output()
+    # NaN and 1.2 rad name the same field: logged once within the throttle second
+    assert "field 'position[0]'" in out and "field 'name'" in out and "(3 so far)" in out
