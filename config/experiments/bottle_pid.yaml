@@ -23,16 +23,19 @@ bottle_sim:
           times_s: [5.0, 10.0, 15.0]
           impulses_n_s: [0.03, -0.045, 0.02]
 
+# Gains and velocity filter: the best of a two-stage grid search on training seeds 101-103
+# (tactile-servo tune pid; never the evaluation seeds 1-5), see README "PID baseline".
 tactile_features:
   ros__parameters:
     velocity:
-      kind: lowpass
-      lowpass_time_constant_s: 0.03
+      kind: fir
+      fir_order: 31
+      fir_cutoff_hz: 10.0
 
 pid_controller:
   ros__parameters:
     pid:
       reference_m: 0.13
       kp: 4.0
-      ki: 3.0
-      kd: 0.3
+      ki: 5.0
+      kd: 0.6
