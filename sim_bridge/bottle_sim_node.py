@@ -28,8 +28,6 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -40,6 +38,7 @@ from sim_bridge.skin_sim import SimulationConfig, SkinSimulation
 from tactile_servo.core.commands import CommandError, JointLimits, merge_joint_command
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.ros.messages import from_time, image_32fc1, layout_cloud, to_time
+from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 from tactile_servo.ros.throttle import RejectLog
 
@@ -276,30 +275,7 @@ def run(node: BottleSimNode, executor) -> None:
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = BottleSimNode()
-        # EventsExecutor: spin_once(0) costs ~0.1 ms here against ~0.4 ms for the
-        # SingleThreadedExecutor (shared ros-wheels notes); its spin() never returns, spin_once does.
-        executor = EventsExecutor()
-        executor.add_node(node)
-        run(node, executor)
-    except ValueError as exc:  # ConfigError, LayoutError and the world's own checks
-        print(f"bottle_sim: invalid parameter: {exc}", file=sys.stderr)
-        code = 2
-    except TimeoutError as exc:
-        print(f"bottle_sim: {exc}", file=sys.stderr)
-        code = 3
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return spin_node(BottleSimNode, "bottle_sim", args, loop=run)
 
 
 if __name__ == "__main__":

@@ -12,21 +12,34 @@ from rclpy.node import Node
 __all__ = ["spin_node"]
 
 
-def spin_node(factory: Callable[[], Node], name: str, args=None) -> int:
-    """Create the node, spin it until shutdown, clean up. Exit codes: 0 clean, 2 invalid
-    parameters (the message names the parameter and its allowed range)."""
+def _spin(node: Node, executor) -> None:
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.1)
+
+
+def spin_node(factory: Callable[[], Node], name: str, args=None,
+              loop: Callable[[Node, object], None] = _spin) -> int:
+    """Create the node, run ``loop(node, executor)`` (default: spin until shutdown), clean up.
+
+    EventsExecutor: ``spin_once(0)`` costs ~0.1 ms here against ~0.4 ms for the
+    SingleThreadedExecutor (shared ros-wheels notes); its ``spin()`` never returns, so loops
+    call ``spin_once`` with a timeout. Exit codes: 0 clean, 2 invalid parameters (the message
+    names the parameter and its allowed range), 3 timed out waiting for the graph.
+    """
     rclpy.init(args=args)
     node = None
     code = 0
     try:
         node = factory()
-        executor = EventsExecutor()  # its spin() never returns: spin_once with a timeout
+        executor = EventsExecutor()
         executor.add_node(node)
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        loop(node, executor)
     except ValueError as exc:  # ConfigError and the cores' own checks
         print(f"{name}: invalid parameter: {exc}", file=sys.stderr)
         code = 2
+    except TimeoutError as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        code = 3
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
