@@ -61,6 +61,7 @@ setup(
             "pytest>=7",
             "rosbags>=0.9.19",
             "colcon-common-extensions",
+            "osqp>=0.6",  # an independent QP solver to check the DDMPC's against
         ],
     },
     zip_safe=True,

@@ -1,0 +1,322 @@
+"""Robust data-driven MPC (paper 000, section III, Algorithm 1), solved with proxsuite. No ROS.
+
+Data ``(u^p, y~^p)`` of length ``N`` (inputs ``m``, outputs ``p``, system order ``n``) define the
+Hankel matrices of depth ``D = L + n`` (``n`` past samples + horizon ``L``). At time ``t`` the
+problem (6)-(9) is
+
+.. math::
+    \\min_{h, \\sigma} \\sum_{k=0}^{L-1} \\|\\bar u_k - u^s\\|_R^2 + \\|\\bar y_k - y^s\\|_Q^2
+      + \\lambda_h \\bar\\varepsilon \\|h\\|^2 + \\lambda_\\sigma \\|\\sigma\\|^2
+
+    \\text{s.t.}\\; \\bar u = H_D(u^p) h,\\; \\bar y + \\sigma = H_D(\\tilde y^p) h \\;(7),\\quad
+    \\bar u_{[-n,-1]} = u_{[t-n,t-1]},\\; \\bar y_{[-n,-1]} = \\tilde y_{[t-n,t-1]} \\;(8),
+
+    \\bar u_{[L-n,L-1]} = u^s,\\; \\bar y_{[L-n,L-1]} = y^s,\\; \\bar u_k \\in \\mathbb U \\;(9).
+
+**Bound (10)** ``|sigma_k| <= eps_bar (1 + ||h||_1)`` is non-convex in ``(h, sigma)`` jointly (the
+right-hand side is convex in ``h``, so the feasible set is not convex in general) and is *dropped*,
+as the robust DDMPC literature does in practice: the ``lambda_sigma`` penalty keeps ``sigma`` small.
+Because a diverging loop can hide in ``sigma`` while every solve reports success, each step reports
+``max|sigma|`` against ``eps_bar (1 + ||h||_1)`` (``slack_ratio`` in :class:`DdmpcStep`).
+
+**Eliminating sigma** (exact once (10) is dropped): ``sigma`` enters only its own penalty and the
+output equalities, per sample and channel, so it is solved for in closed form:
+
+* past samples (8): ``sigma_j = (H_y h)_j - y~_j``: cost ``lambda_sigma ((H_y h)_j - y~_j)^2``;
+* terminal samples (9): ``sigma_j = (H_y h)_j - y^s``: cost ``lambda_sigma ((H_y h)_j - y^s)^2``
+  (the stage term is 0 there);
+* free samples: ``min_s q (a - s)^2 + lambda_sigma s^2`` with ``a = (H_y h)_j - y^s`` gives
+  ``s* = q a / (q + lambda_sigma)`` and cost ``(q lambda_sigma / (q + lambda_sigma)) a^2``.
+
+What remains is a dense QP in ``h`` alone: Hessian, equality matrix and inequality matrix depend
+only on the data and the weights and are built once; each step only changes the linear term (the
+past outputs' targets) and the equality right-hand side (past inputs), and the solver warm-starts
+from the previous solution. Inputs ``U``: box ``|u| <= u_max`` and rate ``|u_k - u_k-1| <= du_max``.
+
+Status: the core and its checks (Lemma 1, persistency of excitation, the QP against OSQP) are
+done; the weights' defaults are only scaled so that proxsuite converges in a few warm-started
+iterations (q = 1e4 / lambda_sigma = 1e6 took ~50 ms and ~350 iterations per solve on a stand-in
+problem, these ~0.5 ms and 2); they are not yet tuned on the bottle.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+
+from tactile_servo.core.config import ConfigError, param
+
+__all__ = ["hankel", "DdmpcConfig", "Dataset", "DatasetError", "DdmpcStep", "Ddmpc",
+           "persistency_rank"]
+
+
+def hankel(x: np.ndarray, depth: int) -> np.ndarray:
+    """Block Hankel matrix ``H_depth(x)`` of a sequence ``x`` (N, q): shape (q depth, N - depth + 1),
+    block row ``i`` holds ``x_i ... x_{N-depth+i}``."""
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 1:
+        x = x[:, None]
+    n, q = x.shape
+    cols = n - depth + 1
+    if cols < 1:
+        raise ValueError(f"{n} samples cannot fill a Hankel matrix of depth {depth}")
+    return np.concatenate([x[i:i + cols].T for i in range(depth)], axis=0)
+
+
+def persistency_rank(u: np.ndarray, order: int) -> tuple[int, int]:
+    """(rank of H_order(u), rank needed m * order): Definition 1."""
+    u = np.asarray(u, dtype=float).reshape(len(u), -1)
+    H = hankel(u, order)
+    return int(np.linalg.matrix_rank(H)), u.shape[1] * order
+
+
+class DatasetError(ValueError):
+    """The data cannot serve the controller (too short, not persistently exciting, ...)."""
+
+
+@dataclass
+class Dataset:
+    """Past input-output data ``(u^p, y~^p)`` with how it was obtained."""
+
+    u: np.ndarray  # (N, m)
+    y: np.ndarray  # (N, p)
+    rate_hz: float
+    order: int
+    eps_bar: float
+    source: str = ""
+
+    def save(self, path) -> None:
+        np.savez(path, u=self.u, y=self.y, rate_hz=self.rate_hz, order=self.order,
+                 eps_bar=self.eps_bar, source=self.source)
+
+    @classmethod
+    def load(cls, path) -> "Dataset":
+        d = np.load(path, allow_pickle=False)
+        return cls(np.atleast_2d(d["u"].T).T, np.atleast_2d(d["y"].T).T, float(d["rate_hz"]),
+                   int(d["order"]), float(d["eps_bar"]), str(d["source"]))
+
+
+@dataclass
+class DdmpcConfig:
+    horizon: int = param(50, "prediction horizon L (samples)", low=1, high=2000, integer=True)
+    data_length: int = param(200, "samples N of the data used (the newest N of the dataset)",
+                             low=2, high=100000, integer=True)
+    q_position: float = param(1.0e3, "weight of the position error in Q", unit="1/m^2", low=0.0)
+    q_velocity: float = param(10.0, "weight of the velocity error in Q", unit="s^2/m^2",
+                              low=0.0)
+    r_input: float = param(1.0, "weight of the input deviation R", unit="1/rad^2", low=0.0)
+    lambda_h: float = param(1.0, "lambda_h: regularisation of h (times eps_bar)", low=0.0)
+    lambda_sigma: float = param(1.0e3, "lambda_sigma: penalty of the slack", low=0.0)
+    u_max_rad: float = param(0.25, "input box |alpha| <= u_max", unit="rad", low=0.0, high=1.5)
+    du_max_rad: float = param(0.01, "input rate |alpha_k - alpha_k-1| <= du_max per sample",
+                              unit="rad", low=0.0, high=1.5)
+    steps_per_solve: int = param(1, "inputs applied per solve: 1 = receding horizon, n = the "
+                                 "paper's multi-step scheme (Algorithm 1)", low=1, high=1000,
+                                 integer=True)
+    eps_abs: float = param(1e-7, "solver absolute tolerance (1e-6 can report success with a "
+                           "first input off by 0.2 rad in proxsuite 0.8)", low=1e-12, high=1e-2)
+    max_iter: int = param(1000, "solver iteration limit", low=1, high=1000000, integer=True)
+    time_budget_s: float = param(0.003, "a solve slower than this counts as failed", unit="s",
+                                 low=1e-5, high=10.0)
+
+
+@dataclass(frozen=True)
+class DdmpcStep:
+    """One control step's result and diagnostics."""
+
+    u: float  # the input to apply now
+    ok: bool  # solved in time; False: the previous plan (or u^s) is applied (fallback)
+    status: str
+    iterations: int
+    solve_time_s: float
+    predicted_y: np.ndarray  # (L, p) predicted outputs (empty on fallback)
+    planned_u: np.ndarray  # (L,) planned inputs
+    max_abs_sigma: float
+    slack_ratio: float  # max|sigma| / (eps_bar (1 + ||h||_1)): > 1 violates bound (10)
+
+
+@dataclass
+class _Blocks:
+    init: slice
+    free: slice
+    term: slice
+
+
+class Ddmpc:
+    """The controller for one dataset; call :meth:`step` once per sample with the newest
+    measured output and the input applied last."""
+
+    def __init__(self, dataset: Dataset, config: DdmpcConfig, u_s: np.ndarray,
+                 y_s: np.ndarray):
+        self.config = config
+        n, L = dataset.order, config.horizon
+        N = min(config.data_length, len(dataset.u))
+        u_p = np.asarray(dataset.u[-N:], dtype=float).reshape(N, -1)
+        y_p = np.asarray(dataset.y[-N:], dtype=float).reshape(N, -1)
+        self.m, self.p, self.n, self.L = u_p.shape[1], y_p.shape[1], n, L
+        if self.m != 1:
+            raise DatasetError(f"this controller handles one input, the data has {self.m}")
+        if config.steps_per_solve > n:
+            raise ConfigError("steps_per_solve", config.steps_per_solve,
+                              f"at most the order n = {n}")
+        rank, needed = persistency_rank(u_p, L + 2 * n)
+        if rank < needed:
+            raise DatasetError(f"input data not persistently exciting of order L + 2n = "
+                               f"{L + 2 * n}: Hankel rank {rank}, needed {needed} (N = {N})")
+        self.dataset = dataset
+        self.eps_bar = dataset.eps_bar
+        D = L + n
+        self.Hu = hankel(u_p, D)  # (D, c)
+        self.Hy = hankel(y_p, D)  # (p D, c)
+        self.cols = self.Hu.shape[1]
+        self.u_s = np.atleast_1d(np.asarray(u_s, dtype=float))
+        self.y_s = np.atleast_1d(np.asarray(y_s, dtype=float))
+        self._build()
+        self._plan: list[float] = []
+        self._last_u = float(self.u_s[0])
+
+    # -- problem structure, built once ----------------------------------------------------------
+    def _y_rows(self, j: int) -> np.ndarray:
+        return self.Hy[j * self.p:(j + 1) * self.p]
+
+    def _build(self) -> None:
+        cfg, n, L, p, c = self.config, self.n, self.L, self.p, self.cols
+        lam = cfg.lambda_sigma
+        q = np.array([cfg.q_position, cfg.q_velocity][:p] + [cfg.q_position] * max(0, p - 2))
+        w_free = q * lam / (q + lam) if lam > 0 else np.zeros(p)
+        P = 2.0 * cfg.lambda_h * self.eps_bar * np.eye(c)
+        g0 = np.zeros(c)
+        self._init_y_rows = []  # (row, p-vector weight) for the per-step linear term
+        for j in range(n + L):
+            k = j - n
+            Y = self._y_rows(j)
+            if k < 0:  # past samples: sigma_j = (H_y h)_j - y~_j
+                P += 2.0 * lam * Y.T @ Y
+                self._init_y_rows.append(Y)
+                continue
+            a_u = self.Hu[j]
+            P += 2.0 * cfg.r_input * np.outer(a_u, a_u)
+            g0 += -2.0 * cfg.r_input * a_u * self.u_s[0]
+            weight = np.full(p, lam) if k >= L - n else w_free
+            P += 2.0 * (Y.T * weight) @ Y
+            g0 += -2.0 * (Y.T * weight) @ self.y_s
+        self.P = 0.5 * (P + P.T)
+        self.g0 = g0
+        # equalities: past inputs (n rows, rhs changes each step), terminal inputs = u^s
+        self.A = np.vstack([self.Hu[:n], self.Hu[L:L + n]])
+        self.b = np.concatenate([np.zeros(n), np.full(n, self.u_s[0])])
+        # inequalities: box on u_0..u_L-1, rate between consecutive samples from u_-1
+        box = self.Hu[n:n + L]
+        rate = self.Hu[n:n + L] - self.Hu[n - 1:n + L - 1]
+        self.C = np.vstack([box, rate])
+        self.l = np.concatenate([np.full(L, -cfg.u_max_rad), np.full(L, -cfg.du_max_rad)])
+        self.u_ub = np.concatenate([np.full(L, cfg.u_max_rad), np.full(L, cfg.du_max_rad)])
+        self.qp = proxsuite.proxqp.dense.QP(c, self.A.shape[0], self.C.shape[0])
+        self.qp.settings.eps_abs = cfg.eps_abs
+        self.qp.settings.eps_rel = 0.0
+        self.qp.settings.max_iter = cfg.max_iter
+        self.qp.settings.verbose = False
+        self._solved_once = False
+
+    def linear_term(self, y_past: np.ndarray) -> np.ndarray:
+        """The QP's linear term for past outputs ``y_past`` (n, p)."""
+        g = self.g0.copy()
+        for Y, y in zip(self._init_y_rows, np.asarray(y_past, dtype=float).reshape(self.n, -1)):
+            g += -2.0 * self.config.lambda_sigma * Y.T @ y
+        return g
+
+    def qp_matrices(self, u_past: np.ndarray, y_past: np.ndarray):
+        """(P, g, A, b, C, l, u) of the step's QP ``min 1/2 h'Ph + g'h``: for cross-checks."""
+        b = self.b.copy()
+        b[:self.n] = np.asarray(u_past, dtype=float).ravel()
+        return self.P, self.linear_term(y_past), self.A, b, self.C, self.l, self.u_ub
+
+    # -- per step -----------------------------------------------------------------------------
+    def solve(self, u_past: np.ndarray, y_past: np.ndarray):
+        """Solve for past inputs ``u_past`` (n,) and outputs ``y_past`` (n, p); returns
+        (h or None, status, iterations, seconds)."""
+        _, g, _, b, _, _, _ = self.qp_matrices(u_past, y_past)
+        start = time.perf_counter()
+        if not self._solved_once:
+            # proxsuite 0.8 dense: update() before the first solve() with a warm start from the
+            # previous result crashes; the first solve runs from init() without a guess.
+            self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+            self.qp.init(self.P, g, self.A, b, self.C, self.l, self.u_ub)
+            self.qp.solve()
+            self._solved_once = True
+            self.qp.settings.initial_guess = \
+                proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        else:
+            self.qp.update(g=g, b=b)
+            self.qp.solve()
+        seconds = time.perf_counter() - start
+        info = self.qp.results.info
+        status = str(info.status).split(".")[-1]
+        h = np.array(self.qp.results.x)
+        ok = status == "PROXQP_SOLVED" and np.all(np.isfinite(h))
+        return (h if ok else None), status, int(info.iter), seconds
+
+    def predict(self, h: np.ndarray, y_past: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(planned u (L,), predicted y (L, p), sigma (n + L, p)) for a solution ``h``."""
+        n, L, p = self.n, self.L, self.p
+        lam = self.config.lambda_sigma
+        q = np.array([self.config.q_position, self.config.q_velocity][:p])
+        yh = (self.Hy @ h).reshape(n + L, p)
+        sigma = np.empty_like(yh)
+        sigma[:n] = yh[:n] - np.asarray(y_past).reshape(n, p)
+        free = yh[n:n + L - n] - self.y_s
+        sigma[n:n + L - n] = q * free / (q + lam) if lam > 0 else free
+        sigma[n + L - n:] = yh[n + L - n:] - self.y_s
+        return self.Hu[n:n + L] @ h, (yh - sigma)[n:], sigma
+
+    def step(self, u_past: np.ndarray, y_past: np.ndarray) -> DdmpcStep:
+        """The input to apply now, from the last ``n`` applied inputs and measured outputs.
+
+        Multi-step scheme: a solve every ``steps_per_solve`` samples, its first inputs applied in
+        turn. Fallback (solver failure, time budget): the rest of the last safe plan, then u^s
+        approached at the rate limit. The result is always finite and within the input limits.
+        """
+        cfg = self.config
+        if self._plan:
+            u = self._plan.pop(0)
+            return self._result(u, True, "PLAN", 0, 0.0, np.zeros((0, self.p)), np.zeros(0),
+                                math.nan, math.nan)
+        u_past = np.asarray(u_past, dtype=float).ravel()
+        y_past = np.asarray(y_past, dtype=float).reshape(self.n, self.p)
+        if not (np.all(np.isfinite(u_past)) and np.all(np.isfinite(y_past))):
+            return self._fallback("BAD_INPUT", 0, 0.0)
+        h, status, iters, seconds = self.solve(u_past, y_past)
+        if h is None or seconds > cfg.time_budget_s:
+            return self._fallback(status if h is None else "OVER_TIME_BUDGET", iters, seconds)
+        planned, predicted, sigma = self.predict(h, y_past)
+        planned = np.clip(planned, -cfg.u_max_rad, cfg.u_max_rad)
+        bound = self.eps_bar * (1.0 + float(np.abs(h).sum()))
+        max_sigma = float(np.abs(sigma).max())
+        self._safe_plan = list(planned)
+        self._plan = list(planned[1:cfg.steps_per_solve])
+        return self._result(float(planned[0]), True, status, iters, seconds, predicted, planned,
+                            max_sigma, max_sigma / bound if bound > 0 else math.inf)
+
+    def _fallback(self, status: str, iters: int, seconds: float) -> DdmpcStep:
+        plan = getattr(self, "_safe_plan", [])
+        if len(plan) > 1:
+            plan.pop(0)
+            u = plan[0]
+        else:
+            du = self.config.du_max_rad
+            u = self._last_u + float(np.clip(self.u_s[0] - self._last_u, -du, du))
+        self._plan = []
+        return self._result(u, False, status, iters, seconds, np.zeros((0, self.p)), np.zeros(0),
+                            math.nan, math.nan)
+
+    def _result(self, u, ok, status, iters, seconds, predicted, planned, max_sigma, ratio):
+        cfg = self.config
+        # never beyond the limits, whatever happened upstream
+        u = float(np.clip(u, self._last_u - cfg.du_max_rad, self._last_u + cfg.du_max_rad))
+        u = float(np.clip(u, -cfg.u_max_rad, cfg.u_max_rad))
+        self._last_u = u
+        return DdmpcStep(u, ok, status, iters, seconds, predicted, planned, max_sigma, ratio)
+

@@ -1,0 +1,107 @@
+"""The DDMPC core: Lemma 1, persistency of excitation, the QP against an independent solver."""
+import numpy as np
+import osqp
+import pytest
+from scipy import sparse
+
+from tactile_servo.core.ddmpc import (Dataset, DatasetError, Ddmpc, DdmpcConfig, hankel,
+                                      persistency_rank)
+
+
+def random_lti(rng, n=3, m=1, p=2):
+    A = rng.normal(size=(n, n))
+    A *= 0.9 / max(abs(np.linalg.eigvals(A)))
+    return A, rng.normal(size=(n, m)), rng.normal(size=(p, n)), rng.normal(size=(p, m))
+
+
+def simulate(system, u, x0):
+    A, B, C, D = system
+    x, ys = x0.copy(), []
+    for uk in u:
+        ys.append(C @ x + D @ uk)
+        x = A @ x + B @ uk
+    return np.array(ys)
+
+
+def test_hankel_layout():
+    H = hankel(np.arange(6.0), 3)
+    assert H.tolist() == [[0, 1, 2, 3], [1, 2, 3, 4], [2, 3, 4, 5]]
+    assert hankel(np.arange(12.0).reshape(6, 2), 2).shape == (4, 5)
+
+
+def test_lemma_1_data_spans_exactly_the_systems_trajectories():
+    rng = np.random.default_rng(0)
+    system = random_lti(rng)
+    n, L, N = 3, 10, 80
+    u = rng.normal(size=(N, 1))
+    y = simulate(system, u, rng.normal(size=3))
+    rank, needed = persistency_rank(u, L + n)
+    assert rank == needed
+    H = np.vstack([hankel(u, L), hankel(y, L)])
+    u_new = rng.normal(size=(L, 1))
+    y_new = simulate(system, u_new, rng.normal(size=3))  # another trajectory of the system
+    target = np.concatenate([u_new.ravel(), y_new.ravel()])
+    h, *_ = np.linalg.lstsq(H, target, rcond=None)
+    assert np.abs(H @ h - target).max() < 1e-8
+    y_wrong = y_new.copy()
+    y_wrong[4, 0] += 0.1  # not a trajectory any more
+    target = np.concatenate([u_new.ravel(), y_wrong.ravel()])
+    h, *_ = np.linalg.lstsq(H, target, rcond=None)
+    assert np.abs(H @ h - target).max() > 1e-3
+
+
+def dataset(rng, N=120, n=3, eps=0.0):
+    system = random_lti(rng, n=n)
+    u = rng.uniform(-0.2, 0.2, size=(N, 1))
+    y = simulate(system, u, np.zeros(n)) + rng.uniform(-eps, eps, size=(N, 2))
+    return Dataset(u, y, 300.0, n, max(eps, 1e-3), "test"), system
+
+
+def test_a_dataset_that_is_not_persistently_exciting_is_refused():
+    rng = np.random.default_rng(1)
+    data, _ = dataset(rng)
+    data.u[:] = 0.1  # constant input: rank 1
+    with pytest.raises(DatasetError, match="rank 1, needed 16"):
+        Ddmpc(data, DdmpcConfig(horizon=10, data_length=120), [0.0], [0.0, 0.0])
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_qp_solution_equals_osqp_on_random_instances(seed):
+    rng = np.random.default_rng(10 + seed)
+    data, system = dataset(rng, eps=0.01)
+    cfg = DdmpcConfig(horizon=10, data_length=120, du_max_rad=0.05, u_max_rad=0.2,
+                      lambda_h=1.0, lambda_sigma=1e3, q_position=10.0, q_velocity=1.0,
+                      eps_abs=1e-9)
+    ctrl = Ddmpc(data, cfg, [0.0], [0.0, 0.0])
+    u_past = rng.uniform(-0.1, 0.1, 3)
+    y_past = simulate(system, u_past[:, None], rng.normal(size=3) * 0.1)
+    h, status, _, _ = ctrl.solve(u_past, y_past)
+    assert status == "PROXQP_SOLVED"
+    P, g, A, b, C, lo, hi = ctrl.qp_matrices(u_past, y_past)
+    solver = osqp.OSQP()
+    solver.setup(sparse.csc_matrix(P), g, sparse.csc_matrix(np.vstack([A, C])),
+                 np.concatenate([b, lo]), np.concatenate([b, hi]), eps_abs=1e-10,
+                 eps_rel=1e-10, max_iter=200000, polishing=True, verbose=False)
+    ref = solver.solve()
+    assert ref.info.status == "solved"
+    u_ours, u_ref = ctrl.Hu @ h, ctrl.Hu @ ref.x
+    assert np.abs(u_ours - u_ref).max() < 1e-5
+    cost = lambda x: 0.5 * x @ P @ x + g @ x  # noqa: E731
+    assert cost(h) == pytest.approx(cost(ref.x), rel=1e-6, abs=1e-9)
+
+
+def test_steps_are_within_limits_and_fall_back_without_nan():
+    rng = np.random.default_rng(3)
+    data, system = dataset(rng, eps=0.01)
+    cfg = DdmpcConfig(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1,
+                      steps_per_solve=3)
+    ctrl = Ddmpc(data, cfg, [0.0], [0.0, 0.0])
+    last = 0.0
+    for k in range(12):
+        u_past = np.full(3, last)
+        y_past = np.full((3, 2), 0.5 if k < 11 else np.nan)
+        step = ctrl.step(u_past, y_past)
+        assert np.isfinite(step.u) and abs(step.u) <= 0.1 + 1e-12
+        assert abs(step.u - last) <= 0.02 + 1e-12
+        last = step.u
+    assert not step.ok or step.status == "PLAN"
