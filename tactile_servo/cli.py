@@ -117,6 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                      help="override a node parameter (YAML value); repeatable")
     exp.add_argument("--realtime", action="store_true", help="run against the wall clock")
+    exp.add_argument("--overwrite", action="store_true",
+                     help="replace the bag, metrics and plot of a previous run in --out")
     exp.set_defaults(func=_experiment)
 
     demo = sub.add_parser("demo", help="run the bottle world and plot a frame and the contact")

@@ -14,6 +14,7 @@ Afterwards the bag is read back: ``metrics.json`` and PNG plots go to the output
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -46,7 +47,8 @@ def parse_sets(sets: list[str], exp: Experiment) -> dict[str, dict]:
 
 def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
                    duration_s: float | None = None, sets: list[str] = (),
-                   realtime: bool = False, progress: bool = True) -> dict:
+                   realtime: bool = False, progress: bool = True,
+                   overwrite: bool = False) -> dict:
     isolate_ros_environment()
     from tactile_servo.ros.graph_watch import GraphWatch  # rclpy after the environment is set
 
@@ -58,7 +60,11 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
     (out / "logs").mkdir(parents=True, exist_ok=True)
     bag = out / "bag"
     if bag.exists():
-        raise FileExistsError(f"{bag} exists: choose a new --out folder")
+        if not overwrite:
+            raise FileExistsError(f"{bag} exists: choose a new --out folder or --overwrite")
+        shutil.rmtree(bag)  # only what a previous run wrote here
+        for name in ("metrics.json", "run.png"):
+            (out / name).unlink(missing_ok=True)
     overrides = {n: {} if n == SIM else {"use_sim_time": True} for n in exp.nodes}
     overrides[SIM] = {"clock.mode": "realtime" if realtime else "lockstep",
                       "clock.wait_for_command": not realtime, "clock.duration_s": duration,
@@ -112,7 +118,7 @@ def _fail(procs, message):
 def main(args) -> int:
     try:
         metrics = run_experiment(args.experiment, args.out, args.seed, args.duration, args.set,
-                                 args.realtime)
+                                 args.realtime, overwrite=args.overwrite)
     except KeyboardInterrupt:
         print("interrupted: every node was stopped", file=sys.stderr)
         return 130

@@ -105,7 +105,8 @@ def test_fir_has_unit_gain_and_the_raw_difference_uses_the_stamps():
     v_raw = [raw.update(ti, ci) for ti, ci in zip(t, c)]
     v_fir = [fir.update(ti, ci) for ti, ci in zip(t, c)]
     assert np.allclose(v_raw[1:], 0.05)
-    assert np.allclose(v_fir[1:], 0.05)
+    assert np.allclose(v_fir[32:], 0.05)  # once the zeros of a new contact have left the window
+    assert abs(v_fir[1]) < 0.001 and v_fir[16] == pytest.approx(0.025, rel=0.1)  # from rest
     with pytest.raises(FrameError):
         raw.update(t[-1], 0.1)  # stamp not increasing
 

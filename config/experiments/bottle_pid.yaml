@@ -37,5 +37,5 @@ pid_controller:
     pid:
       reference_m: 0.13
       kp: 4.0
-      ki: 5.0
+      ki: 3.0
       kd: 0.6

@@ -152,8 +152,9 @@ class VelocityEstimator:
     """Tactile velocity from successive contact positions, eq. (2), with an optional filter.
 
     The first difference uses the actual stamps; the filters run on that raw sequence (the FIR
-    starts with its window filled by the first raw value). Losing the contact resets the
-    estimator (a difference across a gap means nothing).
+    starts with zeros in its window: a new contact starts from rest, so one noisy first
+    difference is not taken as 32 samples of motion). Losing the contact resets the estimator
+    (a difference across a gap means nothing).
     """
 
     def __init__(self, config: VelocityFilterConfig):
@@ -184,8 +185,8 @@ class VelocityEstimator:
             a = 1.0 - math.exp(-dt / self.config.lowpass_time_constant_s)
             self._lowpass = raw if self._lowpass is None else self._lowpass + a * (raw - self._lowpass)
             return self._lowpass
-        if not self._raw:  # start as if the first raw value had always been there
-            self._raw.extend([raw] * len(self.taps))
+        if not self._raw:  # a new contact starts from rest: zeros before its first difference
+            self._raw.extend([0.0] * (len(self.taps) - 1))
         self._raw.append(raw)
         return float(self.taps @ np.asarray(self._raw)[::-1])
 
