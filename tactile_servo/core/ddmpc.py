@@ -175,7 +175,8 @@ class Ddmpc:
         self.u_s = np.atleast_1d(np.asarray(u_s, dtype=float))
         self.y_s = np.atleast_1d(np.asarray(y_s, dtype=float))
         self._build()
-        self._plan: list[float] = []
+        self._plan: list[float] = []  # inputs still to apply from the last solve (multi-step)
+        self._safe_plan: list[float] = []  # the last solved plan, for the fallback
         self._last_u = float(self.u_s[0])
 
     # -- problem structure, built once ----------------------------------------------------------
@@ -186,6 +187,7 @@ class Ddmpc:
         cfg, n, L, p, c = self.config, self.n, self.L, self.p, self.cols
         lam = cfg.lambda_sigma
         q = np.array([cfg.q_position, cfg.q_velocity][:p] + [cfg.q_position] * max(0, p - 2))
+        self._q_weights = q
         w_free = q * lam / (q + lam) if lam > 0 else np.zeros(p)
         P = 2.0 * cfg.lambda_h * self.eps_bar * np.eye(c)
         g0 = np.zeros(c)
@@ -263,7 +265,7 @@ class Ddmpc:
         """(planned u (L,), predicted y (L, p), sigma (n + L, p)) for a solution ``h``."""
         n, L, p = self.n, self.L, self.p
         lam = self.config.lambda_sigma
-        q = np.array([self.config.q_position, self.config.q_velocity][:p])
+        q = self._q_weights
         yh = (self.Hy @ h).reshape(n + L, p)
         sigma = np.empty_like(yh)
         sigma[:n] = yh[:n] - np.asarray(y_past).reshape(n, p)
@@ -301,7 +303,7 @@ class Ddmpc:
                             max_sigma, max_sigma / bound if bound > 0 else math.inf)
 
     def _fallback(self, status: str, iters: int, seconds: float) -> DdmpcStep:
-        plan = getattr(self, "_safe_plan", [])
+        plan = self._safe_plan
         if len(plan) > 1:
             plan.pop(0)
             u = plan[0]
