@@ -22,6 +22,7 @@ NODES = {
     "bottle_sim": "sim_bridge.bottle_sim_node:main",
     "tactile_features": "tactile_servo.nodes.tactile_features:main",
     "pid_controller": "tactile_servo.nodes.pid_controller:main",
+    "ddmpc_controller": "tactile_servo.nodes.ddmpc_controller:main",
     "forearm_ik": "tactile_servo.nodes.forearm_ik:main",
     "bag_recorder": "tactile_servo.nodes.bag_recorder:main",
 }
@@ -61,7 +62,8 @@ setup(
             "pytest>=7",
             "rosbags>=0.9.19",
             "colcon-common-extensions",
-            "osqp>=0.6",  # an independent QP solver to check the DDMPC's against
+            "osqp>=1.0",  # an independent QP solver to check the DDMPC's against
+            "cvxpy>=1.4",  # the straightforward DDMPC formulation (bench ddmpc, its test)
         ],
     },
     zip_safe=True,

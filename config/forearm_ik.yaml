@@ -27,3 +27,11 @@ forearm_ik:
     command_period_s: 0.0033333333333333335
     # robot URDF ('' = the simulated arm's); allowed a string
     urdf_file: ""
+    trajectory:
+      # A: the elbow point's excursion in base_link (x, y, z); zeros: no trajectory [m]; allowed
+      # [-0.3, 0.3] m
+      amplitude_m: [0.0, 0.0, 0.0]
+      # T: period of the motion [s]; allowed [0.1, 1000] s
+      period_s: 4.0
+      # t_0: when the motion starts (sim time) [s]; allowed [0, 1e+06] s
+      start_s: 2.0

@@ -17,3 +17,18 @@ pid_controller:
       alpha_rate_limit_rad_s: 2.0
       # command without contact [rad]; allowed [-1.5, 1.5] rad
       alpha_rest_rad: 0.0
+    servo:
+      # control every k-th feature sample, holding the command in between (2: 150 Hz, the DDMPC's
+      # rate, for data collection); allowed [1, 100]
+      sample_every: 1
+    excitation:
+      # PRBS amplitude added to the command (0: off) [rad]; allowed [0, 0.2] rad
+      amplitude_rad: 0.0
+      # time between PRBS switches [s]; allowed [0.001, 10] s
+      hold_s: 0.2
+      # how fast the added signal follows a switch [rad/s]; allowed [0.001, 100] rad/s
+      rate_limit_rad_s: 0.6
+      # time (since the first sample) the excitation starts [s]; allowed [0, 1e+06] s
+      start_s: 0.0
+      # seed of the PRBS; allowed [0, 2.14748e+09]
+      seed: 0

@@ -96,3 +96,20 @@ def run_pid_loop(sim_config: SimulationConfig, pid_config: PidConfig, duration_s
     pid = IncrementalPid(pid_config)
     return run_loop(sim_config, lambda f, v, dt: pid.step(f.in_contact, f.position_m, v, dt),
                     duration_s, **kwargs)
+
+
+def run_ddmpc_loop(sim_config: SimulationConfig, dataset, servo_config, duration_s: float,
+                   steps: list | None = None, **kwargs) -> LoopTrace:
+    """The DDMPC servo in the loop; ``steps`` (if given) collects every control instant's
+    :class:`tactile_servo.core.ddmpc.DdmpcStep`."""
+    from tactile_servo.core.ddmpc_servo import DdmpcServo
+
+    servo = DdmpcServo(dataset, servo_config)
+
+    def control(f, v, dt):
+        out = servo.update(f.in_contact, f.position_m, v)
+        if steps is not None and out.step is not None:
+            steps.append(out.step)
+        return out.alpha
+
+    return run_loop(sim_config, control, duration_s, **kwargs)

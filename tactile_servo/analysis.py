@@ -62,8 +62,48 @@ def analyse_run(bag: Path, out: Path, exp: Experiment, *, seed: int, duration_s:
     m["experiment"] = exp.name
     m["reference_m"] = reference
     m["message_counts"] = s["counts"]
+    if "/controller/ddmpc_status" in s["counts"]:
+        m["ddmpc"] = ddmpc_solver_stats(load_ddmpc_status(bag))
     plot_run(s, out / "run.png", f"{exp.name}, seed {seed}", reference, disturbances)
     return m
+
+
+def load_ddmpc_status(bag: str | Path) -> list[dict]:
+    """The DDMPC node's per-solve status (controller/ddmpc_status) as dicts, with ``t``."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+
+    rows = []
+    for m in read_messages(bag):
+        if m.topic != "/controller/ddmpc_status":
+            continue
+        msg = deserialize_message(m.data, DiagnosticArray)
+        values = {kv.key: kv.value for kv in msg.status[0].values}
+        values["t"] = from_time(msg.header.stamp)
+        rows.append(values)
+    return rows
+
+
+def ddmpc_solver_stats(rows: list[dict]) -> dict:
+    """Solves, fallbacks (by status), solves over the time budget (used or not), solve time
+    percentiles, iterations, the worst slack ratio of bound (10)."""
+    if not rows:
+        return {"solves": 0}
+    times = np.array([float(r["solve_time_ms"]) for r in rows])
+    iters = np.array([int(r["iterations"]) for r in rows])
+    ratio = np.array([float(r["slack_ratio"]) for r in rows])
+    fallbacks: dict[str, int] = {}
+    for r in rows:
+        if r["ok"] != "true":
+            fallbacks[r["solver_status"]] = fallbacks.get(r["solver_status"], 0) + 1
+    ok = np.isfinite(ratio)
+    over = sum(r["solver_status"].endswith("OVER_TIME_BUDGET") for r in rows)
+    return {"solves": len(rows), "fallbacks": fallbacks, "over_time_budget": int(over),
+            "solve_time_ms": {"p50": float(np.median(times)),
+                              "p99": float(np.percentile(times, 99)),
+                              "max": float(times.max())},
+            "iterations": {"p50": float(np.median(iters)), "max": int(iters.max())},
+            "max_slack_ratio": float(ratio[ok].max()) if ok.any() else None}
 
 
 def _reference(exp: Experiment) -> float:

@@ -38,6 +38,7 @@ NODE_PARAMS = {
     "bottle_sim": ("sim_bridge.bottle_sim_node", "BottleSimParams"),
     "tactile_features": ("tactile_servo.nodes.tactile_features", "TactileFeaturesParams"),
     "pid_controller": ("tactile_servo.nodes.pid_controller", "PidControllerParams"),
+    "ddmpc_controller": ("tactile_servo.nodes.ddmpc_controller", "DdmpcControllerParams"),
     "forearm_ik": ("tactile_servo.nodes.forearm_ik", "ForearmIkParams"),
     "bag_recorder": ("tactile_servo.nodes.bag_recorder", "BagRecorderParams"),
 }
@@ -65,6 +66,35 @@ def _experiment(args) -> int:
     return experiment.main(args)
 
 
+def _compare(args) -> int:
+    from tactile_servo import compare
+
+    return compare.main(args)
+
+
+def _dataset(args) -> int:
+    from tactile_servo.core.ddmpc import DatasetError
+    from tactile_servo.dataset import DatasetSpec, dataset_from_bag
+
+    spec = DatasetSpec(args.sample_every, args.order, args.outputs, args.reference,
+                       args.start, args.end)
+    try:
+        data = dataset_from_bag(args.bag, spec, args.horizon)
+    except DatasetError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    data.save(args.out)
+    print(f"wrote {args.out}: {len(data.u)} samples at {data.rate_hz} Hz, n = {data.order}, "
+          f"eps_bar = {data.eps_bar.tolist()}; {data.source}")
+    return 0
+
+
+def _bench_ddmpc(args) -> int:
+    from tactile_servo import bench_ddmpc
+
+    return bench_ddmpc.main(args)
+
+
 def _demo(args) -> int:
     from tactile_servo import demo
 
@@ -82,6 +112,15 @@ def build_parser() -> argparse.ArgumentParser:
     skin.add_argument("--duration", type=float, default=5.0,
                       help="sim seconds measured per configuration (default 5)")
     skin.set_defaults(func=_bench_skin)
+    bd = bench_sub.add_parser("ddmpc", help="DDMPC time per control step: proxsuite (ours) "
+                              "against cvxpy and OSQP on the same problems")
+    bd.add_argument("--json", help="write the rows to this JSON file")
+    bd.add_argument("--steps", type=int, default=300, help="control steps per configuration")
+    bd.add_argument("--sizes", default=",".join(f"{n}x{l}" for n in (200, 400, 800)
+                                                 for l in (25, 50, 100)),
+                    help="NxL configurations (default: N 200/400/800 x L 25/50/100)")
+    bd.add_argument("--dataset", default="datasets/bottle_ddmpc.npz")
+    bd.set_defaults(func=_bench_ddmpc)
 
     tune = sub.add_parser("tune", help="gain searches on training seeds")
     tune_sub = tune.add_subparsers(dest="tune", required=True)
@@ -120,6 +159,28 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--overwrite", action="store_true",
                      help="replace the bag, metrics and plot of a previous run in --out")
     exp.set_defaults(func=_experiment)
+
+    cmp_ = sub.add_parser("compare", help="run experiments on the same seeds, tabulate, plot")
+    cmp_.add_argument("experiments", nargs="+", help="experiment files (config/experiments/...)")
+    cmp_.add_argument("--seeds", default="1,2,3,4,5")
+    cmp_.add_argument("--out", required=True, help="DIR/<experiment>/seed-<k>/, tables, figures")
+    cmp_.add_argument("--overwrite", action="store_true")
+    cmp_.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                      help="override a parameter in every experiment that runs NODE")
+    cmp_.set_defaults(func=_compare)
+
+    ds = sub.add_parser("dataset", help="cut a DDMPC dataset out of a collection bag")
+    ds.add_argument("bag", help="the run's bag folder (or .mcap file)")
+    ds.add_argument("--out", required=True, help="dataset file (.npz)")
+    ds.add_argument("--sample-every", type=int, default=2,
+                    help="feature samples per control instant (the controller's sample_every)")
+    ds.add_argument("--order", type=int, default=4, help="system order n")
+    ds.add_argument("--outputs", type=int, default=2, choices=(1, 2), help="p: 2 = (c, c_dot)")
+    ds.add_argument("--reference", type=float, default=0.13, help="c_ref [m]")
+    ds.add_argument("--start", type=float, default=0.0, help="window start, sim time [s]")
+    ds.add_argument("--end", type=float, default=float("inf"), help="window end [s]")
+    ds.add_argument("--horizon", type=int, default=50, help="L, for the excitation check")
+    ds.set_defaults(func=_dataset)
 
     demo = sub.add_parser("demo", help="run the bottle world and plot a frame and the contact")
     demo.add_argument("--out", default="demo_out", help="output folder (default demo_out)")

@@ -28,6 +28,7 @@ from tactile_servo.paths import resolve_config_path
 
 SIM = "bottle_sim"
 RECORDER = "bag_recorder"
+DDMPC = "ddmpc_controller"
 # graph edges the runner checks before it starts the simulator: topic -> (publishers, subscribers)
 EDGES = {"tactile/features": (1, 1), "controller/forearm_tilt": (1, 1)}
 
@@ -57,6 +58,9 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
     seed = exp.seed if seed is None else int(seed)
     duration = exp.duration_s if duration_s is None else float(duration_s)
     out = Path(out)
+    sets = list(sets)
+    if exp.collect:
+        sets += _dataset_or_collect(exp, out, sets, progress, overwrite)
     (out / "logs").mkdir(parents=True, exist_ok=True)
     bag = out / "bag"
     if bag.exists():
@@ -73,6 +77,8 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
                                                       "joint_states", "skin/layout", "/clock"]}
     if RECORDER in overrides:
         overrides[RECORDER]["output_dir"] = str(bag)
+    if DDMPC in overrides:  # a wall-clock budget would make lockstep results load-dependent
+        overrides[DDMPC]["controller.ddmpc.enforce_time_budget"] = realtime
     for node, params in parse_sets(list(sets), exp).items():
         overrides[node].update(params)
 
@@ -106,8 +112,46 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
     from tactile_servo.analysis import analyse_run
 
     metrics = analyse_run(bag, out, exp, seed=seed, duration_s=duration, wall_time_s=wall)
+    if exp.dataset:
+        metrics["dataset"] = _cut_dataset(exp, bag, out / "dataset.npz")
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics
+
+
+def _cut_dataset(exp: Experiment, bag: Path, target: Path) -> dict:
+    """A collection run's dataset (experiment.dataset: sample_every, order, outputs, reference_m,
+    start_s, end_s, horizon), written next to the run."""
+    from tactile_servo.dataset import DatasetSpec, dataset_from_bag
+
+    spec = dict(exp.dataset)
+    horizon = int(spec.pop("horizon", 50))
+    try:
+        data = dataset_from_bag(bag, DatasetSpec(**spec), horizon)
+    except TypeError as e:
+        raise ConfigError(f"{exp.path}: experiment.dataset", exp.dataset,
+                          f"keys of DatasetSpec and horizon ({e})") from e
+    data.save(target)
+    return {"file": str(target.resolve()), "samples": len(data.u), "rate_hz": data.rate_hz,
+            "order": data.order, "eps_bar": data.eps_bar.tolist(), "source": data.source}
+
+
+def _dataset_or_collect(exp: Experiment, out: Path, sets: list[str], progress: bool,
+                        overwrite: bool) -> list[str]:
+    """The DDMPC's dataset: the configured file if it exists, else the collection experiment
+    ``experiment.collect`` is run first into ``out/collect`` and its dataset used."""
+    override = [s for s in sets if s.startswith("ddmpc_controller.dataset_file=")]
+    name = (override[-1].partition("=")[2] if override else
+            exp.params.get("ddmpc_controller", {}).get("dataset_file", ""))
+    try:
+        if name and resolve_config_path(name).is_file():
+            return []
+    except FileNotFoundError:
+        pass
+    print(f"dataset {name!r} not found: running the collection experiment {exp.collect} first",
+          file=sys.stderr)
+    collected = run_experiment(exp.collect, out / "collect", progress=progress,
+                               overwrite=overwrite)
+    return [f"ddmpc_controller.dataset_file={collected['dataset']['file']}"]
 
 
 def _fail(procs, message):

@@ -41,6 +41,10 @@ class Experiment:
     nodes: list[str]
     settling_band_m: float
     params: dict[str, dict[str, Any]] = field(default_factory=dict)  # node -> dotted -> value
+    # a collection run: how to cut the DDMPC dataset from its bag (tactile_servo.dataset)
+    dataset: dict[str, Any] = field(default_factory=dict)
+    # a DDMPC run: the collection experiment to run first when its dataset file is missing
+    collect: str = ""
 
     def node_params(self, node: str, strip: str = "") -> dict[str, Any]:
         """Dotted parameters of ``node``; with ``strip``, only those under that prefix, without it."""
@@ -75,4 +79,5 @@ def load_experiment(path: str | Path) -> Experiment:
                           f"a node listed in experiment.nodes {run['nodes']}")
     return Experiment(path, str(run["name"]), str(run["controller"]), float(run["duration_s"]),
                       int(run.get("seed", 1)), list(run["nodes"]),
-                      float(run.get("settling_band_m", 0.005)), params)
+                      float(run.get("settling_band_m", 0.005)), params,
+                      dict(run.get("dataset", {}) or {}), str(run.get("collect", "")))

@@ -32,3 +32,21 @@ def test_pid_keeps_the_bottle_on_for_20_s_with_noise_and_three_pushes(tmp_path, 
         assert counts[topic] == 6000, (topic, counts[topic])
     assert counts["/skin/layout"] == 1
     assert "0 command timeouts" in (tmp_path / "logs" / "bottle_sim.log").read_text()
+
+
+def test_ddmpc_keeps_the_bottle_on_for_20_s_with_noise_and_three_pushes(tmp_path):
+    metrics = run_experiment("config/experiments/bottle_ddmpc.yaml", tmp_path, seed=1,
+                             progress=False)
+    assert METRIC_KEYS <= set(metrics)
+    assert not metrics["bottle_fell"], metrics
+    assert metrics["time_on_skin_s"] == 20.0
+    counts = metrics["message_counts"]
+    assert counts["/controller/forearm_tilt"] == 6000  # a command for every frame (held)
+    # 150 Hz control: 3000 instants, the first n - 1 = 3 only fill the history
+    assert counts["/controller/ddmpc_status"] == 2997, counts
+    assert counts["/controller/predicted_contact"] + sum(
+        metrics["ddmpc"]["fallbacks"].values()) == 2997
+    stats = metrics["ddmpc"]
+    # lockstep: the time budget is reported, not enforced, so every step is a solved QP
+    assert stats["fallbacks"] == {}, stats
+    assert stats["max_slack_ratio"] < 1.0, stats  # bound (10) holds at every solve

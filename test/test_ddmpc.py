@@ -82,7 +82,7 @@ def test_qp_solution_equals_osqp_on_random_instances(seed):
     solver.setup(sparse.csc_matrix(P), g, sparse.csc_matrix(np.vstack([A, C])),
                  np.concatenate([b, lo]), np.concatenate([b, hi]), eps_abs=1e-10,
                  eps_rel=1e-10, max_iter=200000, polishing=True, verbose=False)
-    ref = solver.solve()
+    ref = solver.solve(raise_error=False)
     assert ref.info.status == "solved"
     u_ours, u_ref = ctrl.Hu @ h, ctrl.Hu @ ref.x
     assert np.abs(u_ours - u_ref).max() < 1e-5
@@ -105,3 +105,40 @@ def test_steps_are_within_limits_and_fall_back_without_nan():
         assert abs(step.u - last) <= 0.02 + 1e-12
         last = step.u
     assert not step.ok or step.status == "PLAN"
+
+
+def test_bench_reduced_qp_matches_the_full_formulation_in_cvxpy():
+    """The row-space reduction of h (N = 400: 347 -> 162 variables) is exact: the first input
+    equals that of eq. (6)-(9) written out in cvxpy with h and sigma as variables, and
+    both equal the tight reference. Also the bench's own smoke test."""
+    from tactile_servo.bench_ddmpc import run
+
+    rows = run("datasets/bottle_ddmpc.npz", [(400, 25)], steps=12,
+               solvers=("proxsuite", "osqp", "cvxpy"))
+    by = {r["solver"]: r for r in rows}
+    assert set(by) == {"proxsuite", "osqp", "cvxpy"}
+    for r in rows:
+        assert r["failures"] == 0 and r["max_abs_du0"] < 1e-5, r
+        assert {"N", "L", "p50_ms", "p99_ms", "max_ms"} <= set(r)
+
+
+def test_solver_failure_and_time_budget_fall_back_to_the_last_plan():
+    rng = np.random.default_rng(4)
+    data, system = dataset(rng, eps=0.01)
+    base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1)
+    ctrl = Ddmpc(data, DdmpcConfig(**base), [0.0], [0.0, 0.0])
+    u_past, y_past = np.zeros(3), np.full((3, 2), 0.3)
+    first = ctrl.step(u_past, y_past)
+    assert first.ok and first.status == "PROXQP_SOLVED"
+    plan = list(first.planned_u)
+    ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5)  # no solve is that fast
+    late = ctrl.step(np.full(3, first.u), y_past)
+    assert not late.ok and late.status == "OVER_TIME_BUDGET"
+    assert late.u == pytest.approx(np.clip(plan[1], first.u - 0.02, first.u + 0.02))
+    ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5, enforce_time_budget=False)
+    used = ctrl.step(np.full(3, late.u), y_past)
+    assert used.ok and used.status == "PROXQP_SOLVED_OVER_TIME_BUDGET"
+    failing = Ddmpc(data, DdmpcConfig(**base, max_iter=1), [0.0], [0.0, 0.0])
+    step = failing.step(u_past, y_past)
+    assert not step.ok and step.status != "PROXQP_SOLVED" and np.isfinite(step.u)
+    assert abs(step.u) <= 0.02 + 1e-12  # no plan yet: towards u^s at the rate limit

@@ -128,3 +128,48 @@ def test_ik_node_holds_the_last_valid_command_on_bad_input(tmp_path):
     out = proc.output()
     # NaN and 1.2 rad name the same field: logged once within the throttle second
     assert "field 'position[0]'" in out and "field 'name'" in out and "(3 so far)" in out
+
+
+def test_ddmpc_node_never_publishes_nan_and_reports_its_solves(tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    with SkinListener() as listener:
+        h = Harness(listener, "tactile/features", Odometry, "controller/forearm_tilt", JointState)
+        status = []
+        listener.node.create_subscription(DiagnosticArray, "controller/ddmpc_status",
+                                          status.append, QOS)
+        with NodeProcess("ddmpc_controller", overrides={
+                "controller.sample_every": 1,
+                "controller.ddmpc.enforce_time_budget": False},  # a loaded machine: no fallback
+                         log_path=tmp_path / "d.log") as proc:
+            h.wait_connected()
+            good = [h.send(features(0.01 * k, 0.135, 0.01)) for k in range(1, 7)]
+            bad = [h.send(features(0.07, math.nan, 0.0)),
+                   h.send(features(0.08, 0.13, math.inf)),
+                   h.send(features(0.055, 0.13, 0.0))]  # stamp before the last accepted one
+            lost = h.send(features(0.09, 0.13, 0.0, contact=False))
+            wait_until(lambda: listener.spin_once(0.01) or len(status) >= 3, 5.0, poll_s=0.0)
+            proc.stop()
+    alphas = [o.position[0] for o in good + bad + [lost]]
+    assert all(math.isfinite(a) and abs(a) <= 0.25 for a in alphas)
+    assert [o.position[0] for o in bad] == [good[-1].position[0]] * 3
+    # n = 4 samples of history, then a solve per sample: the bottle is 5 mm towards the wrist,
+    # so the plan tilts the wrist up (positive alpha) to roll it back
+    assert good[-1].position[0] > 0.0
+    assert status, "no status published"
+    keys = {kv.key: kv.value for kv in status[-1].status[0].values}
+    assert {"solver_status", "iterations", "solve_time_ms", "slack_ratio"} <= set(keys)
+    assert keys["solver_status"].startswith("PROXQP_SOLVED"), keys  # maybe _OVER_TIME_BUDGET
+    out = proc.output()
+    for field in ("pose.pose.position.x", "twist.twist.linear.x", "header.stamp"):
+        assert f"field '{field}'" in out, (field, out)
+
+
+def test_ddmpc_node_refuses_a_missing_dataset_naming_the_parameter(tmp_path):
+    proc = NodeProcess("ddmpc_controller", overrides={"dataset_file": str(tmp_path / "no.npz")},
+                       log_path=tmp_path / "d.log")
+    code = proc.wait(60)
+    out = proc.output()
+    proc.stop()
+    assert code == 2, out
+    assert "'dataset_file'" in out and "no.npz" in out, out

@@ -28,15 +28,21 @@ output equalities, per sample and channel, so it is solved for in closed form:
 * free samples: ``min_s q (a - s)^2 + lambda_sigma s^2`` with ``a = (H_y h)_j - y^s`` gives
   ``s* = q a / (q + lambda_sigma)`` and cost ``(q lambda_sigma / (q + lambda_sigma)) a^2``.
 
-What remains is a dense QP in ``h`` alone: Hessian, equality matrix and inequality matrix depend
+**Row-space reduction** (exact): ``h`` enters only through ``H h`` (``H = [H_u; H_y]``) and
+``||h||^2``, so at the optimum it lies in the row space of ``H``; with an orthonormal basis ``V``
+of that space, ``h = V z`` and ``||h|| = ||z||``. The QP then has ``min(N - L - n + 1,
+(m + p)(L + n))`` variables (347 -> 162 at N = 400, L = 50); the benchmark checks it against the
+unreduced formulation in cvxpy.
+
+What remains is a dense QP in ``h`` (or ``z``) alone: Hessian, equality matrix and inequality matrix depend
 only on the data and the weights and are built once; each step only changes the linear term (the
 past outputs' targets) and the equality right-hand side (past inputs), and the solver warm-starts
 from the previous solution. Inputs ``U``: box ``|u| <= u_max`` and rate ``|u_k - u_k-1| <= du_max``.
 
-Status: the core and its checks (Lemma 1, persistency of excitation, the QP against OSQP) are
-done; the weights' defaults are only scaled so that proxsuite converges in a few warm-started
-iterations (q = 1e4 / lambda_sigma = 1e6 took ~50 ms and ~350 iterations per solve on a stand-in
-problem, these ~0.5 ms and 2); they are not yet tuned on the bottle.
+**Choices on the bottle** (README "DDMPC"): the paper's L = 50 and N = 200 are kept, the rate
+is 150 Hz instead of 250 Hz (at 300 Hz, L = 50 is 0.17 s and the loop oscillated and dropped the
+bottle after the pushes), outputs are normalised (``y_scale``) and ``lambda_h`` is large: with
+weak regularisation ``h`` fits the data's noise and the plans swing from sample to sample.
 """
 from __future__ import annotations
 
@@ -79,14 +85,31 @@ class DatasetError(ValueError):
 
 @dataclass
 class Dataset:
-    """Past input-output data ``(u^p, y~^p)`` with how it was obtained."""
+    """Past input-output data ``(u^p, y~^p)`` with how it was obtained.
+
+    Sample ``k`` pairs the output ``y_k`` measured at the k-th control instant with the input
+    ``u_k`` applied *before* it (from instant k-1 on), so the newest measurement is part of the
+    initial condition (8) and the decision variable ``u_0`` is the input applied now.
+    ``eps_bar`` is the output noise bound, one value per output channel (in its unit).
+    """
 
     u: np.ndarray  # (N, m)
     y: np.ndarray  # (N, p)
     rate_hz: float
     order: int
-    eps_bar: float
+    eps_bar: np.ndarray  # (p,)
     source: str = ""
+
+    def __post_init__(self):
+        self.u = np.asarray(self.u, dtype=float).reshape(len(self.u), -1)
+        self.y = np.asarray(self.y, dtype=float).reshape(len(self.y), -1)
+        self.eps_bar = np.broadcast_to(np.asarray(self.eps_bar, dtype=float),
+                                       (self.y.shape[1],)).copy()
+        if len(self.u) != len(self.y):
+            raise DatasetError(f"u has {len(self.u)} samples, y {len(self.y)}")
+        for name, x in (("u", self.u), ("y", self.y), ("eps_bar", self.eps_bar)):
+            if not np.all(np.isfinite(x)):
+                raise DatasetError(f"dataset field '{name}' has NaN or inf values")
 
     def save(self, path) -> None:
         np.savez(path, u=self.u, y=self.y, rate_hz=self.rate_hz, order=self.order,
@@ -94,9 +117,13 @@ class Dataset:
 
     @classmethod
     def load(cls, path) -> "Dataset":
-        d = np.load(path, allow_pickle=False)
-        return cls(np.atleast_2d(d["u"].T).T, np.atleast_2d(d["y"].T).T, float(d["rate_hz"]),
-                   int(d["order"]), float(d["eps_bar"]), str(d["source"]))
+        try:
+            d = np.load(path, allow_pickle=False)
+            fields = {k: d[k] for k in ("u", "y", "rate_hz", "order", "eps_bar", "source")}
+        except (OSError, KeyError, ValueError) as e:
+            raise DatasetError(f"cannot read dataset {path}: {e}") from e
+        return cls(fields["u"], fields["y"], float(fields["rate_hz"]), int(fields["order"]),
+                   fields["eps_bar"], str(fields["source"]))
 
 
 @dataclass
@@ -104,15 +131,18 @@ class DdmpcConfig:
     horizon: int = param(50, "prediction horizon L (samples)", low=1, high=2000, integer=True)
     data_length: int = param(200, "samples N of the data used (the newest N of the dataset)",
                              low=2, high=100000, integer=True)
-    q_position: float = param(1.0e3, "weight of the position error in Q", unit="1/m^2", low=0.0)
-    q_velocity: float = param(10.0, "weight of the velocity error in Q", unit="s^2/m^2",
-                              low=0.0)
-    r_input: float = param(1.0, "weight of the input deviation R", unit="1/rad^2", low=0.0)
-    lambda_h: float = param(1.0, "lambda_h: regularisation of h (times eps_bar)", low=0.0)
-    lambda_sigma: float = param(1.0e3, "lambda_sigma: penalty of the slack", low=0.0)
+    # weights act on outputs normalised by y_scale (dimensionless); chosen on the bottle (README)
+    q_position: float = param(1.0, "Q weight of the normalised position error", low=0.0)
+    q_velocity: float = param(0.1, "Q weight of the normalised velocity error", low=0.0)
+    r_input: float = param(10.0, "weight of the input deviation R", unit="1/rad^2", low=0.0)
+    lambda_h: float = param(1000.0, "lambda_h: regularisation of h (times the normalised "
+                            "eps_bar)", low=0.0)
+    lambda_sigma: float = param(1.0e3, "lambda_sigma: penalty of the (normalised) slack",
+                                low=0.0)
     u_max_rad: float = param(0.25, "input box |alpha| <= u_max", unit="rad", low=0.0, high=1.5)
-    du_max_rad: float = param(0.01, "input rate |alpha_k - alpha_k-1| <= du_max per sample",
-                              unit="rad", low=0.0, high=1.5)
+    du_max_rad: float = param(0.0133, "input rate |alpha_k - alpha_k-1| <= du_max per sample "
+                              "(0.0133 at 150 Hz: the PID's 2 rad/s)", unit="rad", low=0.0,
+                              high=1.5)
     steps_per_solve: int = param(1, "inputs applied per solve: 1 = receding horizon, n = the "
                                  "paper's multi-step scheme (Algorithm 1)", low=1, high=1000,
                                  integer=True)
@@ -121,6 +151,10 @@ class DdmpcConfig:
     max_iter: int = param(1000, "solver iteration limit", low=1, high=1000000, integer=True)
     time_budget_s: float = param(0.003, "a solve slower than this counts as failed", unit="s",
                                  low=1e-5, high=10.0)
+    enforce_time_budget: bool = param(True, "fall back when a solve exceeds the budget; the "
+                                      "experiment runner turns this off in lockstep, where a "
+                                      "wall-clock limit would make results depend on machine "
+                                      "load (over-budget solves are still reported)")
 
 
 @dataclass(frozen=True)
@@ -147,10 +181,17 @@ class _Blocks:
 
 class Ddmpc:
     """The controller for one dataset; call :meth:`step` once per sample with the newest
-    measured output and the input applied last."""
+    measured output and the input applied last.
+
+    ``y_scale`` (p,) normalises the outputs: the QP works on ``y / y_scale`` (and ``eps_bar /
+    y_scale``), so ``q``, ``lambda_sigma`` and ``lambda_h`` are dimensionless and the problem is
+    well scaled whatever the units (metres and m/s made the initial-condition slack so cheap
+    that the plan ignored the measured state, and their squares made proxsuite fail).
+    Inputs stay in their unit (rad), ``r`` in 1/rad^2.
+    """
 
     def __init__(self, dataset: Dataset, config: DdmpcConfig, u_s: np.ndarray,
-                 y_s: np.ndarray):
+                 y_s: np.ndarray, y_scale: np.ndarray | None = None):
         self.config = config
         n, L = dataset.order, config.horizon
         N = min(config.data_length, len(dataset.u))
@@ -167,13 +208,28 @@ class Ddmpc:
             raise DatasetError(f"input data not persistently exciting of order L + 2n = "
                                f"{L + 2 * n}: Hankel rank {rank}, needed {needed} (N = {N})")
         self.dataset = dataset
-        self.eps_bar = dataset.eps_bar
+        self.y_scale = np.ones(self.p) if y_scale is None else \
+            np.broadcast_to(np.asarray(y_scale, dtype=float), (self.p,)).copy()
+        if not np.all(self.y_scale > 0):
+            raise ConfigError("y_scale", list(self.y_scale), "every scale must be > 0")
+        self.eps_bar = float(np.max(dataset.eps_bar / self.y_scale))  # normalised noise bound
         D = L + n
         self.Hu = hankel(u_p, D)  # (D, c)
-        self.Hy = hankel(y_p, D)  # (p D, c)
-        self.cols = self.Hu.shape[1]
+        self.Hy = hankel(y_p / self.y_scale, D)  # (p D, c), normalised
+        self.data_columns = self.Hu.shape[1]
+        # h enters the problem only through H h and ||h||^2, so its component outside the row
+        # space of H = [H_u; H_y] is zero at the optimum: h = V z with V an orthonormal basis of
+        # that row space is exact and cuts the QP from N - L - n + 1 variables to at most
+        # (m + p)(L + n) (347 -> 162 at N = 400, L = 50)
+        H = np.vstack([self.Hu, self.Hy])
+        self.basis: np.ndarray | None = None
+        if H.shape[1] > H.shape[0]:
+            _, sv, Vt = np.linalg.svd(H, full_matrices=False)
+            self.basis = Vt[sv > sv[0] * 1e-12].T  # (c, r)
+            self.Hu, self.Hy = self.Hu @ self.basis, self.Hy @ self.basis
+        self.cols = self.Hu.shape[1]  # QP variables (z, or h itself without the basis)
         self.u_s = np.atleast_1d(np.asarray(u_s, dtype=float))
-        self.y_s = np.atleast_1d(np.asarray(y_s, dtype=float))
+        self.y_s = np.atleast_1d(np.asarray(y_s, dtype=float)) / self.y_scale
         self._build()
         self._plan: list[float] = []  # inputs still to apply from the last solve (multi-step)
         self._safe_plan: list[float] = []  # the last solved plan, for the fallback
@@ -226,7 +282,8 @@ class Ddmpc:
     def linear_term(self, y_past: np.ndarray) -> np.ndarray:
         """The QP's linear term for past outputs ``y_past`` (n, p)."""
         g = self.g0.copy()
-        for Y, y in zip(self._init_y_rows, np.asarray(y_past, dtype=float).reshape(self.n, -1)):
+        y_past = np.asarray(y_past, dtype=float).reshape(self.n, -1) / self.y_scale
+        for Y, y in zip(self._init_y_rows, y_past):
             g += -2.0 * self.config.lambda_sigma * Y.T @ y
         return g
 
@@ -262,17 +319,18 @@ class Ddmpc:
         return (h if ok else None), status, int(info.iter), seconds
 
     def predict(self, h: np.ndarray, y_past: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(planned u (L,), predicted y (L, p), sigma (n + L, p)) for a solution ``h``."""
+        """(planned u (L,), predicted y (L, p), sigma (n + L, p)) for a solution ``h``; outputs
+        in their units, sigma normalised by ``y_scale``."""
         n, L, p = self.n, self.L, self.p
         lam = self.config.lambda_sigma
         q = self._q_weights
         yh = (self.Hy @ h).reshape(n + L, p)
         sigma = np.empty_like(yh)
-        sigma[:n] = yh[:n] - np.asarray(y_past).reshape(n, p)
+        sigma[:n] = yh[:n] - np.asarray(y_past).reshape(n, p) / self.y_scale
         free = yh[n:n + L - n] - self.y_s
         sigma[n:n + L - n] = q * free / (q + lam) if lam > 0 else free
         sigma[n + L - n:] = yh[n + L - n:] - self.y_s
-        return self.Hu[n:n + L] @ h, (yh - sigma)[n:], sigma
+        return self.Hu[n:n + L] @ h, (yh - sigma)[n:] * self.y_scale, sigma
 
     def step(self, u_past: np.ndarray, y_past: np.ndarray) -> DdmpcStep:
         """The input to apply now, from the last ``n`` applied inputs and measured outputs.
@@ -291,16 +349,29 @@ class Ddmpc:
         if not (np.all(np.isfinite(u_past)) and np.all(np.isfinite(y_past))):
             return self._fallback("BAD_INPUT", 0, 0.0)
         h, status, iters, seconds = self.solve(u_past, y_past)
-        if h is None or seconds > cfg.time_budget_s:
+        over_budget = seconds > cfg.time_budget_s
+        if h is None or (over_budget and cfg.enforce_time_budget):
             return self._fallback(status if h is None else "OVER_TIME_BUDGET", iters, seconds)
+        if over_budget:
+            status += "_OVER_TIME_BUDGET"  # solved, used, reported
         planned, predicted, sigma = self.predict(h, y_past)
         planned = np.clip(planned, -cfg.u_max_rad, cfg.u_max_rad)
-        bound = self.eps_bar * (1.0 + float(np.abs(h).sum()))
+        h_data = h if self.basis is None else self.basis @ h  # the paper's h
+        bound = self.eps_bar * (1.0 + float(np.abs(h_data).sum()))
         max_sigma = float(np.abs(sigma).max())
         self._safe_plan = list(planned)
         self._plan = list(planned[1:cfg.steps_per_solve])
         return self._result(float(planned[0]), True, status, iters, seconds, predicted, planned,
                             max_sigma, max_sigma / bound if bound > 0 else math.inf)
+
+    def set_last_input(self, u: float) -> None:
+        """Tell the controller the input actually in force (rate limits start from it)."""
+        self._last_u = float(u)
+
+    def take_over_from(self, other: "Ddmpc") -> None:
+        """Continue where ``other`` (the same loop, older data) left off: last input, safe plan."""
+        self._last_u = other._last_u
+        self._safe_plan = list(other._safe_plan)
 
     def _fallback(self, status: str, iters: int, seconds: float) -> DdmpcStep:
         plan = self._safe_plan

@@ -66,3 +66,45 @@ class IncrementalPid:
         delta = min(max(delta, -max_step), max_step)
         self.alpha = min(max(self.alpha + delta, -cfg.alpha_limit_rad), cfg.alpha_limit_rad)
         return self.alpha
+
+
+@dataclass
+class PidServoConfig:
+    sample_every: int = param(1, "control every k-th feature sample, holding the command in "
+                              "between (2: 150 Hz, the DDMPC's rate, for data collection)",
+                              low=1, high=100, integer=True)
+
+
+class PidServo:
+    """The PID at a (possibly reduced) control rate with an optional excitation added to its
+    output: what the ``pid_controller`` node runs. The PID's own state never sees the
+    excitation (it is added after), so the baseline's behaviour is unchanged when it is off."""
+
+    def __init__(self, pid: PidConfig, servo: PidServoConfig, excitation=None):
+        from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
+
+        self.pid = IncrementalPid(pid)
+        self.config = servo
+        self.excitation = PrbsExcitation(excitation or ExcitationConfig())
+        self.alpha = self.pid.alpha
+        self._count = 0
+        self._last_sample_s: float | None = None
+        self._first_s: float | None = None
+
+    def update(self, in_contact: bool, position_m: float, velocity_m_s: float,
+               stamp_s: float) -> float:
+        """The command for a feature sample at ``stamp_s`` [s]."""
+        sampled = self._count % self.config.sample_every == 0
+        self._count += 1
+        if not sampled:
+            return self.alpha
+        if self._first_s is None:
+            self._first_s = stamp_s
+        dt = (self.config.sample_every / 300.0 if self._last_sample_s is None
+              else stamp_s - self._last_sample_s)
+        self._last_sample_s = stamp_s
+        base = self.pid.step(in_contact, position_m, velocity_m_s, dt)
+        lim = self.pid.config.alpha_limit_rad
+        extra = self.excitation.value(stamp_s - self._first_s) if in_contact else 0.0
+        self.alpha = min(max(base + extra, -lim), lim)
+        return self.alpha

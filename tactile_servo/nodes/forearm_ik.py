@@ -3,7 +3,8 @@
 Subscribes ``controller/forearm_tilt`` (sensor_msgs/JointState, joint ``forearm_tilt``, alpha in
 ``position`` [rad]) and, optionally, ``forearm/reference`` (geometry_msgs/PoseStamped in
 ``base_link``: where the elbow point of the forearm should be; its orientation is ignored: the
-controller owns the tilt). Publishes ``joint_commands`` (sensor_msgs/JointState, all 7 joints,
+controller owns the tilt), or ``trajectory`` (built in, Fig. 9: the elbow point moves by
+``A (1 - cos(2 pi (t - t_0) / T)) / 2``). Publishes ``joint_commands`` (sensor_msgs/JointState, all 7 joints,
 wrist held at its initial position) once per tilt message, stamped with that message's stamp
 (the simulator's lockstep waits for it).
 
@@ -27,7 +28,9 @@ from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.errors import InputError
 from tactile_servo.core.ik import ForearmIk, IkConfig
 from tactile_servo.core.robot import ARM_JOINT_NAMES, arm_urdf_path
-from tactile_servo.nodes.pid_controller import TILT_JOINT
+from tactile_servo.core.trajectory import ReferenceTrajectoryConfig, reference_offset
+from tactile_servo.ros.messages import from_time
+from tactile_servo.ros.tilt_controller import TILT_JOINT
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 from tactile_servo.ros.throttle import RejectLog
@@ -43,6 +46,9 @@ class ForearmIkParams:
     command_period_s: float = param(1.0 / 300.0, "time between tilt messages, for the "
                                     "velocity limit", unit="s", low=1e-4, high=1.0)
     urdf_file: str = param("", "robot URDF ('' = the simulated arm's)")
+    # a built-in reference motion (Fig. 9), evaluated at each tilt message's stamp so lockstep
+    # runs stay deterministic; a forearm/reference message overrides it
+    trajectory: ReferenceTrajectoryConfig = field(default_factory=ReferenceTrajectoryConfig)
 
     def check(self):
         if len(self.initial_positions_rad) != len(ARM_JOINT_NAMES):
@@ -91,8 +97,12 @@ class ForearmIkNode(Node):
             if list(msg.name) != [TILT_JOINT] or len(msg.position) != 1:
                 raise InputError("name", f"expected exactly ['{TILT_JOINT}'] with one position, "
                                          f"got {list(msg.name)} / {len(msg.position)} positions")
+            reference = self.reference
+            if reference is None and self.params.trajectory.active:
+                reference = self.ik.reference_position + reference_offset(
+                    self.params.trajectory, from_time(msg.header.stamp))
             self.command = self.ik.solve(msg.position[0], self.command,
-                                         self.params.command_period_s, self.reference)
+                                         self.params.command_period_s, reference)
         except InputError as exc:
             self.rejects.reject("controller/forearm_tilt", exc.field, str(exc),
                                 "last valid command repeated")

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import array
+import math
+from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -10,7 +12,7 @@ from sensor_msgs.msg import Image, PointCloud2, PointField
 from tactile_servo.core.errors import InputError
 
 __all__ = ["to_time", "from_time", "image_32fc1", "image_to_array", "ImageError",
-           "layout_cloud", "LAYOUT_FIELDS"]
+           "layout_cloud", "LAYOUT_FIELDS", "FeatureSample", "read_features"]
 
 LAYOUT_FIELDS = ("x", "y", "z", "row", "col", "sample_offset_s", "dead")
 
@@ -75,3 +77,28 @@ def layout_cloud(positions_m: np.ndarray, rows: np.ndarray, cols: np.ndarray,
     msg.is_dense = True
     msg.data = array.array("B", data.tobytes())
     return msg
+
+
+@dataclass(frozen=True)
+class FeatureSample:
+    """What a controller reads from a ``tactile/features`` message (nav_msgs/Odometry)."""
+
+    stamp_s: float
+    in_contact: bool
+    position_m: float
+    velocity_m_s: float
+    dt_s: float  # since the last accepted sample (1/300 s for the first)
+
+
+def read_features(msg, last_stamp_s: float | None) -> tuple[FeatureSample | None, str | None]:
+    """(sample, None), or (None, the first unusable field: NaN/inf values, a stamp that does not
+    increase past ``last_stamp_s``)."""
+    stamp = from_time(msg.header.stamp)
+    c, c_dot = msg.pose.pose.position.x, msg.twist.twist.linear.x
+    for name, value in (("pose.pose.position.x", c), ("twist.twist.linear.x", c_dot)):
+        if not math.isfinite(value):
+            return None, name
+    if last_stamp_s is not None and stamp <= last_stamp_s:
+        return None, "header.stamp"
+    dt = 1.0 / 300.0 if last_stamp_s is None else stamp - last_stamp_s
+    return FeatureSample(stamp, msg.child_frame_id == "contact", c, c_dot, dt), None

@@ -1,0 +1,56 @@
+# Experiment bottle_ddmpc: the robust data-driven MPC (paper 000, section III, Algorithm 1)
+# balances the bottle at c_ref = 0.13 m for 20 s with the default skin noise and the same three
+# pushes as bottle_pid (same seed, same disturbances: the two are compared side by side by
+# `tactile-servo compare`).
+#   tactile-servo experiment config/experiments/bottle_ddmpc.yaml --out runs/ddmpc
+# The data come from config/datasets/bottle_ddmpc.npz (made by bottle_ddmpc_collect.yaml); when
+# that file is missing, the collection experiment runs first (into <out>/collect).
+experiment:
+  ros__parameters:
+    name: bottle_ddmpc
+    controller: ddmpc
+    duration_s: 20.0
+    seed: 1
+    nodes: [bottle_sim, tactile_features, ddmpc_controller, forearm_ik, bag_recorder]
+    settling_band_m: 0.005
+    collect: experiments/bottle_ddmpc_collect.yaml
+
+bottle_sim:
+  ros__parameters:
+    sim:
+      world:
+        bottle:
+          initial_position_m: 0.13
+        disturbance:
+          times_s: [5.0, 10.0, 15.0]
+          impulses_n_s: [0.03, -0.045, 0.02]
+
+tactile_features:
+  ros__parameters:
+    velocity:
+      kind: fir
+      fir_order: 31
+      fir_cutoff_hz: 10.0
+
+# Deviations from the paper's defaults (m = 1, p = 2, L = 50, N = 200 kept): 150 Hz instead of
+# 250 Hz, normalised outputs, lambda_h = 1000; see README "DDMPC" for the numbers behind each.
+ddmpc_controller:
+  ros__parameters:
+    dataset_file: datasets/bottle_ddmpc.npz
+    controller:
+      reference_m: 0.13
+      sample_every: 2
+      position_scale_m: 0.005
+      velocity_scale_m_s: 0.03
+      ddmpc:
+        horizon: 50
+        data_length: 200
+        q_position: 1.0
+        q_velocity: 0.1
+        r_input: 10.0
+        lambda_h: 1000.0
+        lambda_sigma: 1000.0
+        u_max_rad: 0.25
+        du_max_rad: 0.0133
+        steps_per_solve: 1
+        time_budget_s: 0.003

@@ -1,0 +1,162 @@
+"""``tactile-servo compare A.yaml B.yaml --seeds 1,2,3,4,5 --out DIR``: the paper's section IV.
+
+Runs every experiment on every seed (same noise, same pushes: the seed and the experiment files'
+scenario are the same), keeps each run in ``DIR/<experiment name>/seed-<k>/`` (metrics.json, bag,
+plots), then writes ``DIR/comparison.md`` and ``DIR/comparison.json`` (per run and aggregated over
+seeds) and two figures: ``DIR/fig7_position_error.png`` (position error of every run, like the
+paper's Fig. 7) and ``DIR/fig8_commands.png`` (the tilt commands, Fig. 8), plus a per-seed bar
+chart of the headline metrics (``DIR/metrics.png``).
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from tactile_servo.experiment import run_experiment
+from tactile_servo.experiment_file import load_experiment
+from tactile_servo.paths import resolve_config_path
+
+__all__ = ["compare", "main"]
+
+METRICS = ("bottle_fell", "time_on_skin_s", "rms_position_error_m", "max_abs_position_error_m",
+           "command_total_variation_rad", "realtime_factor")
+
+
+def _aggregate(runs: list[dict]) -> dict:
+    out = {"runs": len(runs), "falls": int(sum(bool(r["bottle_fell"]) for r in runs))}
+    for key in METRICS[1:]:
+        v = np.array([r[key] for r in runs], dtype=float)
+        out[key] = {"mean": float(v.mean()), "min": float(v.min()), "max": float(v.max())}
+    settle = [s for r in runs for s in r.get("settling_time_s", []) if s is not None]
+    out["settling_time_s"] = {"mean": float(np.mean(settle)) if settle else math.nan,
+                              "max": float(np.max(settle)) if settle else math.nan,
+                              "settled": len(settle),
+                              "pushes": sum(len(r.get("settling_time_s", [])) for r in runs)}
+    return out
+
+
+def _markdown(names: list[str], summary: dict, seeds: list[int], sets=()) -> str:
+    lines = [f"Seeds {', '.join(map(str, seeds))}; mean (min .. max) over seeds."
+             + (f" Overrides: {', '.join(sets)}." if sets else ""), "",
+             "| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    lines.append("| falls | " + " | ".join(f"{summary[n]['falls']} / {summary[n]['runs']}"
+                                           for n in names) + " |")
+    units = {"rms_position_error_m": ("RMS position error [mm]", 1e3),
+             "max_abs_position_error_m": ("max position error [mm]", 1e3),
+             "command_total_variation_rad": ("command total variation [rad]", 1.0),
+             "time_on_skin_s": ("time on the skin [s]", 1.0),
+             "realtime_factor": ("real-time factor", 1.0)}
+    for key, (label, k) in units.items():
+        cells = [f"{k * summary[n][key]['mean']:.3g} ({k * summary[n][key]['min']:.3g} .. "
+                 f"{k * summary[n][key]['max']:.3g})" for n in names]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    cells = [f"{summary[n]['settling_time_s']['mean']:.3g} s (max "
+             f"{summary[n]['settling_time_s']['max']:.3g}; {summary[n]['settling_time_s']['settled']}"
+             f"/{summary[n]['settling_time_s']['pushes']} settled)" for n in names]
+    lines.append("| settling after a push | " + " | ".join(cells) + " |")
+    if len(names) == 2:
+        a, b = names
+        tv = summary[b]["command_total_variation_rad"]["mean"] / \
+            summary[a]["command_total_variation_rad"]["mean"]
+        rms = summary[b]["rms_position_error_m"]["mean"] / summary[a]["rms_position_error_m"]["mean"]
+        lines += ["", f"{b} / {a}: total variation x{tv:.2f}, RMS position error x{rms:.2f}."]
+    return "\n".join(lines) + "\n"
+
+
+def _figures(out: Path, names: list[str], seeds: list[int], reference: dict[str, float]):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from tactile_servo.analysis import load_series
+
+    series = {(n, s): load_series(out / n / f"seed-{s}" / "bag") for n in names for s in seeds}
+    for fname, what, ylabel in (("fig7_position_error.png", "position", "position error [mm]"),
+                                ("fig8_commands.png", "command", "alpha command [deg]")):
+        fig, axes = plt.subplots(len(names), 1, figsize=(11, 3.2 * len(names)), sharex=True,
+                                 sharey=True, constrained_layout=True)
+        for ax, n in zip(np.atleast_1d(axes), names):
+            for s in seeds:
+                d = series[(n, s)]
+                if what == "position":
+                    tr = d["/sim/contact_truth"]
+                    ax.plot(tr[:, 0], 1e3 * (tr[:, 1] - reference[n]), lw=0.8, label=f"seed {s}")
+                else:
+                    tl = d["/controller/forearm_tilt"]
+                    ax.plot(tl[:, 0], np.degrees(tl[:, 1]), lw=0.8, label=f"seed {s}")
+            ax.set_title(n)
+            ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+            ax.legend(loc="upper right", fontsize=8, ncol=len(seeds))
+        np.atleast_1d(axes)[-1].set_xlabel("sim time [s]")
+        fig.savefig(out / fname, dpi=100)
+        plt.close(fig)
+
+
+def _metrics_figure(out: Path, names: list[str], seeds: list[int], runs: dict):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = (("rms_position_error_m", 1e3, "RMS position error [mm]"),
+            ("max_abs_position_error_m", 1e3, "max position error [mm]"),
+            ("command_total_variation_rad", 1.0, "command total variation [rad]"))
+    fig, axes = plt.subplots(1, len(keys), figsize=(13, 3.8), constrained_layout=True)
+    width = 0.8 / len(names)
+    x = np.arange(len(seeds))
+    for ax, (key, k, label) in zip(axes, keys):
+        for i, n in enumerate(names):
+            ax.bar(x + i * width, [k * r[key] for r in runs[n]], width, label=n)
+        ax.set_xticks(x + width * (len(names) - 1) / 2, [f"seed {s}" for s in seeds])
+        ax.set_title(label)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0].legend(fontsize=8)
+    fig.savefig(out / "metrics.png", dpi=100)
+    plt.close(fig)
+
+
+def compare(experiments: list[str], seeds: list[int], out: str | Path,
+            overwrite: bool = False, sets: list[str] = ()) -> dict:
+    """``sets`` (``node.param=value``) apply to the experiments that run that node."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    exps = [load_experiment(resolve_config_path(p)) for p in experiments]
+    names = [e.name for e in exps]
+    if len(set(names)) != len(names):
+        raise ValueError(f"experiment names must differ, got {names}")
+    runs: dict[str, list[dict]] = {n: [] for n in names}
+    total = len(exps) * len(seeds)
+    for i, (path, exp) in enumerate((p, e) for p, e in zip(experiments, exps)):
+        for j, seed in enumerate(seeds):
+            print(f"[{i * len(seeds) + j + 1}/{total}] {exp.name} seed {seed}", flush=True)
+            mine = [s for s in sets if s.partition(".")[0] in exp.nodes]
+            m = run_experiment(path, out / exp.name / f"seed-{seed}", seed=seed,
+                               overwrite=overwrite, sets=mine)
+            runs[exp.name].append(m)
+    summary = {n: _aggregate(runs[n]) for n in names}
+    result = {"seeds": seeds, "experiments": {n: str(p) for n, p in zip(names, experiments)},
+              "sets": list(sets),
+              "summary": summary, "runs": runs}
+    (out / "comparison.json").write_text(json.dumps(result, indent=2))
+    (out / "comparison.md").write_text(_markdown(names, summary, seeds, sets))
+    reference = {n: runs[n][0]["reference_m"] for n in names}
+    _figures(out, names, seeds, reference)
+    _metrics_figure(out, names, seeds, runs)
+    return result
+
+
+def main(args) -> int:
+    seeds = [int(s) for s in args.seeds.split(",")]
+    try:
+        compare(args.experiments, seeds, args.out, args.overwrite, args.set)
+    except KeyboardInterrupt:
+        return 130
+    print((Path(args.out) / "comparison.md").read_text())
+    print(f"wrote {args.out}/comparison.md, comparison.json, fig7_position_error.png, "
+          f"fig8_commands.png, metrics.png")
+    return 0

@@ -1,0 +1,160 @@
+"""The DDMPC as a tactile servo for the bottle: features in, forearm tilt out. No ROS.
+
+Wraps :class:`tactile_servo.core.ddmpc.Ddmpc` with what the node needs around the QP:
+
+* **control rate**: the controller samples every ``sample_every``-th feature sample and holds its
+  input in between (zero-order hold), so it runs at ``feature rate / sample_every``;
+* **signals**: output ``y = (c - c_ref, c_dot)`` (``p = 2``) or ``y = c - c_ref`` (``p = 1``,
+  chosen by the dataset), input ``u = alpha``; equilibrium ``(u^s, y^s) = (alpha_rest, 0)``;
+* **history**: the last ``n`` pairs (input applied before the sample, output measured at it), the
+  initial condition (8); a lost contact clears it, and the tilt returns to ``alpha_rest`` at the
+  rate limit until ``n`` new samples are in;
+* **online data** (beyond the paper, off by default): a sliding window of the newest closed-loop
+  pairs replaces the dataset every ``online.period_s`` if its inputs are at least as exciting
+  (smallest singular value of the Hankel matrix of depth ``L + 2n``) as ``online.min_excitation``
+  times the offline dataset's; an optional dither keeps them exciting. Meant for a plant that
+  drifts away from the data; in the bottle simulation the swapped-in closed-loop windows made the
+  loop worse (README "DDMPC"), so it is off by default.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tactile_servo.core.config import param
+from tactile_servo.core.ddmpc import Dataset, Ddmpc, DdmpcConfig, DdmpcStep, hankel
+from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
+
+__all__ = ["OnlineDataConfig", "DdmpcServoConfig", "DdmpcServo", "ServoOutput",
+           "input_excitation"]
+
+
+@dataclass
+class OnlineDataConfig:
+    enabled: bool = param(False, "replace the data by a sliding window of closed-loop data")
+    period_s: float = param(1.0, "how often the window is checked and swapped in", unit="s",
+                            low=0.01, high=1e4)
+    min_excitation: float = param(0.5, "accept a window whose input Hankel matrix has a smallest "
+                                  "singular value >= this times the offline dataset's",
+                                  low=0.0, high=100.0)
+    dither: ExcitationConfig = field(default_factory=ExcitationConfig)
+
+
+@dataclass
+class DdmpcServoConfig:
+    reference_m: float = param(0.13, "desired contact position c_ref along the forearm",
+                               unit="m", low=0.0, high=1.0)
+    sample_every: int = param(2, "control every k-th feature sample (300 Hz / 2 = 150 Hz)",
+                              low=1, high=100, integer=True)
+    position_scale_m: float = param(0.005, "normalisation of the position output in the QP",
+                                    unit="m", low=1e-6, high=1.0)
+    velocity_scale_m_s: float = param(0.03, "normalisation of the velocity output in the QP",
+                                      unit="m/s", low=1e-6, high=10.0)
+    alpha_rest_rad: float = param(0.0, "equilibrium input u^s, also the command without contact",
+                                  unit="rad", low=-1.5, high=1.5)
+    ddmpc: DdmpcConfig = field(default_factory=DdmpcConfig)
+    online: OnlineDataConfig = field(default_factory=OnlineDataConfig)
+
+
+@dataclass(frozen=True)
+class ServoOutput:
+    alpha: float
+    sampled: bool  # this sample was a control instant
+    step: DdmpcStep | None  # the controller's result at a control instant with history
+    data_swapped: bool = False  # the online window replaced the data at this instant
+
+
+def input_excitation(u: np.ndarray, depth: int) -> float:
+    """Smallest singular value of ``H_depth(u)`` divided by sqrt(columns): how persistently
+    exciting ``u`` is (0 when Definition 1 fails), comparable across data lengths."""
+    H = hankel(u, depth)
+    return float(np.linalg.svd(H, compute_uv=False)[-1] / math.sqrt(H.shape[1]))
+
+
+class DdmpcServo:
+    """Call :meth:`update` once per feature sample."""
+
+    def __init__(self, dataset: Dataset, config: DdmpcServoConfig):
+        self.config = config
+        self.p = dataset.y.shape[1]
+        self.y_scale = np.array([config.position_scale_m, config.velocity_scale_m_s][:self.p])
+        self.u_s = np.array([config.alpha_rest_rad])
+        self.mpc = self._controller(dataset)
+        self.n = dataset.order
+        self._history: deque = deque(maxlen=self.n)  # (u applied before, y measured)
+        self._count = 0
+        self.alpha = config.alpha_rest_rad
+        self._applied = config.alpha_rest_rad  # the input in force before this instant
+        cfg = config.online
+        depth = config.ddmpc.horizon + 2 * self.n
+        self._window: deque = deque(maxlen=min(config.ddmpc.data_length, len(dataset.u)))
+        self._reference_excitation = input_excitation(self.mpc.dataset.u[-self._window.maxlen:],
+                                                       depth)
+        self._dither = PrbsExcitation(cfg.dither)
+        self._instants = 0
+        self.swaps = 0
+
+    def _controller(self, dataset: Dataset) -> Ddmpc:
+        return Ddmpc(dataset, self.config.ddmpc, self.u_s, np.zeros(self.p), self.y_scale)
+
+    @property
+    def rate_hz(self) -> float:
+        return self.mpc.dataset.rate_hz
+
+    def update(self, in_contact: bool, position_m: float, velocity_m_s: float) -> ServoOutput:
+        cfg = self.config
+        sampled = self._count % cfg.sample_every == 0
+        self._count += 1
+        if not sampled:
+            return ServoOutput(self.alpha, False, None)
+        y = np.array([position_m - cfg.reference_m, velocity_m_s])[:self.p]
+        if not (in_contact and np.all(np.isfinite(y))):
+            self._history.clear()
+            du = cfg.ddmpc.du_max_rad
+            self.alpha += float(np.clip(cfg.alpha_rest_rad - self.alpha, -du, du))
+            self.mpc.set_last_input(self.alpha)  # the limits of the next plan start from here
+            self._applied = self.alpha
+            return ServoOutput(self.alpha, True, None)
+        self._history.append((self._applied, y))
+        self._window.append((self._applied, y))
+        swapped = self._maybe_swap()
+        if len(self._history) < self.n:
+            self._applied = self.alpha
+            return ServoOutput(self.alpha, True, None, swapped)
+        u_past = np.array([h[0] for h in self._history])
+        y_past = np.array([h[1] for h in self._history])
+        step = self.mpc.step(u_past, y_past)
+        alpha = step.u
+        if cfg.online.enabled and cfg.online.dither.amplitude_rad > 0:
+            alpha = self._dithered(alpha)
+        self.alpha = self._applied = alpha
+        return ServoOutput(alpha, True, step, swapped)
+
+    def _dithered(self, alpha: float) -> float:
+        d = self._dither.value(self._instants / self.rate_hz)
+        lim = self.config.ddmpc.u_max_rad
+        alpha = float(np.clip(alpha + d, -lim, lim))
+        self.mpc.set_last_input(alpha)
+        return alpha
+
+    def _maybe_swap(self) -> bool:
+        cfg = self.config.online
+        self._instants += 1
+        every = max(1, int(round(cfg.period_s * self.rate_hz)))
+        if not cfg.enabled or self._instants % every or len(self._window) < self._window.maxlen:
+            return False
+        u = np.array([w[0] for w in self._window])[:, None]
+        y = np.array([w[1] for w in self._window])
+        depth = self.config.ddmpc.horizon + 2 * self.n
+        if input_excitation(u, depth) < cfg.min_excitation * self._reference_excitation:
+            return False
+        old = self.mpc
+        data = Dataset(u, y, old.dataset.rate_hz, self.n, old.dataset.eps_bar,
+                       f"online window ending at control instant {self._instants}")
+        self.mpc = self._controller(data)
+        self.mpc.take_over_from(old)
+        self.swaps += 1
+        return True

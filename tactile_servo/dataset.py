@@ -1,0 +1,86 @@
+"""Cut a DDMPC dataset (Algorithm 1, step 1) out of a recorded collection run.
+
+The collection run (``config/experiments/bottle_ddmpc_collect.yaml``) has the PID hold the bottle
+at the DDMPC's control rate with a PRBS added to its command. From its bag this module takes,
+at every control instant, the measured features ``y = (c - c_ref, c_dot)`` and the tilt command in
+force before the instant (the :class:`tactile_servo.core.ddmpc.Dataset` convention), estimates
+the noise bound ``eps_bar`` and checks persistency of excitation. No ROS import except through
+:mod:`tactile_servo.analysis` when reading a bag.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from tactile_servo.core.ddmpc import Dataset, DatasetError, persistency_rank
+
+__all__ = ["DatasetSpec", "pairs_from_series", "estimate_noise_bound", "dataset_from_bag"]
+
+
+@dataclass
+class DatasetSpec:
+    sample_every: int = 2  # feature samples per control instant (the controllers' sample_every)
+    order: int = 4  # n
+    outputs: int = 2  # p: 2 = (c, c_dot), 1 = c
+    reference_m: float = 0.13
+    start_s: float = 0.0  # window of the run used, sim time
+    end_s: float = float("inf")
+
+
+def estimate_noise_bound(y: np.ndarray) -> np.ndarray:
+    """Per-channel noise bound ``eps_bar = 3 std(second difference) / sqrt(6)``: the second
+    difference of white noise of std s has std s sqrt(6), while a smooth signal's is its
+    acceleration times dt^2 (0.04 mm at 150 Hz for 1 m/s^2, below the skin's noise)."""
+    d2 = np.diff(np.asarray(y, dtype=float), 2, axis=0)
+    return 3.0 * d2.std(axis=0) / np.sqrt(6.0)
+
+
+def pairs_from_series(stamps: np.ndarray, position: np.ndarray, velocity: np.ndarray,
+                      contact: np.ndarray, command: np.ndarray, spec: DatasetSpec):
+    """(u (N, 1), y (N, p), instant stamps (N,)) from per-frame series: feature stamp, position,
+    velocity, in-contact flag, and the tilt command answering that frame.
+
+    The control instants are every ``sample_every``-th frame, in the phase where the command
+    changes (a controller at a reduced rate holds its command in between).
+    """
+    d = spec.sample_every
+    changes = np.abs(np.diff(command)) > 0
+    phase = int(np.argmax([changes[(np.arange(len(changes)) + 1) % d == k].sum()
+                           for k in range(d)])) if d > 1 else 0
+    idx = np.arange(phase, len(stamps), d)
+    idx = idx[(stamps[idx] >= spec.start_s) & (stamps[idx] <= spec.end_s)]
+    idx = idx[idx >= d]  # each instant needs the command of the previous one
+    if not np.all(contact[idx]):
+        lost = stamps[idx][~contact[idx].astype(bool)]
+        raise DatasetError(f"the bottle was not in contact at {len(lost)} control instants "
+                           f"(first at t = {lost[0]:.3f} s): choose a window without them")
+    u = command[idx - d][:, None]
+    y = np.stack([position[idx] - spec.reference_m, velocity[idx]], axis=1)[:, :spec.outputs]
+    return u, y, stamps[idx]
+
+
+def dataset_from_bag(bag: str | Path, spec: DatasetSpec, horizon: int) -> Dataset:
+    """The dataset of a collection bag; refuses data that is not persistently exciting of
+    order ``horizon + 2 n`` (Definition 1, what the controller needs)."""
+    from tactile_servo.analysis import load_series
+
+    s = load_series(bag)
+    feat, tilt = s["/tactile/features"], s["/controller/forearm_tilt"]
+    if len(feat) == 0 or len(tilt) == 0:
+        raise DatasetError(f"{bag}: no /tactile/features or /controller/forearm_tilt messages")
+    command_by_stamp = dict(zip(np.round(tilt[:, 0], 9), tilt[:, 1]))
+    keep = np.array([round(t, 9) in command_by_stamp for t in feat[:, 0]])
+    feat = feat[keep]
+    command = np.array([command_by_stamp[round(t, 9)] for t in feat[:, 0]])
+    u, y, stamps = pairs_from_series(feat[:, 0], feat[:, 1], feat[:, 2], feat[:, 4] > 0.5,
+                                     command, spec)
+    rank, needed = persistency_rank(u, horizon + 2 * spec.order)
+    if rank < needed:
+        raise DatasetError(f"{bag}: inputs not persistently exciting of order "
+                           f"{horizon + 2 * spec.order}: Hankel rank {rank}, needed {needed}")
+    rate = round(1.0 / float(np.median(np.diff(stamps))), 2)  # stamps are whole ns
+    return Dataset(u, y, rate, spec.order, estimate_noise_bound(y),
+                   f"{Path(bag).as_posix()} t = {stamps[0]:.3f}..{stamps[-1]:.3f} s, "
+                   f"every {spec.sample_every} feature samples, c_ref {spec.reference_m} m")

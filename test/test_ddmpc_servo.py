@@ -1,0 +1,215 @@
+"""The DDMPC servo, its excitation, the PID servo and the dataset cut: no ROS, no simulator.
+
+The plant of these tests is a linear stand-in of the bottle (150 Hz): a rolling double integrator
+``c'' = k alpha_actual`` behind a first-order drive lag, so the closed loop is checked against
+a system the data describe exactly (up to the added noise).
+"""
+import math
+
+import numpy as np
+import pytest
+
+from tactile_servo.core.ddmpc import Dataset, DatasetError, DdmpcConfig
+from tactile_servo.core.ddmpc_servo import (DdmpcServo, DdmpcServoConfig, OnlineDataConfig,
+                                            input_excitation)
+from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
+from tactile_servo.core.pid import PidConfig, PidServo, PidServoConfig
+from tactile_servo.dataset import DatasetSpec, estimate_noise_bound, pairs_from_series
+
+RATE = 150.0
+REF = 0.13
+
+
+class LinearBottle:
+    """x = (c - c_ref, c_dot, alpha_actual); u = commanded alpha; y = (c - c_ref, c_dot).
+    Positive alpha (wrist up) rolls the bottle towards the elbow: ``c'' = -k alpha``."""
+
+    def __init__(self, gain=6.54, lag_s=0.03, x0=(0.0, 0.0, 0.0)):
+        dt = 1.0 / RATE
+        a = dt / lag_s
+        self.A = np.array([[1, dt, -0.5 * gain * dt ** 2], [0, 1, -gain * dt], [0, 0, 1 - a]])
+        self.B = np.array([0, 0, a])
+        self.x = np.array(x0, dtype=float)
+
+    def output(self):
+        return self.x[:2].copy()
+
+    def step(self, u):
+        self.x = self.A @ self.x + self.B * u
+
+
+def collect(rng, samples=400, noise=(5e-5, 2e-4), gain=6.54):
+    """PD-stabilised excitation data, in the Dataset convention (u before y)."""
+    plant = LinearBottle(gain)
+    u_prev, us, ys = 0.0, [], []
+    for _ in range(samples):
+        y = plant.output() + rng.normal(0, noise)
+        us.append(u_prev)
+        ys.append(y)
+        u = float(np.clip(4.0 * y[0] + 0.6 * y[1] + rng.uniform(-0.01, 0.01), -0.25, 0.25))
+        plant.step(u)
+        u_prev = u
+    return Dataset(np.array(us)[:, None], np.array(ys), RATE, 4, estimate_noise_bound(ys),
+                   "linear stand-in")
+
+
+def servo_config(**online):
+    return DdmpcServoConfig(reference_m=REF, sample_every=1,
+                            ddmpc=DdmpcConfig(time_budget_s=1.0),
+                            online=OnlineDataConfig(**online))
+
+
+def run_servo(servo, plant, samples, rng, noise=(5e-5, 2e-4)):
+    alphas, ys = [], []
+    for _ in range(samples):
+        y = plant.output() + rng.normal(0, noise)
+        out = servo.update(True, y[0] + REF, y[1])
+        plant.step(out.alpha)
+        alphas.append(out.alpha)
+        ys.append(plant.output())
+    return np.array(alphas), np.array(ys)
+
+
+def test_the_servo_brings_the_linear_bottle_back_from_an_offset():
+    rng = np.random.default_rng(1)
+    servo = DdmpcServo(collect(rng), servo_config())
+    plant = LinearBottle(x0=(0.01, 0.0, 0.0))  # 10 mm off
+    alphas, ys = run_servo(servo, plant, 450, rng)  # 3 s
+    assert np.all(np.isfinite(alphas)) and np.all(np.abs(alphas) <= 0.25 + 1e-12)
+    assert np.all(np.abs(np.diff(alphas)) <= servo.config.ddmpc.du_max_rad + 1e-12)
+    assert abs(ys[-1, 0]) < 1e-3 and abs(ys[-1, 1]) < 5e-3, ys[-1]
+    assert np.abs(ys[-150:, 0]).max() < 1.5e-3  # stays there over the last second
+
+
+def test_without_feedback_the_same_plant_runs_away():
+    """The check above can fail: the stand-in is unstable when alpha is held at 0."""
+    plant = LinearBottle(x0=(0.01, 0.001, 0.0))
+    for _ in range(450):
+        plant.step(0.0)
+    assert abs(plant.output()[0]) > 0.01
+
+
+def test_sample_every_holds_the_input_between_control_instants():
+    rng = np.random.default_rng(2)
+    cfg = servo_config()
+    cfg.sample_every = 3
+    servo = DdmpcServo(collect(rng), cfg)
+    outs = [servo.update(True, REF + 0.005, 0.01) for _ in range(30)]
+    assert [o.sampled for o in outs[:6]] == [True, False, False, True, False, False]
+    for k, o in enumerate(outs):
+        if not o.sampled:
+            assert o.alpha == outs[k - k % 3].alpha and o.step is None
+
+
+def test_lost_contact_and_nan_clear_the_history_and_return_to_rest_at_the_rate_limit():
+    rng = np.random.default_rng(3)
+    servo = DdmpcServo(collect(rng), servo_config())
+    for _ in range(20):
+        out = servo.update(True, REF + 0.01, 0.02)
+    assert out.step is not None and out.alpha != 0.0
+    start = out.alpha
+    du = servo.config.ddmpc.du_max_rad
+    lost = [servo.update(False, math.nan, math.nan) for _ in range(3)]
+    assert all(o.step is None and math.isfinite(o.alpha) for o in lost)
+    assert lost[0].alpha == pytest.approx(start - math.copysign(min(du, abs(start)), start))
+    nan = servo.update(True, math.nan, 0.0)
+    assert nan.step is None and math.isfinite(nan.alpha)
+    # n = 4 new samples before the controller solves again
+    back = [servo.update(True, REF, 0.0) for _ in range(4)]
+    assert [o.step is not None for o in back] == [False, False, False, True]
+
+
+def test_online_data_window_swaps_in_when_exciting_and_not_otherwise():
+    rng = np.random.default_rng(4)
+    data = collect(rng, gain=6.54)
+    dither = ExcitationConfig(amplitude_rad=0.003, hold_s=0.02, rate_limit_rad_s=3.0, seed=1)
+    heavier = dict(gain=4.0)  # a different bottle: the data no longer describe it
+    servo = DdmpcServo(data, servo_config(enabled=True, period_s=1.0, min_excitation=0.02,
+                                          dither=dither))
+    alphas, ys = run_servo(servo, LinearBottle(**heavier, x0=(0.005, 0, 0)), 900, rng)
+    assert servo.swaps >= 3 and np.all(np.isfinite(alphas))
+    assert np.abs(ys[-150:, 0]).max() < 5e-3  # the dither moves it, the loop holds it
+    strict = DdmpcServo(data, servo_config(enabled=True, period_s=1.0, min_excitation=100.0,
+                                           dither=dither))
+    run_servo(strict, LinearBottle(**heavier), 450, rng)
+    assert strict.swaps == 0
+
+
+def test_input_excitation_is_zero_for_a_constant_input():
+    assert input_excitation(np.ones((100, 1)), 10) == pytest.approx(0.0, abs=1e-9)
+    assert input_excitation(np.random.default_rng(0).normal(size=(100, 1)), 10) > 0.1
+
+
+def test_prbs_is_seeded_bounded_and_rate_limited():
+    cfg = ExcitationConfig(amplitude_rad=0.005, hold_s=0.2, rate_limit_rad_s=0.6, seed=7)
+    t = np.arange(0, 5, 1 / 300)
+    one, two = PrbsExcitation(cfg), PrbsExcitation(cfg)
+    a = np.array([one.value(x) for x in t])
+    assert np.array_equal(a, [two.value(x) for x in t])
+    assert np.abs(a).max() <= 0.005 + 1e-15
+    assert np.abs(np.diff(a)).max() <= 0.6 / 300 + 1e-12
+    assert (a > 0.004).any() and (a < -0.004).any()
+    assert PrbsExcitation(ExcitationConfig()).value(1.0) == 0.0  # amplitude 0: off
+
+
+def test_pid_servo_at_half_rate_holds_and_excitation_does_not_enter_the_pid():
+    pid = PidConfig(kp=4.0, kd=0.6, ki=0.0)
+    plain = PidServo(pid, PidServoConfig(sample_every=2))
+    excited = PidServo(pid, PidServoConfig(sample_every=2),
+                       ExcitationConfig(amplitude_rad=0.005, hold_s=0.05, seed=1))
+    outs_plain, outs_excited = [], []
+    for k in range(60):
+        c = REF + 0.002 * math.sin(k / 10)
+        outs_plain.append(plain.update(True, c, 0.0, k / 300))
+        outs_excited.append(excited.update(True, c, 0.0, k / 300))
+    assert all(outs_plain[k] == outs_plain[k - 1] for k in range(1, 60, 2))
+    assert excited.pid.alpha == plain.pid.alpha  # the PID's own state is the same
+    assert outs_excited != outs_plain
+
+
+def test_pairs_pair_each_output_with_the_input_before_it_in_the_controllers_phase():
+    stamps = np.arange(20) / 300
+    position = REF + np.arange(20) * 1e-3
+    velocity = np.arange(20) * 1e-2
+    # a controller at half rate acting at frames 1, 3, 5, ...: its command changes there
+    command = np.concatenate([[0.0], np.repeat(np.arange(1, 11) * 0.1, 2)[:19]])
+    u, y, t = pairs_from_series(stamps, position, velocity, np.ones(20, bool), command,
+                                DatasetSpec(sample_every=2, reference_m=REF))
+    assert np.allclose(t, stamps[3::2])  # phase 1, from the second instant on
+    assert np.allclose(y[:, 0], np.arange(3, 20, 2) * 1e-3)
+    assert np.allclose(u[:, 0], command[1:18:2])  # the command set at the instant before
+    contact = np.ones(20, bool)
+    contact[9] = False
+    with pytest.raises(DatasetError, match="not in contact at 1 control"):
+        pairs_from_series(stamps, position, velocity, contact, command,
+                          DatasetSpec(sample_every=2, reference_m=REF))
+
+
+def test_noise_bound_of_white_noise_is_three_sigma():
+    rng = np.random.default_rng(5)
+    y = np.stack([np.linspace(0, 0.01, 5000) + rng.normal(0, 1e-4, 5000),
+                  rng.normal(0, 1e-3, 5000)], axis=1)
+    assert estimate_noise_bound(y) == pytest.approx([3e-4, 3e-3], rel=0.05)
+
+
+def test_a_dataset_with_nan_or_unreadable_is_refused_naming_the_problem(tmp_path):
+    with pytest.raises(DatasetError, match="'y'"):
+        Dataset(np.zeros((10, 1)), np.full((10, 2), np.nan), RATE, 4, [1e-4, 1e-4])
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, u=np.zeros(3))
+    with pytest.raises(DatasetError, match="cannot read dataset"):
+        Dataset.load(bad)
+
+
+def test_the_shipped_dataset_fits_the_shipped_controller():
+    from tactile_servo.experiment_file import load_experiment
+    from tactile_servo.paths import resolve_config_path
+
+    exp = load_experiment(resolve_config_path("experiments/bottle_ddmpc.yaml"))
+    cfg = exp.config("ddmpc_controller", DdmpcServoConfig, "controller.")
+    data = Dataset.load(resolve_config_path(exp.params["ddmpc_controller"]["dataset_file"]))
+    servo = DdmpcServo(data, cfg)  # refuses data that is not persistently exciting
+    assert data.rate_hz == pytest.approx(300.0 / cfg.sample_every, rel=1e-3)
+    assert data.y.shape[1] == 2 and data.order == 4
+    assert np.all(data.eps_bar > 0) and "bag" in data.source
+    assert servo.mpc.cols == cfg.ddmpc.data_length - (cfg.ddmpc.horizon + data.order) + 1
