@@ -42,6 +42,12 @@ def spin_node(factory: Callable[[], Node], name: str, args=None,
         code = 3
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # SIGINT shuts the context down from rclpy's signal handler, possibly between a loop's
+        # rclpy.ok() check and its next publish, which then raises "context is invalid": that
+        # is the requested clean stop, anything else is a real error
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             close = getattr(node, "close", None)
