@@ -16,7 +16,8 @@ import numpy as np
 
 from tactile_servo.core.ddmpc import Dataset, DatasetError, persistency_rank
 
-__all__ = ["DatasetSpec", "pairs_from_series", "estimate_noise_bound", "dataset_from_bag"]
+__all__ = ["DatasetSpec", "pairs_from_series", "pairs_from_bag", "estimate_noise_bound",
+           "dataset_from_bag"]
 
 
 @dataclass
@@ -61,9 +62,9 @@ def pairs_from_series(stamps: np.ndarray, position: np.ndarray, velocity: np.nda
     return u, y, stamps[idx]
 
 
-def dataset_from_bag(bag: str | Path, spec: DatasetSpec, horizon: int) -> Dataset:
-    """The dataset of a collection bag; refuses data that is not persistently exciting of
-    order ``horizon + 2 n`` (Definition 1, what the controller needs)."""
+def pairs_from_bag(bag: str | Path, spec: DatasetSpec):
+    """(u, y, instant stamps) of a recorded run: :func:`pairs_from_series` on its features and
+    tilt commands (joined by stamp)."""
     from tactile_servo.analysis import load_series
 
     s = load_series(bag)
@@ -74,8 +75,13 @@ def dataset_from_bag(bag: str | Path, spec: DatasetSpec, horizon: int) -> Datase
     keep = np.array([round(t, 9) in command_by_stamp for t in feat[:, 0]])
     feat = feat[keep]
     command = np.array([command_by_stamp[round(t, 9)] for t in feat[:, 0]])
-    u, y, stamps = pairs_from_series(feat[:, 0], feat[:, 1], feat[:, 2], feat[:, 4] > 0.5,
-                                     command, spec)
+    return pairs_from_series(feat[:, 0], feat[:, 1], feat[:, 2], feat[:, 4] > 0.5, command, spec)
+
+
+def dataset_from_bag(bag: str | Path, spec: DatasetSpec, horizon: int) -> Dataset:
+    """The dataset of a collection bag; refuses data that is not persistently exciting of
+    order ``horizon + 2 n`` (Definition 1, what the controller needs)."""
+    u, y, stamps = pairs_from_bag(bag, spec)
     rank, needed = persistency_rank(u, horizon + 2 * spec.order)
     if rank < needed:
         raise DatasetError(f"{bag}: inputs not persistently exciting of order "

@@ -1,6 +1,7 @@
 """The closed loop as a ROS graph (every node its own process), lockstep: tactile-servo experiment."""
 import json
 
+import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader
 
@@ -50,3 +51,15 @@ def test_ddmpc_keeps_the_bottle_on_for_20_s_with_noise_and_three_pushes(tmp_path
     # lockstep: the time budget is reported, not enforced, so every step is a solved QP
     assert stats["fallbacks"] == {}, stats
     assert stats["max_slack_ratio"] < 1.0, stats  # bound (10) holds at every solve
+    # the bag cut as data: every instant in the controller's phase, its input the command the
+    # controller set at the instant before (its status carries that command)
+    from tactile_servo.analysis import load_ddmpc_status
+    from tactile_servo.dataset import DatasetSpec, pairs_from_bag
+
+    u, y, stamps = pairs_from_bag(tmp_path / "bag", DatasetSpec(sample_every=2))
+    alpha_at = {round(r["t"], 9): float(r["alpha_rad"]) for r in load_ddmpc_status(tmp_path / "bag")}
+    pairs = [(u[i, 0], alpha_at[round(stamps[i - 1], 9)]) for i in range(1, len(stamps))
+             if round(stamps[i - 1], 9) in alpha_at]
+    assert len(stamps) == 2999 and len(pairs) >= 2990
+    got, expected = np.array(pairs).T
+    assert np.allclose(got, expected, rtol=1e-8, atol=1e-12)
