@@ -53,9 +53,11 @@ def _markdown(names: list[str], summary: dict, seeds: list[int], sets=()) -> str
         cells = [f"{k * summary[n][key]['mean']:.3g} ({k * summary[n][key]['min']:.3g} .. "
                  f"{k * summary[n][key]['max']:.3g})" for n in names]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    cells = [f"{summary[n]['settling_time_s']['mean']:.3g} s (max "
-             f"{summary[n]['settling_time_s']['max']:.3g}; {summary[n]['settling_time_s']['settled']}"
-             f"/{summary[n]['settling_time_s']['pushes']} settled)" for n in names]
+    cells = []
+    for n in names:
+        st = summary[n]["settling_time_s"]
+        cells.append(f"{st['mean']:.3g} s (max {st['max']:.3g}; {st['settled']}/{st['pushes']} "
+                     f"settled)" if st["settled"] else f"none of {st['pushes']} settled")
     lines.append("| settling after a push | " + " | ".join(cells) + " |")
     if len(names) == 2:
         a, b = names

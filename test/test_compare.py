@@ -23,3 +23,8 @@ def test_markdown_states_ratios_of_the_second_to_the_first():
     assert "| RMS position error [mm] | 2 (2 .. 2) | 3 (3 .. 3) |" in md
     assert "b / a: total variation x0.25, RMS position error x1.50." in md
     assert "Overrides: b_node.x=1." in md
+
+
+def test_markdown_says_when_no_push_settled():
+    summary = {"a": _aggregate([run(0.002, 2.0, settle=(None, None))])}
+    assert "| settling after a push | none of 2 settled |" in _markdown(["a"], summary, [1])

@@ -42,3 +42,12 @@ def test_a_fall_ends_time_on_skin_and_unsettled_pushes_are_null():
     c3 = np.full_like(T, 0.13)
     c3[T >= 6.0] = 0.2  # never back in the band
     assert metrics(c3).settling_time_s[1] is None
+
+
+def test_back_in_the_band_only_at_the_end_of_the_window_is_not_settled():
+    c = np.full_like(T, 0.13)
+    c[(T >= 6.0) & (T < 9.95)] = 0.2  # back inside only for the last 50 ms of the run
+    assert metrics(c).settling_time_s[1] is None
+    c[(T >= 6.0) & (T < 9.8)] = 0.2  # ...and for the last 0.2 s: settled, 3.8 s after the push
+    c[T >= 9.8] = 0.13
+    assert metrics(c).settling_time_s[1] == pytest.approx(3.8, abs=1 / 300 + 1e-9)

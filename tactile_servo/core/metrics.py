@@ -9,7 +9,8 @@ All errors use the ground truth (never the noisy features). Definitions (also in
 * ``command_total_variation_rad``: ``sum |alpha_k - alpha_k-1|`` over the run;
 * ``command_rms_rate_rad_s``: RMS of ``(alpha_k - alpha_k-1) / dt``;
 * ``settling_time_s`` per push: time from the push until ``|c - c_ref|`` enters and then stays
-  within ``settling_band_m`` up to the next push (or the end); null if it never settles.
+  within ``settling_band_m`` up to the next push (or the end); null if it never settles or is
+  inside for less than ``settling_dwell_s`` (0.1 s) at the end of that window.
 """
 from __future__ import annotations
 
@@ -43,7 +44,7 @@ def compute_metrics(*, controller: str, seed: int, t: np.ndarray, c_true: np.nda
                     gap: np.ndarray, t_cmd: np.ndarray, alpha: np.ndarray, reference_m: float,
                     disturbance_times_s: list[float], duration_s: float, wall_time_s: float,
                     settling_band_m: float = 0.005, gap_tolerance_m: float = 0.005,
-                    forearm_length_m: float = 0.27) -> RunMetrics:
+                    forearm_length_m: float = 0.27, settling_dwell_s: float = 0.1) -> RunMetrics:
     t, c_true, gap = (np.asarray(a, dtype=float) for a in (t, c_true, gap))
     on = (np.abs(gap) < gap_tolerance_m) & (c_true >= 0.0) & (c_true <= forearm_length_m)
     fell = not bool(on.all())
@@ -70,8 +71,9 @@ def compute_metrics(*, controller: str, seed: int, t: np.ndarray, c_true: np.nda
         outside = np.flatnonzero(ew > settling_band_m)
         if len(outside) == 0:
             settling.append(0.0)
-        elif outside[-1] == len(ew) - 1:
-            settling.append(None)  # still outside at the end of the window
+        elif tw[-1] - tw[outside[-1]] < settling_dwell_s:
+            # still outside at the end of the window, or back inside only for its last moments
+            settling.append(None)
         else:
             settling.append(float(tw[outside[-1] + 1] - start))
     return RunMetrics(controller, int(seed), float(duration_s), fell, time_on, rms, max_abs, tv,
