@@ -15,25 +15,32 @@ __all__ = ["load_series", "analyse_run"]
 
 TOPICS = ("/sim/contact_truth", "/tactile/features", "/controller/forearm_tilt",
           "/joint_commands")
+STATUS_TOPIC = "/controller/ddmpc_status"
 
 
 def load_series(bag: str | Path) -> dict[str, np.ndarray]:
-    """The run's time series from the bag (header stamps, sim time)."""
+    """The run's time series from the bag (header stamps, sim time), and under
+    ``ddmpc_status`` the DDMPC node's per-solve status as dicts (with ``t``), in one pass."""
     from rclpy.serialization import deserialize_message
 
     classes = {}
     rows: dict[str, list] = {t: [] for t in TOPICS}
     counts: dict[str, int] = {}
+    status: list[dict] = []
     for m in read_messages(bag):
         counts[m.topic] = counts.get(m.topic, 0) + 1
-        if m.topic not in rows:
+        if m.topic not in rows and m.topic != STATUS_TOPIC:
             continue
         if m.type not in classes:
             pkg, _, name = m.type.replace("/msg/", "/").partition("/")
             classes[m.type] = getattr(importlib.import_module(f"{pkg}.msg"), name)
         msg = deserialize_message(m.data, classes[m.type])
         t = from_time(msg.header.stamp)
-        if m.topic in ("/sim/contact_truth", "/tactile/features"):
+        if m.topic == STATUS_TOPIC:
+            values = {kv.key: kv.value for kv in msg.status[0].values}
+            values["t"] = t
+            status.append(values)
+        elif m.topic in ("/sim/contact_truth", "/tactile/features"):
             p = msg.pose.pose.position
             extra = 1.0 if msg.child_frame_id == "contact" else 0.0
             rows[m.topic].append((t, p.x, msg.twist.twist.linear.x, p.z, extra))
@@ -41,7 +48,7 @@ def load_series(bag: str | Path) -> dict[str, np.ndarray]:
             rows[m.topic].append((t, msg.position[0]))
         else:
             rows[m.topic].append((t, *msg.position))
-    out = {"counts": counts}
+    out = {"counts": counts, "ddmpc_status": status}
     for topic, data in rows.items():
         arr = np.array(sorted(data)) if data else np.zeros((0, 2))
         out[topic] = arr
@@ -62,26 +69,15 @@ def analyse_run(bag: Path, out: Path, exp: Experiment, *, seed: int, duration_s:
     m["experiment"] = exp.name
     m["reference_m"] = reference
     m["message_counts"] = s["counts"]
-    if "/controller/ddmpc_status" in s["counts"]:
-        m["ddmpc"] = ddmpc_solver_stats(load_ddmpc_status(bag))
+    if STATUS_TOPIC in s["counts"]:
+        m["ddmpc"] = ddmpc_solver_stats(s["ddmpc_status"])
     plot_run(s, out / "run.png", f"{exp.name}, seed {seed}", reference, disturbances)
     return m
 
 
 def load_ddmpc_status(bag: str | Path) -> list[dict]:
     """The DDMPC node's per-solve status (controller/ddmpc_status) as dicts, with ``t``."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.serialization import deserialize_message
-
-    rows = []
-    for m in read_messages(bag):
-        if m.topic != "/controller/ddmpc_status":
-            continue
-        msg = deserialize_message(m.data, DiagnosticArray)
-        values = {kv.key: kv.value for kv in msg.status[0].values}
-        values["t"] = from_time(msg.header.stamp)
-        rows.append(values)
-    return rows
+    return load_series(bag)["ddmpc_status"]
 
 
 def ddmpc_solver_stats(rows: list[dict]) -> dict:

@@ -60,7 +60,6 @@ def _ours(mpc_factory, problems, ref):
     times, du0, fails = [], [], 0
     for (u_past, y_past), r in zip(problems, ref):
         mpc.set_last_input(float(u_past[-1]))
-        mpc._plan = []  # receding horizon, every step solves
         start = time.perf_counter()
         step = mpc.step(u_past, y_past)
         times.append(time.perf_counter() - start)
@@ -146,7 +145,9 @@ def run(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
         if N > len(data.u) - steps:
             raise ValueError(f"N = {N} + {steps} steps needs more than the dataset's "
                              f"{len(data.u)} samples")
-        cfg = replace(base.ddmpc, horizon=L, data_length=N, time_budget_s=10.0)
+        # receding horizon (every step solves), no budget: time is what is measured
+        cfg = replace(base.ddmpc, horizon=L, data_length=N, steps_per_solve=1,
+                      time_budget_s=10.0)
         factory = lambda: Ddmpc(data, cfg, np.zeros(1), np.zeros(data.y.shape[1]), y_scale)
         try:
             mpc = factory()

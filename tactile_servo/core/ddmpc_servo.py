@@ -91,8 +91,9 @@ class DdmpcServo:
         cfg = config.online
         depth = config.ddmpc.horizon + 2 * self.n
         self._window: deque = deque(maxlen=min(config.ddmpc.data_length, len(dataset.u)))
-        self._reference_excitation = input_excitation(self.mpc.dataset.u[-self._window.maxlen:],
-                                                       depth)
+        # the offline data's excitation, the bar a window must clear (an SVD: only if used)
+        self._reference_excitation = input_excitation(
+            self.mpc.dataset.u[-self._window.maxlen:], depth) if cfg.enabled else 0.0
         self._dither = PrbsExcitation(cfg.dither)
         self._instants = 0
         self.swaps = 0
@@ -119,7 +120,8 @@ class DdmpcServo:
             self._applied = self.alpha
             return ServoOutput(self.alpha, True, None)
         self._history.append((self._applied, y))
-        self._window.append((self._applied, y))
+        if cfg.online.enabled:
+            self._window.append((self._applied, y))
         swapped = self._maybe_swap()
         if len(self._history) < self.n:
             self._applied = self.alpha

@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 from tactile_servo.core.config import param
+from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
 
 __all__ = ["PidConfig", "IncrementalPid"]
 
@@ -80,9 +81,8 @@ class PidServo:
     output: what the ``pid_controller`` node runs. The PID's own state never sees the
     excitation (it is added after), so the baseline's behaviour is unchanged when it is off."""
 
-    def __init__(self, pid: PidConfig, servo: PidServoConfig, excitation=None):
-        from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
-
+    def __init__(self, pid: PidConfig, servo: PidServoConfig,
+                 excitation: ExcitationConfig | None = None):
         self.pid = IncrementalPid(pid)
         self.config = servo
         self.excitation = PrbsExcitation(excitation or ExcitationConfig())
