@@ -5,15 +5,17 @@
   <version>0.1.0</version>
   <description>
     Tactile servoing on a simulated robot skin: skin readout emulation (PyBullet), tactile features,
-    data-driven MPC and Jacobian-estimator servo controllers, IK to joint commands, MCAP recording.
+    an incremental PID and a robust data-driven MPC controller, IK to joint commands, MCAP recording.
   </description>
   <maintainer email="tactile-servo@example.org">tactile_servo developers</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_python</buildtool_depend>
 
+  <!-- ROS: what the nodes import -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
@@ -22,17 +24,21 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
+  <!-- Python libraries (rosdep keys; install_requires in setup.py says the same for pip) -->
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>proxsuite</exec_depend>
-  <!-- pybullet, mcap and mcap-ros2-support have no rosdep key we could verify: they come with
-       `pip install .` (setup.py install_requires), see README. -->
+  <exec_depend>python3-pybullet</exec_depend>
+  <!-- mcap (the bag writer) has no rosdep key we could verify: `pip install .` brings it
+       (setup.py install_requires). -->
 
   <test_depend>python3-pytest</test_depend>
-  <!-- rosbags, colcon-common-extensions: the pip extra `test`. -->
+  <!-- rosbags, mcap-ros2-support (independent bag readers), osqp, cvxpy (independent QP
+       solvers), colcon-common-extensions: the pip extra `test`; no verified rosdep keys. -->
 
   <export>
     <build_type>ament_python</build_type>

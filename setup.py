@@ -7,13 +7,16 @@ PACKAGE = "tactile_servo"
 HERE = Path(__file__).parent
 
 
-def config_data_files():
-    """Install config/ (recursively) to share/tactile_servo/config."""
+def share_data_files():
+    """Install config/ (recursively) to share/tactile_servo/config and the robot descriptions
+    (sim_bridge/urdf) to share/tactile_servo/urdf, where tactile_servo.paths finds them."""
     out = {}
     for path in sorted((HERE / "config").rglob("*")):
         if path.is_file():
             dest = Path("share", PACKAGE, path.parent.relative_to(HERE))
             out.setdefault(str(dest), []).append(str(path.relative_to(HERE)))
+    out[str(Path("share", PACKAGE, "urdf"))] = sorted(
+        str(p.relative_to(HERE)) for p in (HERE / "sim_bridge" / "urdf").glob("*.urdf"))
     return list(out.items())
 
 
@@ -32,11 +35,10 @@ setup(
     version="0.1.0",
     packages=["tactile_servo", "tactile_servo.core", "tactile_servo.ros", "tactile_servo.nodes",
               "sim_bridge"],
-    package_data={"sim_bridge": ["urdf/*.urdf"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
-        *config_data_files(),
+        *share_data_files(),
     ],
     python_requires=">=3.10",
     install_requires=[
@@ -47,7 +49,6 @@ setup(
         "pin>=2.7",
         "proxsuite>=0.6",
         "mcap>=1.1",
-        "mcap-ros2-support>=0.5",
         "matplotlib>=3.6",
         "tqdm",
     ],
@@ -60,7 +61,8 @@ setup(
         ],
         "test": [
             "pytest>=7",
-            "rosbags>=0.9.19",
+            "rosbags>=0.9.19",  # independent bag readers: the interoperability tests
+            "mcap-ros2-support>=0.5",
             "colcon-common-extensions",
             "osqp>=1.0",  # an independent QP solver to check the DDMPC's against
             "cvxpy>=1.4",  # the straightforward DDMPC formulation (bench ddmpc, its test)

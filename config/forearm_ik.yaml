@@ -25,7 +25,7 @@ forearm_ik:
     initial_positions_rad: [-0.7, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0]
     # time between tilt messages, for the velocity limit [s]; allowed [0.0001, 1] s
     command_period_s: 0.0033333333333333335
-    # robot URDF ('' = the simulated arm's); allowed a string
+    # robot URDF ('' = the simulated arm's, from the package share); allowed a string
     urdf_file: ""
     trajectory:
       # A: the elbow point's excursion in base_link (x, y, z); zeros: no trajectory [m]; allowed

@@ -1,4 +1,5 @@
-"""Couples the physics world and the skin emulator: one call, one scanned frame (no ROS)."""
+"""The bottle world (paper 000): the arm and bottle physics read out by the forearm skin emulator,
+one call, one scanned frame (no ROS). Implements :class:`sim_bridge.world.SimWorld`."""
 from __future__ import annotations
 
 import time
@@ -6,8 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim_bridge.arm_world import BottleWorld, ContactTruth, WorldConfig
+from sim_bridge.arm_world import JOINT_NAMES, BottleWorld, ContactTruth, WorldConfig
 from sim_bridge.skin import SkinConfig, SkinEmulator, SkinFrame
+from sim_bridge.world import SimWorld
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.skin_layout import SkinCalibration, SkinLayout
 from tactile_servo.paths import resolve_config_path
@@ -40,7 +42,7 @@ class FrameResult:
     joint_velocities: np.ndarray
 
 
-class SkinSimulation:
+class SkinSimulation(SimWorld):
     """Steps physics ``steps_per_frame`` times per scan and reads one frame out.
 
     Keeps the wall time spent in physics and in the skin model (``physics_time_s``,
@@ -65,6 +67,8 @@ class SkinSimulation:
             self.world.close()
             raise exc.with_prefix("skin.") from exc
         self._check_layout_fits()
+        self.joint_names = JOINT_NAMES
+        self.joint_lower, self.joint_upper = self.world.lower, self.world.upper
         self.physics_time_s = 0.0
         self.skin_time_s = 0.0
         self._last_state = self.skin.contact_forces(self.world.contact_patches())
@@ -110,6 +114,9 @@ class SkinSimulation:
         self._last_state = states[-1]
         q, qd = self.world.joint_state()
         return FrameResult(frame, self.world.ground_truth(), q, qd)
+
+    def set_joint_command(self, positions: np.ndarray) -> None:
+        self.world.set_joint_command(positions)
 
     def close(self):
         self.world.close()

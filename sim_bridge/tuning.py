@@ -1,7 +1,7 @@
 """``tactile-servo tune pid``: a documented grid search of the PID baseline on training seeds.
 
-Runs the closed loop in one process (:mod:`sim_bridge.closed_loop`, the graph's core code and
-causality) for every combination of the grid on the *training* seeds (default 101-103: never
+Runs the experiment in one process (:mod:`sim_bridge.in_process`: the graph's own objects and
+causality, the same metrics) for every combination of the grid on the *training* seeds (default 101-103: never
 the evaluation seeds 1-5), with the experiment file's scenario (noise, pushes, duration). The
 score of a combination is its worst-case (over seeds) RMS position error; a fall anywhere
 disqualifies it. Ties are broken by the command's total variation. Writes every row to
@@ -12,21 +12,13 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from sim_bridge.closed_loop import run_pid_loop
-from sim_bridge.skin_sim import SimulationConfig
-from tactile_servo.core.features import FeatureConfig, VelocityFilterConfig
-from tactile_servo.core.ik import IkConfig
-from tactile_servo.core.metrics import compute_metrics
-from tactile_servo.core.pid import PidConfig
-from tactile_servo.experiment_file import load_experiment
+from sim_bridge.in_process import run_in_process
 from tactile_servo.paths import resolve_config_path
 
 GRID = {
@@ -39,25 +31,10 @@ GRID = {
 
 def _one(job):
     exp_path, seed, combo = job
-    exp = load_experiment(exp_path)
-    sim_cfg = exp.config("bottle_sim", SimulationConfig, "sim.")
-    sim_cfg = replace(sim_cfg, seed=seed)
-    pid = replace(exp.config("pid_controller", PidConfig, "pid."), kp=combo["kp"],
-                  kd=combo["kd"], ki=combo["ki"])
-    velocity = replace(exp.config("tactile_features", VelocityFilterConfig, "velocity."),
-                       kind=combo["velocity"])
-    start = time.perf_counter()
-    trace = run_pid_loop(sim_cfg, pid, exp.duration_s,
-                         features=exp.config("tactile_features", FeatureConfig, "features."),
-                         velocity=velocity, ik_config=exp.config("forearm_ik", IkConfig, "ik."))
-    tr = trace.arrays()
-    m = compute_metrics(controller="pid", seed=seed, t=tr["t"], c_true=tr["c_true"],
-                        gap=tr["gap"], t_cmd=tr["t"], alpha=tr["alpha"],
-                        reference_m=pid.reference_m,
-                        disturbance_times_s=sim_cfg.world.disturbance.times_s,
-                        duration_s=exp.duration_s, wall_time_s=time.perf_counter() - start,
-                        settling_band_m=exp.settling_band_m)
-    return combo, seed, m.to_dict()
+    sets = [f"pid_controller.pid.{k}={combo[k]}" for k in ("kp", "kd", "ki")]
+    sets.append(f"tactile_features.velocity.kind={combo['velocity']}")
+    m = run_in_process(exp_path, seed=seed, sets=sets)
+    return combo, seed, m
 
 
 def main(args) -> int:

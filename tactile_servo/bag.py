@@ -1,9 +1,16 @@
 """ROS 2 bags as MCAP in a rosbag2 folder: writing raw CDR, reading back, repairing (no rclpy).
 
-A bag is a folder with ``bag_0.mcap`` (profile ``ros2``; each channel's schema is the message's
-full ``ros2msg`` definition with its dependencies, messages are the CDR bytes as received) and a
-rosbag2 ``metadata.yaml`` (version 8), so ``ros2 bag info/play``, Foxglove and the ``rosbags``
-library open it. :class:`BagWriter` flushes a chunk at least every ``flush_period_s``: a recorder
+A bag is a folder with ``bag_0.mcap`` and a rosbag2 ``metadata.yaml``, written as rosbag2's MCAP
+storage writes them in Jazzy, so ``ros2 bag info/play``, Foxglove, the ``rosbags`` library and
+the ``mcap_ros2`` decoder read it:
+
+* MCAP profile ``ros2``; one schema per message type (``ros2msg``, the full definition with its
+  dependencies); messages are the CDR bytes as received;
+* channel metadata ``offered_qos_profiles`` (YAML) and ``topic_type_hash`` (``RIHS01_...``);
+* ``metadata.yaml`` version 9: the same QoS profiles (a list) and ``type_description_hash`` per
+  topic, counts, times, files, ``custom_data``, ``ros_distro``. (``rosbags`` yields a channel's
+  messages only when the two QoS descriptions agree.)
+ :class:`BagWriter` flushes a chunk at least every ``flush_period_s``: a recorder
 killed with SIGKILL leaves a file readable up to its last flush (``read_messages`` reads such a
 file to its last complete record; :func:`repair_bag` rewrites it with summary and metadata).
 """
@@ -23,7 +30,7 @@ from mcap.reader import NonSeekingReader
 from mcap.writer import CompressionType, Writer
 
 __all__ = ["message_definition", "BagWriter", "BagMessage", "read_messages", "repair_bag",
-           "write_metadata"]
+           "write_metadata", "qos_yaml", "qos_from_yaml"]
 
 MCAP_NAME = "bag_0.mcap"
 _PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
@@ -75,11 +82,15 @@ def message_definition(type_name: str) -> str:
     return "\n".join(parts) + "\n"
 
 
+QosProfiles = list  # offered QoS profiles, rosbag2 v9 form: [{"history": "keep_last", ...}]
+
+
 @dataclass
 class _Topic:
     type: str
     channel_id: int
-    qos_yaml: str
+    qos: QosProfiles
+    type_hash: str
     count: int = 0
 
 
@@ -104,14 +115,20 @@ class BagWriter:
         self._last_flush = time.monotonic()
         self.first_ns: int | None = None
         self.last_ns = 0
+        self._schemas: dict[str, int] = {}  # one schema per message type
 
-    def add_topic(self, topic: str, type_name: str, qos_yaml: str = "") -> None:
+    def add_topic(self, topic: str, type_name: str, qos: QosProfiles = (),
+                  type_hash: str = "") -> None:
+        """A channel for ``topic`` with its publishers' QoS profiles and the type's hash."""
         if topic in self.topics:
             return
-        schema = self._writer.register_schema(type_name, "ros2msg",
-                                              message_definition(type_name).encode())
-        channel = self._writer.register_channel(topic, "cdr", schema)
-        self.topics[topic] = _Topic(type_name, channel, qos_yaml)
+        if type_name not in self._schemas:
+            self._schemas[type_name] = self._writer.register_schema(
+                type_name, "ros2msg", message_definition(type_name).encode())
+        qos = [dict(q) for q in qos]
+        metadata = {"offered_qos_profiles": qos_yaml(qos), "topic_type_hash": type_hash}
+        channel = self._writer.register_channel(topic, "cdr", self._schemas[type_name], metadata)
+        self.topics[topic] = _Topic(type_name, channel, qos, type_hash)
 
     def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
         t = self.topics[topic]
@@ -132,26 +149,34 @@ class BagWriter:
             return
         self._writer.finish()
         self._file.close()
-        write_metadata(self.folder, {k: (v.type, v.count, v.qos_yaml) for k, v in
-                                     self.topics.items()}, self.first_ns or 0, self.last_ns)
+        write_metadata(self.folder, self.topics, self.first_ns or 0, self.last_ns)
 
 
-def write_metadata(folder: Path, topics: dict[str, tuple[str, int, str]], first_ns: int,
-                   last_ns: int) -> None:
-    """A rosbag2 ``metadata.yaml`` (version 8, storage mcap) for ``folder/bag_0.mcap``."""
-    total = sum(count for _, count, _ in topics.values())
+def qos_yaml(qos: QosProfiles) -> str:
+    """The channel metadata's ``offered_qos_profiles``: the profiles as a YAML list."""
+    return yaml.safe_dump(list(qos), sort_keys=False).strip() if qos else ""
+
+
+def qos_from_yaml(text: str) -> QosProfiles:
+    return list(yaml.safe_load(text) or []) if text else []
+
+
+def write_metadata(folder: Path, topics: dict[str, _Topic], first_ns: int, last_ns: int) -> None:
+    """A rosbag2 ``metadata.yaml`` (version 9, storage mcap) for ``folder/bag_0.mcap``."""
+    total = sum(t.count for t in topics.values())
     duration = max(0, last_ns - first_ns)
     info = {"rosbag2_bagfile_information": {
-        "version": 8,
+        "version": 9,
         "storage_identifier": "mcap",
         "duration": {"nanoseconds": duration},
         "starting_time": {"nanoseconds_since_epoch": first_ns},
         "message_count": total,
         "topics_with_message_count": [
-            {"topic_metadata": {"name": name, "type": type_, "serialization_format": "cdr",
-                                "offered_qos_profiles": qos, "type_description_hash": ""},
-             "message_count": count}
-            for name, (type_, count, qos) in sorted(topics.items())],
+            {"topic_metadata": {"name": name, "type": t.type, "serialization_format": "cdr",
+                                "offered_qos_profiles": list(t.qos),
+                                "type_description_hash": t.type_hash},
+             "message_count": t.count}
+            for name, t in sorted(topics.items())],
         "compression_format": "",
         "compression_mode": "",
         "relative_file_paths": [MCAP_NAME],
@@ -169,6 +194,7 @@ class BagMessage:
     type: str
     log_time_ns: int
     data: bytes
+    channel_metadata: dict  # offered_qos_profiles, topic_type_hash (as written)
 
 
 def read_messages(folder_or_file: str | Path) -> Iterator[BagMessage]:
@@ -182,7 +208,8 @@ def read_messages(folder_or_file: str | Path) -> Iterator[BagMessage]:
         try:
             # file order: log-time order would read to the end before yielding anything
             for schema, channel, message in reader.iter_messages(log_time_order=False):
-                yield BagMessage(channel.topic, schema.name, message.log_time, message.data)
+                yield BagMessage(channel.topic, schema.name, message.log_time, message.data,
+                                 dict(channel.metadata))
         except (EndOfFile, McapError, struct.error, ValueError):
             return  # the truncated tail of a killed recording: stop there
 
@@ -196,7 +223,9 @@ def repair_bag(folder: str | Path) -> int:
     writer = BagWriter(folder)
     n = 0
     for m in read_messages(broken):
-        writer.add_topic(m.topic, m.type)
+        writer.add_topic(m.topic, m.type,
+                         qos_from_yaml(m.channel_metadata.get("offered_qos_profiles", "")),
+                         m.channel_metadata.get("topic_type_hash", ""))
         writer.write(m.topic, m.data, m.log_time_ns)
         n += 1
     writer.close()

@@ -34,7 +34,7 @@ def _skin_calibrate(args) -> int:
 
 
 # node name -> (module, params dataclass); the documented defaults file of each node
-NODE_PARAMS = {
+NODE_PARAMS = {  # each node module re-exports its parameters dataclass
     "bottle_sim": ("sim_bridge.bottle_sim_node", "BottleSimParams"),
     "tactile_features": ("tactile_servo.nodes.tactile_features", "TactileFeaturesParams"),
     "pid_controller": ("tactile_servo.nodes.pid_controller", "PidControllerParams"),
@@ -156,6 +156,10 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                      help="override a node parameter (YAML value); repeatable")
     exp.add_argument("--realtime", action="store_true", help="run against the wall clock")
+    exp.add_argument("--driver", choices=("graph", "in-process"), default="graph",
+                     help="graph: every node its own process, recorded to a bag (default); "
+                          "in-process: the same core objects in one process, no ROS, no bag "
+                          "(the same metrics, for tuning and sweeps)")
     exp.add_argument("--overwrite", action="store_true",
                      help="replace the bag, metrics and plot of a previous run in --out")
     exp.set_defaults(func=_experiment)

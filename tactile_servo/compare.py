@@ -74,9 +74,9 @@ def _figures(out: Path, names: list[str], seeds: list[int], reference: dict[str,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from tactile_servo.analysis import load_series
+    from tactile_servo.analysis.bottle import series_from_bag
 
-    series = {(n, s): load_series(out / n / f"seed-{s}" / "bag") for n in names for s in seeds}
+    series = {(n, s): series_from_bag(out / n / f"seed-{s}" / "bag") for n in names for s in seeds}
     for fname, what, ylabel in (("fig7_position_error.png", "position", "position error [mm]"),
                                 ("fig8_commands.png", "command", "alpha command [deg]")):
         fig, axes = plt.subplots(len(names), 1, figsize=(11, 3.2 * len(names)), sharex=True,
@@ -85,11 +85,10 @@ def _figures(out: Path, names: list[str], seeds: list[int], reference: dict[str,
             for s in seeds:
                 d = series[(n, s)]
                 if what == "position":
-                    tr = d["/sim/contact_truth"]
-                    ax.plot(tr[:, 0], 1e3 * (tr[:, 1] - reference[n]), lw=0.8, label=f"seed {s}")
+                    ax.plot(d.t_truth, 1e3 * (d.c_true - reference[n]), lw=0.8,
+                            label=f"seed {s}")
                 else:
-                    tl = d["/controller/forearm_tilt"]
-                    ax.plot(tl[:, 0], np.degrees(tl[:, 1]), lw=0.8, label=f"seed {s}")
+                    ax.plot(d.t_tilt, np.degrees(d.alpha), lw=0.8, label=f"seed {s}")
             ax.set_title(n)
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)

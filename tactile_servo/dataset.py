@@ -5,7 +5,7 @@ at the DDMPC's control rate with a PRBS added to its command. From its bag this 
 at every control instant, the measured features ``y = (c - c_ref, c_dot)`` and the tilt command in
 force before the instant (the :class:`tactile_servo.core.ddmpc.Dataset` convention), estimates
 the noise bound ``eps_bar`` and checks persistency of excitation. No ROS import except through
-:mod:`tactile_servo.analysis` when reading a bag.
+:mod:`tactile_servo.analysis.bottle` when reading a bag.
 """
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ import numpy as np
 
 from tactile_servo.core.ddmpc import Dataset, DatasetError, persistency_rank
 
-__all__ = ["DatasetSpec", "pairs_from_series", "pairs_from_bag", "estimate_noise_bound",
-           "dataset_from_bag"]
+__all__ = ["DatasetSpec", "pairs_from_series", "pairs_from_run", "pairs_from_bag",
+           "estimate_noise_bound", "dataset_from_run", "dataset_from_bag"]
 
 
 @dataclass
@@ -63,30 +63,41 @@ def pairs_from_series(stamps: np.ndarray, position: np.ndarray, velocity: np.nda
 
 
 def pairs_from_bag(bag: str | Path, spec: DatasetSpec):
-    """(u, y, instant stamps) of a recorded run: :func:`pairs_from_series` on its features and
-    tilt commands (joined by stamp)."""
-    from tactile_servo.analysis import load_series
+    """(u, y, instant stamps) of a recorded run: :func:`pairs_from_run` on its bag's series."""
+    from tactile_servo.analysis.bottle import series_from_bag
 
-    s = load_series(bag)
-    feat, tilt = s["/tactile/features"], s["/controller/forearm_tilt"]
-    if len(feat) == 0 or len(tilt) == 0:
-        raise DatasetError(f"{bag}: no /tactile/features or /controller/forearm_tilt messages")
-    command_by_stamp = dict(zip(np.round(tilt[:, 0], 9), tilt[:, 1]))
-    keep = np.array([round(t, 9) in command_by_stamp for t in feat[:, 0]])
-    feat = feat[keep]
-    command = np.array([command_by_stamp[round(t, 9)] for t in feat[:, 0]])
-    return pairs_from_series(feat[:, 0], feat[:, 1], feat[:, 2], feat[:, 4] > 0.5, command, spec)
+    return pairs_from_run(series_from_bag(bag), spec, str(bag))
+
+
+def pairs_from_run(s, spec: DatasetSpec, source: str):
+    """(u, y, instant stamps) of a run's :class:`~tactile_servo.analysis.bottle.BottleSeries`:
+    :func:`pairs_from_series` on its features and tilt commands (joined by stamp)."""
+    if len(s.t_features) == 0 or len(s.t_tilt) == 0:
+        raise DatasetError(f"{source}: no /tactile/features or /controller/forearm_tilt messages")
+    command_by_stamp = dict(zip(np.round(s.t_tilt, 9), s.alpha))
+    keep = np.array([round(t, 9) in command_by_stamp for t in s.t_features])
+    stamps = s.t_features[keep]
+    command = np.array([command_by_stamp[round(t, 9)] for t in stamps])
+    return pairs_from_series(stamps, s.c_meas[keep], s.v_meas[keep], s.in_contact[keep],
+                             command, spec)
 
 
 def dataset_from_bag(bag: str | Path, spec: DatasetSpec, horizon: int) -> Dataset:
-    """The dataset of a collection bag; refuses data that is not persistently exciting of
-    order ``horizon + 2 n`` (Definition 1, what the controller needs)."""
-    u, y, stamps = pairs_from_bag(bag, spec)
+    """The dataset of a collection bag: :func:`dataset_from_run` on its series."""
+    from tactile_servo.analysis.bottle import series_from_bag
+
+    return dataset_from_run(series_from_bag(bag), spec, horizon, Path(bag).as_posix())
+
+
+def dataset_from_run(series, spec: DatasetSpec, horizon: int, source: str) -> Dataset:
+    """The dataset of a collection run's series; refuses data that is not persistently exciting
+    of order ``horizon + 2 n`` (Definition 1, what the controller needs)."""
+    u, y, stamps = pairs_from_run(series, spec, source)
     rank, needed = persistency_rank(u, horizon + 2 * spec.order)
     if rank < needed:
-        raise DatasetError(f"{bag}: inputs not persistently exciting of order "
+        raise DatasetError(f"{source}: inputs not persistently exciting of order "
                            f"{horizon + 2 * spec.order}: Hankel rank {rank}, needed {needed}")
     rate = round(1.0 / float(np.median(np.diff(stamps))), 2)  # stamps are whole ns
     return Dataset(u, y, rate, spec.order, estimate_noise_bound(y),
-                   f"{Path(bag).as_posix()} t = {stamps[0]:.3f}..{stamps[-1]:.3f} s, "
+                   f"{source} t = {stamps[0]:.3f}..{stamps[-1]:.3f} s, "
                    f"every {spec.sample_every} feature samples, c_ref {spec.reference_m} m")

@@ -5,9 +5,9 @@ Each node runs as its own process (the installed executables, as ``ros2 run`` st
 simulator waits, after every frame, for the joint command that answers it, so the closed loop is
 the same at any machine speed; ``--realtime`` runs against the wall clock instead.
 
-Start-up order: recorder and controller nodes first; once the runner sees the graph's edges
-(features -> controller -> IK) it starts the simulator, which holds sim time at 0 until the
-recorder and features subscribed and the IK publishes. The run ends when the simulator reaches
+Start-up order: every node but the simulator first; once the runner sees the graph's edges
+(``experiment.wait_for_edges``) it starts the simulator (``experiment.simulator``), which holds
+sim time at 0 until the topics of ``experiment.start_when_subscribed`` have their readers. The run ends when the simulator reaches
 the duration; every child is stopped (SIGINT, then SIGTERM, SIGKILL), also on Ctrl-C.
 Afterwards the bag is read back: ``metrics.json`` and PNG plots go to the output folder.
 """
@@ -19,31 +19,28 @@ import sys
 import time
 from pathlib import Path
 
-import yaml
-
-from tactile_servo.core.config import ConfigError
-from tactile_servo.experiment_file import Experiment, load_experiment
+from tactile_servo.experiment_file import Experiment, load_experiment, parse_sets
 from tactile_servo.graph import NodeProcess, isolate_ros_environment, wait_until
 from tactile_servo.paths import resolve_config_path
 
-SIM = "bottle_sim"
-RECORDER = "bag_recorder"
-DDMPC = "ddmpc_controller"
-# graph edges the runner checks before it starts the simulator: topic -> (publishers, subscribers)
-EDGES = {"tactile/features": (1, 1), "controller/forearm_tilt": (1, 1)}
 
-
-def parse_sets(sets: list[str], exp: Experiment) -> dict[str, dict]:
-    """``node.param=value`` (value in YAML) -> {node: {param: value}}."""
-    out: dict[str, dict] = {}
-    for item in sets:
-        key, sep, value = item.partition("=")
-        node, dot, name = key.partition(".")
-        if not sep or not dot or node not in exp.nodes:
-            raise ConfigError(f"--set {item}", item, f"node.param=value with node one of "
-                                                     f"{exp.nodes}")
-        out.setdefault(node, {})[name] = yaml.safe_load(value)
-    return out
+def run_overrides(exp: Experiment, *, seed: int, duration_s: float, realtime: bool,
+                  sets: list[str], bag: Path | None) -> dict[str, dict]:
+    """Every node's parameter overrides for one run: sim time for all but the simulator; the
+    simulator's clock, duration, seed and start-up gate; the recorder's folder; the file's
+    overrides for the clock mode; then the user's ``--set``."""
+    run = exp.run
+    overrides = {n: {} if n == run.simulator else {"use_sim_time": True} for n in exp.nodes}
+    overrides[run.simulator].update({
+        "clock.mode": "realtime" if realtime else "lockstep",
+        "clock.wait_for_command": not realtime, "clock.duration_s": duration_s,
+        run.seed_param: seed, "clock.start_when_subscribed": list(run.start_when_subscribed)})
+    if run.recorder and bag is not None:
+        overrides[run.recorder]["output_dir"] = str(bag)
+    mode_sets = run.realtime_sets if realtime else run.lockstep_sets
+    for node, params in parse_sets(list(mode_sets) + list(sets), exp).items():
+        overrides[node].update(params)
+    return overrides
 
 
 def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
@@ -55,12 +52,11 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
 
     path = resolve_config_path(path)
     exp = load_experiment(path)
-    seed = exp.seed if seed is None else int(seed)
-    duration = exp.duration_s if duration_s is None else float(duration_s)
+    run = exp.run
+    seed = run.seed if seed is None else int(seed)
+    duration = run.duration_s if duration_s is None else float(duration_s)
     out = Path(out)
-    sets = list(sets)
-    if exp.collect:
-        sets += _dataset_or_collect(exp, out, sets, progress, overwrite)
+    sets = list(sets) + collected_data_sets(exp, out, sets, progress, overwrite)
     (out / "logs").mkdir(parents=True, exist_ok=True)
     bag = out / "bag"
     if bag.exists():
@@ -69,89 +65,87 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
         shutil.rmtree(bag)  # only what a previous run wrote here
         for name in ("metrics.json", "run.png"):
             (out / name).unlink(missing_ok=True)
-    overrides = {n: {} if n == SIM else {"use_sim_time": True} for n in exp.nodes}
-    overrides[SIM] = {"clock.mode": "realtime" if realtime else "lockstep",
-                      "clock.wait_for_command": not realtime, "clock.duration_s": duration,
-                      "sim.seed": seed,
-                      "clock.start_when_subscribed": ["skin/frame:2", "sim/contact_truth",
-                                                      "joint_states", "skin/layout", "/clock"]}
-    if RECORDER in overrides:
-        overrides[RECORDER]["output_dir"] = str(bag)
-    if DDMPC in overrides:  # a wall-clock budget would make lockstep results load-dependent
-        overrides[DDMPC]["controller.ddmpc.enforce_time_budget"] = realtime
-    for node, params in parse_sets(list(sets), exp).items():
-        overrides[node].update(params)
-
+    overrides = run_overrides(exp, seed=seed, duration_s=duration, realtime=realtime,
+                              sets=sets, bag=bag)
+    edges = {topic: (1, 1) for topic in run.wait_for_edges}  # topic -> (publishers, subscribers)
+    sim = run.simulator
     procs: dict[str, NodeProcess] = {}
     wall_start = time.monotonic()
     with GraphWatch() as watch:
         try:
-            for node in [n for n in exp.nodes if n != SIM]:
+            for node in [n for n in exp.nodes if n != sim]:
                 procs[node] = NodeProcess(node, [path], overrides[node],
                                           log_path=out / "logs" / f"{node}.log")
             if not wait_until(lambda: watch.spin() or all(
-                    watch.connected(t, *need) for t, need in EDGES.items()), 60.0, poll_s=0.0):
-                _fail(procs, f"controller graph did not connect: {watch.describe(EDGES)}")
-            procs[SIM] = NodeProcess(SIM, [path], overrides[SIM],
-                                     log_path=out / "logs" / f"{SIM}.log")
+                    watch.connected(t, *need) for t, need in edges.items()), 60.0, poll_s=0.0):
+                _fail(procs, f"controller graph did not connect: {watch.describe(edges)}")
+            procs[sim] = NodeProcess(sim, [path], overrides[sim],
+                                     log_path=out / "logs" / f"{sim}.log")
             wall_start = time.monotonic()
             watch.follow_clock(duration, progress)
-            while procs[SIM].poll() is None:
+            while procs[sim].poll() is None:
                 watch.spin(0.05)
-                dead = [n for n, p in procs.items() if p.poll() is not None and n != SIM]
+                dead = [n for n, p in procs.items() if p.poll() is not None and n != sim]
                 if dead:
                     _fail(procs, f"node(s) {dead} exited during the run")
             wall = time.monotonic() - wall_start
-            sim_code = procs[SIM].wait()
+            sim_code = procs[sim].wait()
         finally:
             watch.close_progress()
             codes = {n: procs[n].stop() for n in reversed(list(procs))}
     if sim_code != 0 or any(c != 0 for c in codes.values()):
         raise RuntimeError(f"nodes exited with {codes}; logs in {out / 'logs'}:\n"
-                           + procs[SIM].output()[-2000:])
-    from tactile_servo.analysis import analyse_run
+                           + procs[sim].output()[-2000:])
+    from tactile_servo.analysis import analyse_series, scenario_module
 
-    metrics = analyse_run(bag, out, exp, seed=seed, duration_s=duration, wall_time_s=wall)
-    if exp.dataset:
-        metrics["dataset"] = _cut_dataset(exp, bag, out / "dataset.npz")
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    series = scenario_module(exp).series_from_bag(bag)
+    metrics = analyse_series(series, exp, out, seed=seed, duration_s=duration, wall_time_s=wall)
+    metrics["layout"] = "processes"
+    finish_run(exp, metrics, series, bag.as_posix(), out)
     return metrics
 
 
-def _cut_dataset(exp: Experiment, bag: Path, target: Path) -> dict:
-    """A collection run's dataset (experiment.dataset: sample_every, order, outputs, reference_m,
-    start_s, end_s, horizon), written next to the run."""
-    from tactile_servo.dataset import DatasetSpec, dataset_from_bag
+def finish_run(exp: Experiment, metrics: dict, series, source: str, out: Path) -> None:
+    """After the analysis: a collection run's dataset, then ``metrics.json``."""
+    if exp.run.dataset.enabled:
+        metrics["dataset"] = cut_dataset(exp, series, source, out / "dataset.npz")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
 
-    spec = dict(exp.dataset)
-    horizon = int(spec.pop("horizon", 50))
-    try:
-        data = dataset_from_bag(bag, DatasetSpec(**spec), horizon)
-    except TypeError as e:
-        raise ConfigError(f"{exp.path}: experiment.dataset", exp.dataset,
-                          f"keys of DatasetSpec and horizon ({e})") from e
+
+def cut_dataset(exp: Experiment, series, source: str, target: Path) -> dict:
+    """A collection run's dataset (experiment.dataset) from its series, written to ``target``."""
+    from tactile_servo.dataset import DatasetSpec, dataset_from_run
+
+    cut = exp.run.dataset
+    spec = DatasetSpec(cut.sample_every, cut.order, cut.outputs, cut.reference_m, cut.start_s,
+                       cut.end_s if cut.end_s > 0 else float("inf"))
+    data = dataset_from_run(series, spec, cut.horizon, source)
     data.save(target)
     return {"file": str(target.resolve()), "samples": len(data.u), "rate_hz": data.rate_hz,
             "order": data.order, "eps_bar": data.eps_bar.tolist(), "source": data.source}
 
 
-def _dataset_or_collect(exp: Experiment, out: Path, sets: list[str], progress: bool,
-                        overwrite: bool) -> list[str]:
-    """The DDMPC's dataset: the configured file if it exists, else the collection experiment
-    ``experiment.collect`` is run first into ``out/collect`` and its dataset used."""
-    override = [s for s in sets if s.startswith("ddmpc_controller.dataset_file=")]
-    name = (override[-1].partition("=")[2] if override else
-            exp.params.get("ddmpc_controller", {}).get("dataset_file", ""))
+def collected_data_sets(exp: Experiment, out: Path, sets: list[str], progress: bool,
+                        overwrite: bool, runner=None) -> list[str]:
+    """The file ``experiment.collect_param`` names, if it exists: nothing to add. Else the
+    collection experiment ``experiment.collect`` runs first into ``out/collect`` (with
+    ``runner``, default the graph) and its dataset replaces the parameter."""
+    run = exp.run
+    if not run.collect:
+        return []
+    override = [s for s in sets if s.startswith(run.collect_param + "=")]
+    name = override[-1].partition("=")[2] if override else exp.param(run.collect_param, "")
     try:
         if name and resolve_config_path(name).is_file():
             return []
     except FileNotFoundError:
         pass
-    print(f"dataset {name!r} not found: running the collection experiment {exp.collect} first",
-          file=sys.stderr)
-    collected = run_experiment(exp.collect, out / "collect", progress=progress,
-                               overwrite=overwrite)
-    return [f"ddmpc_controller.dataset_file={collected['dataset']['file']}"]
+    print(f"{run.collect_param} {name!r} not found: running the collection experiment "
+          f"{run.collect} first", file=sys.stderr)
+    collected = (runner or run_experiment)(run.collect, out / "collect", progress=progress,
+                                           overwrite=overwrite)
+    return [f"{run.collect_param}={collected['dataset']['file']}"]
 
 
 def _fail(procs, message):
@@ -161,17 +155,24 @@ def _fail(procs, message):
 
 def main(args) -> int:
     try:
-        metrics = run_experiment(args.experiment, args.out, args.seed, args.duration, args.set,
-                                 args.realtime, overwrite=args.overwrite)
+        if args.driver == "in-process":
+            if args.realtime:
+                raise SystemExit("--realtime needs the graph (--driver graph)")
+            from sim_bridge.in_process import run_in_process  # imports the simulator
+
+            metrics = run_in_process(args.experiment, args.out, args.seed, args.duration,
+                                     args.set, progress=True, overwrite=args.overwrite)
+        else:
+            metrics = run_experiment(args.experiment, args.out, args.seed, args.duration,
+                                     args.set, args.realtime, overwrite=args.overwrite)
     except KeyboardInterrupt:
         print("interrupted: every node was stopped", file=sys.stderr)
         return 130
-    keys = ("controller", "seed", "bottle_fell", "time_on_skin_s", "rms_position_error_m",
-            "max_abs_position_error_m", "command_total_variation_rad", "realtime_factor",
-            "settling_time_s")
-    print(json.dumps({k: metrics[k] for k in keys}, indent=2))
-    print(f"wrote {Path(args.out) / 'metrics.json'}, plots and the bag in {args.out}")
+    summary = {k: v for k, v in metrics.items()
+               if not isinstance(v, (dict, list)) or k == "settling_time_s"}
+    print(json.dumps(summary, indent=2))
+    print(f"wrote {Path(args.out) / 'metrics.json'} and plots in {args.out}")
     return 0
 
 
-__all__ = ["run_experiment", "main"]
+__all__ = ["run_experiment", "run_overrides", "collected_data_sets", "finish_run", "main"]

@@ -3,8 +3,11 @@
 An experiment file holds a ``<node>: ros__parameters:`` section per node (so each node can be
 started with ``--params-file`` on it directly, ``ros2 run`` style) and an
 ``experiment: ros__parameters:`` section that no node reads (no node has that name; the ROS
-parameter file format needs the ``ros__parameters`` key): the name, controller, duration,
-default seed, which nodes to start and how to score the run. No ROS import.
+parameter file format needs the ``ros__parameters`` key). That section is the typed
+:class:`ExperimentConfig`: which nodes to start, which one is the simulator, what the runner
+waits for, the overrides per clock mode, a collection run to make missing data, and the
+analysis that scores the run. Nothing in the runner knows a scenario; the file says it all.
+No ROS import.
 """
 from __future__ import annotations
 
@@ -14,9 +17,76 @@ from typing import Any
 
 import yaml
 
-from tactile_servo.core.config import ConfigError, from_flat
+from tactile_servo.core.config import ConfigError, flatten, from_flat, param
 
-__all__ = ["Experiment", "load_experiment", "flatten_params"]
+__all__ = ["ExperimentConfig", "AnalysisConfig", "DatasetCutConfig", "Experiment",
+           "load_experiment", "flatten_params", "parse_sets"]
+
+
+@dataclass
+class AnalysisConfig:
+    module: str = param("bottle", "the scenario's analysis (tactile_servo.analysis.<module>): "
+                        "reads the run back, scores it, plots it", choices=("bottle",))
+    reference_param: str = param("", "the node parameter holding the set point the run is "
+                                 "scored against, as node.param (one source of truth: the "
+                                 "controller's own)")
+    settling_band_m: float = param(0.005, "band the error must stay within to count as settled",
+                                   unit="m", low=0.0, high=1.0)
+
+
+@dataclass
+class DatasetCutConfig:
+    """A collection run: cut a DDMPC dataset from its bag (tactile_servo.dataset)."""
+
+    enabled: bool = param(False, "after the run, write DIR/dataset.npz from its bag")
+    sample_every: int = param(2, "feature samples per control instant", low=1, high=100,
+                              integer=True)
+    order: int = param(4, "system order n", low=1, high=100, integer=True)
+    outputs: int = param(2, "p: 2 = (c, c_dot), 1 = c", choices=(1, 2), integer=True)
+    reference_m: float = param(0.13, "c_ref subtracted from c", unit="m", low=0.0, high=1.0)
+    start_s: float = param(0.0, "window start (sim time)", unit="s", low=0.0)
+    end_s: float = param(0.0, "window end (sim time; 0 = the end of the run)", unit="s",
+                         low=0.0)
+    horizon: int = param(50, "L, for the persistency-of-excitation check", low=1, high=2000,
+                         integer=True)
+
+
+@dataclass
+class ExperimentConfig:
+    name: str = param("", "the experiment's name (output folders, tables)")
+    controller: str = param("", "a label for the controller under test (tables, metrics)")
+    duration_s: float = param(20.0, "sim time to run", unit="s", low=0.0)
+    seed: int = param(1, "simulation seed (--seed overrides)", low=0, high=2**31 - 1,
+                      integer=True)
+    nodes: list[str] = param([], "the nodes to start (executable = node name)")
+    simulator: str = param("bottle_sim", "the simulator node: started last, its end ends the run")
+    recorder: str = param("bag_recorder", "the recorder node ('' = none); gets output_dir")
+    wait_for_edges: list[str] = param(
+        ["tactile/features", "controller/forearm_tilt"], "topics that must each have a "
+        "publisher and a subscriber before the simulator starts (the controller graph is up)")
+    start_when_subscribed: list[str] = param(
+        ["skin/frame:2", "sim/contact_truth", "joint_states", "skin/layout", "/clock"],
+        "the simulator's clock.start_when_subscribed: sim time holds at 0 until these have "
+        "readers (the recorder and the features see the first frame)")
+    seed_param: str = param("sim.seed", "the simulator's seed parameter")
+    lockstep_sets: list[str] = param([], "node.param=value applied in lockstep runs")
+    realtime_sets: list[str] = param([], "node.param=value applied in real-time runs")
+    collect: str = param("", "collection experiment to run first when the file named by "
+                         "collect_param is missing")
+    collect_param: str = param("", "node.param naming the file the collection makes")
+    analysis: AnalysisConfig = field(default_factory=AnalysisConfig)
+    dataset: DatasetCutConfig = field(default_factory=DatasetCutConfig)
+
+    def check(self):
+        for key in ("name", "controller"):
+            if not getattr(self, key):
+                raise ConfigError(key, getattr(self, key), "a non-empty string")
+        if self.simulator not in self.nodes:
+            raise ConfigError("simulator", self.simulator, f"one of nodes {self.nodes}")
+        if self.recorder and self.recorder not in self.nodes:
+            raise ConfigError("recorder", self.recorder, f"'' or one of nodes {self.nodes}")
+        if bool(self.collect) != bool(self.collect_param):
+            raise ConfigError("collect_param", self.collect_param, "set together with collect")
 
 
 def flatten_params(tree: dict, prefix: str = "") -> dict[str, Any]:
@@ -34,17 +104,16 @@ def flatten_params(tree: dict, prefix: str = "") -> dict[str, Any]:
 @dataclass
 class Experiment:
     path: Path
-    name: str
-    controller: str
-    duration_s: float
-    seed: int
-    nodes: list[str]
-    settling_band_m: float
+    run: ExperimentConfig
     params: dict[str, dict[str, Any]] = field(default_factory=dict)  # node -> dotted -> value
-    # a collection run: how to cut the DDMPC dataset from its bag (tactile_servo.dataset)
-    dataset: dict[str, Any] = field(default_factory=dict)
-    # a DDMPC run: the collection experiment to run first when its dataset file is missing
-    collect: str = ""
+
+    @property
+    def name(self) -> str:
+        return self.run.name
+
+    @property
+    def nodes(self) -> list[str]:
+        return self.run.nodes
 
     def node_params(self, node: str, strip: str = "") -> dict[str, Any]:
         """Dotted parameters of ``node``; with ``strip``, only those under that prefix, without it."""
@@ -53,13 +122,36 @@ class Experiment:
             return dict(p)
         return {k[len(strip):]: v for k, v in p.items() if k.startswith(strip)}
 
-    def config(self, node: str, cls: type, strip: str = ""):
-        """A validated config dataclass from a node's section (ConfigError names the file)."""
+    def param(self, dotted: str, default: Any = None) -> Any:
+        """``node.param`` from the file (``default`` if the node's section does not set it)."""
+        node, _, name = dotted.partition(".")
+        return self.params.get(node, {}).get(name, default)
+
+    def config(self, node: str, cls: type, strip: str = "", sets: dict | None = None):
+        """A validated config dataclass from a node's section and ``sets`` (overrides of that
+        node, dotted); ConfigError names the file."""
+        values = self.node_params(node)
+        values.update((sets or {}).get(node, {}))
+        if strip:
+            values = {k[len(strip):]: v for k, v in values.items() if k.startswith(strip)}
         try:
-            return from_flat(cls, self.node_params(node, strip))
+            return from_flat(cls, values)
         except ConfigError as exc:
             raise ConfigError(f"{self.path}: {node}.{strip}{exc.name}", exc.value,
                               exc.allowed) from exc
+
+
+def parse_sets(sets: list[str], exp: Experiment) -> dict[str, dict]:
+    """``node.param=value`` (value in YAML) -> {node: {param: value}}, for nodes of ``exp``."""
+    out: dict[str, dict] = {}
+    for item in sets:
+        key, sep, value = item.partition("=")
+        node, dot, name = key.partition(".")
+        if not sep or not dot or node not in exp.nodes:
+            raise ConfigError(f"--set {item}", item, f"node.param=value with node one of "
+                                                     f"{exp.nodes}")
+        out.setdefault(node, {})[name] = yaml.safe_load(value)
+    return out
 
 
 def load_experiment(path: str | Path) -> Experiment:
@@ -67,17 +159,20 @@ def load_experiment(path: str | Path) -> Experiment:
     doc = yaml.safe_load(path.read_text())
     if not isinstance(doc, dict) or "experiment" not in doc:
         raise ConfigError(f"{path}: experiment", None, "an 'experiment:' section")
-    run = (doc["experiment"] or {}).get("ros__parameters", {})
-    for key in ("name", "controller", "duration_s", "nodes"):
-        if key not in run:
-            raise ConfigError(f"{path}: experiment.{key}", None, "a value")
-    params = {node: flatten_params((section or {}).get("ros__parameters", {}))
-              for node, section in doc.items() if node != "experiment"}
-    unknown = [n for n in params if n not in run["nodes"]]
-    if unknown:
-        raise ConfigError(f"{path}: {unknown[0]}", None,
-                          f"a node listed in experiment.nodes {run['nodes']}")
-    return Experiment(path, str(run["name"]), str(run["controller"]), float(run["duration_s"]),
-                      int(run.get("seed", 1)), list(run["nodes"]),
-                      float(run.get("settling_band_m", 0.005)), params,
-                      dict(run.get("dataset", {}) or {}), str(run.get("collect", "")))
+    section = flatten_params((doc["experiment"] or {}).get("ros__parameters", {}))
+    known = {i.name for i in flatten(ExperimentConfig)}
+    unknown = sorted(set(section) - known)
+    if unknown:  # a typo would silently keep a default
+        raise ConfigError(f"{path}: experiment.{unknown[0]}", section[unknown[0]],
+                          f"a parameter of the experiment section ({', '.join(sorted(known))})")
+    try:
+        run = from_flat(ExperimentConfig, section)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: experiment.{exc.name}", exc.value, exc.allowed) from exc
+    params = {node: flatten_params((sec or {}).get("ros__parameters", {}))
+              for node, sec in doc.items() if node != "experiment"}
+    unknown_nodes = [n for n in params if n not in run.nodes]
+    if unknown_nodes:
+        raise ConfigError(f"{path}: {unknown_nodes[0]}", None,
+                          f"a node listed in experiment.nodes {run.nodes}")
+    return Experiment(path, run, params)

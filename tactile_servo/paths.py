@@ -1,4 +1,4 @@
-"""Where the package's installed data lives (config/), in every kind of install.
+"""Where the package's installed data lives (``config/``, ``urdf/``), in every kind of install.
 
 Order: the ament index (colcon or apt install: ``share/tactile_servo``), then ``share/`` of the
 running Python prefix (``pip install .``), then the source tree (``pip install -e .``, which does
@@ -11,6 +11,8 @@ from pathlib import Path
 
 PACKAGE = "tactile_servo"
 SOURCE_ROOT = Path(__file__).resolve().parents[1]
+# share/tactile_servo/<folder> -> where that folder is in the source tree (setup.py installs them)
+SOURCE_DIRS = {"config": SOURCE_ROOT / "config", "urdf": SOURCE_ROOT / "sim_bridge" / "urdf"}
 
 
 def _share_candidates() -> list[Path]:
@@ -27,15 +29,20 @@ def _share_candidates() -> list[Path]:
     return out
 
 
+def share_dir(folder: str) -> Path:
+    """The package's installed ``share/tactile_servo/<folder>`` (``config`` or ``urdf``)."""
+    for share in _share_candidates():
+        if (share / folder).is_dir():
+            return share / folder
+    if SOURCE_DIRS[folder].is_dir():
+        return SOURCE_DIRS[folder]
+    raise FileNotFoundError(f"no {folder}/ folder of {PACKAGE} found in "
+                            f"{[str(p) for p in _share_candidates()]} or {SOURCE_DIRS[folder]}")
+
+
 def config_dir() -> Path:
     """The package's config/ folder."""
-    for share in _share_candidates():
-        if (share / "config").is_dir():
-            return share / "config"
-    if (SOURCE_ROOT / "config").is_dir():
-        return SOURCE_ROOT / "config"
-    raise FileNotFoundError(f"no config/ folder of {PACKAGE} found in "
-                            f"{[str(p) for p in _share_candidates()]} or {SOURCE_ROOT}")
+    return share_dir("config")
 
 
 def resolve_config_path(path: str | Path) -> Path:

@@ -9,3 +9,19 @@ from tactile_servo.graph import isolate_ros_environment
 
 isolate_ros_environment()
 assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+
+# Test tiers (README "Tests"): select with -m core / -m nodes / -m graph; CI runs all of them.
+TIERS = {
+    "graph": {"test_closed_loop"},  # full node graphs, lockstep, seconds to minutes each
+    "nodes": {"test_nodes", "test_sim_node", "test_recorder", "test_package_build",
+              "test_node_main"},  # single nodes as processes (or rclpy in process)
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    import pytest
+
+    for item in items:
+        module = item.module.__name__.rpartition(".")[2]
+        tier = next((t for t, mods in TIERS.items() if module in mods), "core")
+        item.add_marker(getattr(pytest.mark, tier))

@@ -53,13 +53,100 @@ def test_ddmpc_keeps_the_bottle_on_for_20_s_with_noise_and_three_pushes(tmp_path
     assert stats["max_slack_ratio"] < 1.0, stats  # bound (10) holds at every solve
     # the bag cut as data: every instant in the controller's phase, its input the command the
     # controller set at the instant before (its status carries that command)
-    from tactile_servo.analysis import load_ddmpc_status
+    from tactile_servo.analysis.bottle import series_from_bag
     from tactile_servo.dataset import DatasetSpec, pairs_from_bag
 
     u, y, stamps = pairs_from_bag(tmp_path / "bag", DatasetSpec(sample_every=2))
-    alpha_at = {round(r["t"], 9): float(r["alpha_rad"]) for r in load_ddmpc_status(tmp_path / "bag")}
+    alpha_at = {round(r["t"], 9): float(r["alpha_rad"])
+                for r in series_from_bag(tmp_path / "bag").ddmpc_status}
     pairs = [(u[i, 0], alpha_at[round(stamps[i - 1], 9)]) for i in range(1, len(stamps))
              if round(stamps[i - 1], 9) in alpha_at]
     assert len(stamps) == 2999 and len(pairs) >= 2990
     got, expected = np.array(pairs).T
     assert np.allclose(got, expected, rtol=1e-8, atol=1e-12)
+
+
+# wall-clock figures: never equal between two runs
+WALL_CLOCK = {"realtime_factor", "message_counts", "layout"}
+
+
+def _same(graph: dict, in_process: dict, rel: float, settle_s: float):
+    """Every metric but the wall-clock ones agrees: floats within ``rel``, settling times within
+    ``settle_s``, everything else exactly."""
+    for key in set(graph) - WALL_CLOCK:
+        g, p = graph[key], in_process[key]
+        if key == "ddmpc":  # solve times are wall clock; the rest is the controller's
+            g = {k: v for k, v in g.items() if k not in ("solve_time_ms", "max_slack_ratio")}
+            p = {k: v for k, v in p.items() if k not in ("solve_time_ms", "max_slack_ratio")}
+            assert g == p, (g, p)
+            assert graph[key]["max_slack_ratio"] == pytest.approx(
+                in_process[key]["max_slack_ratio"], rel=rel, abs=0.0)
+        elif key == "settling_time_s":
+            assert len(g) == len(p) and all((a is None) == (b is None) for a, b in zip(g, p))
+            assert [a for a in g if a is not None] == pytest.approx(
+                [b for b in p if b is not None], abs=settle_s), (g, p)
+        elif isinstance(g, float):
+            assert g == pytest.approx(p, rel=rel, abs=0.0), (key, g, p)
+        else:
+            assert g == p, (key, g, p)
+
+
+# The PID's arithmetic is the same in every process: its metrics agree to the last digit. The
+# DDMPC's matrix-vector products (numpy on OpenBLAS) round differently with the arrays' memory
+# alignment, which differs from process to process: its inputs then differ by ~1e-17 rad at the
+# first solves, and the rolling bottle amplifies that to ~1e-6 in 3 s. Measured, 2026-12-13: the
+# same in-process run in five fresh processes gave alpha series identical or 3e-16 apart.
+TOLERANCE = {"bottle_pid": (0.0, 0.0), "bottle_ddmpc": (1e-4, 1 / 300 + 1e-9)}
+
+
+@pytest.mark.parametrize("name", ["bottle_pid", "bottle_ddmpc"])
+def test_in_process_equals_graph(tmp_path, name):
+    """One pipeline, two drivers: the in-process loop (no ROS) gives the graph's metrics on a
+    run with a push (so tuning and sweeps in process are trustworthy): the PID's to the last
+    digit, the DDMPC's to floating-point round-off (TOLERANCE). The graph's bag is also read
+    message by message by two independent readers."""
+    from sim_bridge.in_process import run_in_process
+
+    path = f"config/experiments/{name}.yaml"
+    sets = ["bottle_sim.sim.world.disturbance.times_s=[1.0]",
+            "bottle_sim.sim.world.disturbance.impulses_n_s=[0.03]"]
+    graph = run_experiment(path, tmp_path / "graph", seed=2, duration_s=3.0, sets=sets,
+                           progress=False)
+    in_process = run_in_process(path, tmp_path / "in_process", seed=2, duration_s=3.0,
+                                sets=sets)
+    assert graph["layout"] == "processes" and in_process["layout"] == "in-process"
+    assert not graph["bottle_fell"] and graph["max_abs_position_error_m"] > 0.005  # pushed
+    _same(graph, in_process, *TOLERANCE[name])
+    _bag_reads_with_rosbags_and_mcap_ros2(tmp_path / "graph" / "bag")
+
+
+def _bag_reads_with_rosbags_and_mcap_ros2(bag):
+    """Every message of a recorder-made bag, iterated by ``rosbags`` (AnyReader, deserialised)
+    and by the ``mcap_ros2`` decoder, matches the counts of metadata.yaml."""
+    import yaml
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["version"] == 9
+    expected = {t["topic_metadata"]["name"]: t["message_count"]
+                for t in info["topics_with_message_count"]}
+    for t in info["topics_with_message_count"]:
+        meta = t["topic_metadata"]
+        assert meta["type_description_hash"].startswith("RIHS01_"), meta
+        assert meta["offered_qos_profiles"], meta
+    assert sum(expected.values()) == info["message_count"] > 0
+    counts: dict[str, int] = {}
+    with AnyReader([bag]) as reader:
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+    assert counts == expected
+    counts = {}
+    with open(bag / "bag_0.mcap", "rb") as f:
+        for _, channel, _, decoded in make_reader(
+                f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            assert decoded is not None
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    assert counts == expected

@@ -4,7 +4,7 @@ import osqp
 import pytest
 from scipy import sparse
 
-from tactile_servo.core.ddmpc import (Dataset, DatasetError, Ddmpc, DdmpcConfig, hankel,
+from tactile_servo.core.ddmpc import (Dataset, DatasetError, Ddmpc, DdmpcConfig, StepStatus, hankel,
                                       persistency_rank)
 
 
@@ -97,6 +97,7 @@ def test_steps_are_within_limits_and_fall_back_without_nan():
                       steps_per_solve=3)
     ctrl = Ddmpc(data, cfg, [0.0], [0.0, 0.0])
     last = 0.0
+    statuses = []
     for k in range(12):
         u_past = np.full(3, last)
         y_past = np.full((3, 2), 0.5 if k < 11 else np.nan)
@@ -104,7 +105,12 @@ def test_steps_are_within_limits_and_fall_back_without_nan():
         assert np.isfinite(step.u) and abs(step.u) <= 0.1 + 1e-12
         assert abs(step.u - last) <= 0.02 + 1e-12
         last = step.u
-    assert not step.ok or step.status == "PLAN"
+        statuses.append(step.status)
+    # a solve every 3rd step, its plan in between; step 11 would replay the plan of step 9,
+    # but its input is NaN: that is caught first, never passed off as a planned input
+    assert statuses[:11] == [StepStatus.SOLVED, StepStatus.PLAN, StepStatus.PLAN] * 3 + \
+        [StepStatus.SOLVED, StepStatus.PLAN]
+    assert statuses[11] is StepStatus.FALLBACK_BAD_INPUT and not step.ok
 
 
 def test_bench_reduced_qp_matches_the_full_formulation_in_cvxpy():
@@ -129,16 +135,19 @@ def test_solver_failure_and_time_budget_fall_back_to_the_last_plan():
     ctrl = Ddmpc(data, DdmpcConfig(**base), [0.0], [0.0, 0.0])
     u_past, y_past = np.zeros(3), np.full((3, 2), 0.3)
     first = ctrl.step(u_past, y_past)
-    assert first.ok and first.status == "PROXQP_SOLVED"
+    assert first.ok and first.status is StepStatus.SOLVED
+    assert first.solver_status == "PROXQP_SOLVED"
     plan = list(first.planned_u)
     ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5)  # no solve is that fast
     late = ctrl.step(np.full(3, first.u), y_past)
-    assert not late.ok and late.status == "OVER_TIME_BUDGET"
+    assert not late.ok and late.status is StepStatus.FALLBACK_OVER_TIME_BUDGET
+    assert late.solver_status == "PROXQP_SOLVED"  # solved, but too late
     assert late.u == pytest.approx(np.clip(plan[1], first.u - 0.02, first.u + 0.02))
     ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5, enforce_time_budget=False)
     used = ctrl.step(np.full(3, late.u), y_past)
-    assert used.ok and used.status == "PROXQP_SOLVED_OVER_TIME_BUDGET"
+    assert used.ok and used.status is StepStatus.SOLVED_OVER_TIME_BUDGET
     failing = Ddmpc(data, DdmpcConfig(**base, max_iter=1), [0.0], [0.0, 0.0])
     step = failing.step(u_past, y_past)
-    assert not step.ok and step.status != "PROXQP_SOLVED" and np.isfinite(step.u)
+    assert not step.ok and step.status is StepStatus.FALLBACK_SOLVER_FAILED
+    assert step.solver_status != "PROXQP_SOLVED" and np.isfinite(step.u)
     assert abs(step.u) <= 0.02 + 1e-12  # no plan yet: towards u^s at the rate limit

@@ -14,10 +14,15 @@ from tactile_servo.core.ddmpc_servo import (DdmpcServo, DdmpcServoConfig, Online
                                             input_excitation)
 from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
 from tactile_servo.core.pid import PidConfig, PidServo, PidServoConfig
+from tactile_servo.core.servo import FeatureSample
 from tactile_servo.dataset import DatasetSpec, estimate_noise_bound, pairs_from_series
 
 RATE = 150.0
 REF = 0.13
+
+
+def sample(in_contact, c, v, t=0.0):
+    return FeatureSample(t, in_contact, c, v, 1.0 / RATE)
 
 
 class LinearBottle:
@@ -63,7 +68,7 @@ def run_servo(servo, plant, samples, rng, noise=(5e-5, 2e-4)):
     alphas, ys = [], []
     for _ in range(samples):
         y = plant.output() + rng.normal(0, noise)
-        out = servo.update(True, y[0] + REF, y[1])
+        out = servo.update(sample(True, y[0] + REF, y[1]))
         plant.step(out.alpha)
         alphas.append(out.alpha)
         ys.append(plant.output())
@@ -94,7 +99,7 @@ def test_sample_every_holds_the_input_between_control_instants():
     cfg = servo_config()
     cfg.sample_every = 3
     servo = DdmpcServo(collect(rng), cfg)
-    outs = [servo.update(True, REF + 0.005, 0.01) for _ in range(30)]
+    outs = [servo.update(sample(True, REF + 0.005, 0.01)) for _ in range(30)]
     assert [o.sampled for o in outs[:6]] == [True, False, False, True, False, False]
     for k, o in enumerate(outs):
         if not o.sampled:
@@ -105,18 +110,54 @@ def test_lost_contact_and_nan_clear_the_history_and_return_to_rest_at_the_rate_l
     rng = np.random.default_rng(3)
     servo = DdmpcServo(collect(rng), servo_config())
     for _ in range(20):
-        out = servo.update(True, REF + 0.01, 0.02)
+        out = servo.update(sample(True, REF + 0.01, 0.02))
     assert out.step is not None and out.alpha != 0.0
     start = out.alpha
     du = servo.config.ddmpc.du_max_rad
-    lost = [servo.update(False, math.nan, math.nan) for _ in range(3)]
+    lost = [servo.update(sample(False, math.nan, math.nan)) for _ in range(3)]
     assert all(o.step is None and math.isfinite(o.alpha) for o in lost)
     assert lost[0].alpha == pytest.approx(start - math.copysign(min(du, abs(start)), start))
-    nan = servo.update(True, math.nan, 0.0)
+    nan = servo.update(sample(True, math.nan, 0.0))
     assert nan.step is None and math.isfinite(nan.alpha)
     # n = 4 new samples before the controller solves again
-    back = [servo.update(True, REF, 0.0) for _ in range(4)]
+    back = [servo.update(sample(True, REF, 0.0)) for _ in range(4)]
     assert [o.step is not None for o in back] == [False, False, False, True]
+
+
+def test_after_a_lost_contact_the_first_input_is_solved_afresh_not_a_stale_plan():
+    """Multi-step scheme (a solve every 3rd instant): a contact lost while a plan is queued
+    drops the plan; once the history refills, the first input comes from a new solve."""
+    from tactile_servo.core.ddmpc import StepStatus
+
+    rng = np.random.default_rng(5)
+    cfg = servo_config()
+    cfg.ddmpc.steps_per_solve = 3
+    servo = DdmpcServo(collect(rng), cfg)
+    outs = [servo.update(sample(True, REF + 0.01, 0.02)) for _ in range(5)]
+    # history n = 4: the 4th sample solves, the 5th takes the plan's second input
+    assert [o.step.status for o in outs[3:]] == [StepStatus.SOLVED, StepStatus.PLAN]
+    servo.update(sample(False, math.nan, math.nan))  # lost with one planned input queued
+    back = [servo.update(sample(True, REF, 0.0)) for _ in range(4)]
+    assert back[3].step is not None and back[3].step.status is StepStatus.SOLVED
+
+
+def test_reset_returns_the_servos_to_their_initial_state():
+    rng = np.random.default_rng(6)
+    data = collect(rng)
+    servo = DdmpcServo(data, servo_config())
+    first = [servo.update(sample(True, REF + 0.01, 0.02)).alpha for _ in range(8)]
+    servo.update(sample(False, math.nan, math.nan))
+    servo.reset()
+    assert servo.alpha == servo.config.alpha_rest_rad and servo.swaps == 0
+    again = [servo.update(sample(True, REF + 0.01, 0.02)).alpha for _ in range(8)]
+    assert again == pytest.approx(first, abs=1e-9)  # the warm start may differ in the last digits
+    pid = PidServo(PidConfig(kp=4.0, kd=0.6, ki=3.0), PidServoConfig(),
+                   ExcitationConfig(amplitude_rad=0.005, hold_s=0.05, seed=1))
+    run = lambda: [pid.update(sample(True, REF + 0.003 * k, 0.01, k / 300)).alpha  # noqa: E731
+                   for k in range(40)]
+    a = run()
+    pid.reset()
+    assert run() == a
 
 
 def test_online_data_window_swaps_in_when_exciting_and_not_otherwise():
@@ -160,8 +201,8 @@ def test_pid_servo_at_half_rate_holds_and_excitation_does_not_enter_the_pid():
     outs_plain, outs_excited = [], []
     for k in range(60):
         c = REF + 0.002 * math.sin(k / 10)
-        outs_plain.append(plain.update(True, c, 0.0, k / 300))
-        outs_excited.append(excited.update(True, c, 0.0, k / 300))
+        outs_plain.append(plain.update(sample(True, c, 0.0, k / 300)).alpha)
+        outs_excited.append(excited.update(sample(True, c, 0.0, k / 300)).alpha)
     assert all(outs_plain[k] == outs_plain[k - 1] for k in range(1, 60, 2))
     assert excited.pid.alpha == plain.pid.alpha  # the PID's own state is the same
     assert outs_excited != outs_plain

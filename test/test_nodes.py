@@ -8,11 +8,33 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, JointState
 
+from rclpy.qos import DurabilityPolicy
+from sensor_msgs.msg import PointCloud2
+
+from tactile_servo.core.features import TactileFeatures
+from tactile_servo.core.skin_layout import SkinCalibration, SkinLayout
 from tactile_servo.graph import NodeProcess, wait_until
-from tactile_servo.ros.messages import image_32fc1, to_time
+from tactile_servo.paths import resolve_config_path
+from tactile_servo.ros.messages import (features_message, from_time, image_32fc1, layout_cloud,
+                                        read_features_message, to_time)
 from tactile_servo.ros.skin_listener import SkinListener
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def publish_layout(listener, row_skew=True):
+    """The latched skin/layout the simulator would publish (shipped calibration); row sample
+    offsets of a 300 Hz scan, or all zero (scan.row_skew false)."""
+    layout = SkinLayout.load(resolve_config_path("skin/forearm_layout.yaml"))
+    cal = SkinCalibration.load(resolve_config_path("skin/forearm_calibration.csv"), layout)
+    rows, cols = layout.cell_index
+    offsets = layout.row_sample_offsets(1 / 300)[rows] if row_skew else np.zeros(layout.count)
+    pub = listener.node.create_publisher(PointCloud2, "skin/layout", LATCHED)
+    pub.publish(layout_cloud(cal.positions_m, rows, cols, offsets, cal.dead, "forearm_skin",
+                             to_time(0.0)))
+    return pub, offsets
 
 
 class Harness:
@@ -32,12 +54,26 @@ class Harness:
         while time.monotonic() < end:
             self.listener.spin_once(0.02)
 
-    def send(self, msg, expect_reply=True):
+    def send(self, msg):
+        """Publish ``msg`` and return the one reply it gets (the node answers in order)."""
         before = len(self.received)
         self.pub.publish(msg)
-        got = wait_until(lambda: self.listener.spin_once(0.01) or len(self.received) > before,
-                         5.0 if expect_reply else 0.5, poll_s=0.0)
-        return self.received[-1] if got and len(self.received) > before else None
+        assert wait_until(lambda: self.listener.spin_once(0.01) or len(self.received) > before,
+                          10.0, poll_s=0.0), "no reply"
+        assert len(self.received) == before + 1, "more than one reply"
+        return self.received[-1]
+
+    def send_unanswered(self, bad: list, good):
+        """Publish every message of ``bad``, then ``good``; return the replies that came in
+        the meantime. The node answers in order, so a reply to any bad message would arrive
+        before (or as) the reply to ``good``: none may."""
+        before = len(self.received)
+        for msg in bad:
+            self.pub.publish(msg)
+        self.pub.publish(good)
+        assert wait_until(lambda: self.listener.spin_once(0.01) or len(self.received) > before,
+                          10.0, poll_s=0.0), "no reply to the good message"
+        return self.received[before:]
 
 
 def line_frame(stamp, row=20, value=0.2):
@@ -51,10 +87,11 @@ def line_frame(stamp, row=20, value=0.2):
 def test_features_node_rejects_bad_frames_and_keeps_going(tmp_path):
     with SkinListener() as listener:
         h = Harness(listener, "skin/frame", Image, "tactile/features", Odometry)
+        publish_layout(listener)
         with NodeProcess("tactile_features", log_path=tmp_path / "f.log") as proc:
             h.wait_connected()
             good = h.send(line_frame(0.01))
-            assert good is not None and good.child_frame_id == "contact"
+            assert read_features_message(good).in_contact
             assert good.pose.pose.position.x == pytest.approx(0.0225 + 0.005 * 20, abs=2e-3)
             bad_encoding = line_frame(0.02)
             bad_encoding.encoding = "mono8"
@@ -63,22 +100,34 @@ def test_features_node_rejects_bad_frames_and_keeps_going(tmp_path):
             data = np.frombuffer(bytes(nan.data), np.float32).copy()
             data[5 * 16 + 3] = np.nan
             nan.data = data.tobytes()
-            for msg in (bad_encoding, small, nan):
-                assert h.send(msg, expect_reply=False) is None
-            assert h.send(line_frame(0.04)) is not None  # still running
+            replies = h.send_unanswered([bad_encoding, small, nan], line_frame(0.04))
+            # one reply, to the good frame (stamped within its frame period): still running
+            assert len(replies) == 1, [from_time(r.header.stamp) for r in replies]
+            assert 0.04 <= from_time(replies[0].header.stamp) < 0.04 + 1 / 300
             proc.stop()
     out = proc.output()
     for field in ("encoding", "height", "data"):
         assert f"field '{field}'" in out, (field, out)
 
 
+def test_features_are_stamped_with_the_row_times_the_layout_message_gives(tmp_path):
+    """The layout message is the one source of truth for the scan timing: with row skew off
+    (all offsets 0) a feature carries its frame's stamp, with it on the rows' sample time."""
+    stamps = {}
+    for skew in (False, True):
+        with SkinListener() as listener:
+            h = Harness(listener, "skin/frame", Image, "tactile/features", Odometry)
+            _, offsets = publish_layout(listener, row_skew=skew)
+            with NodeProcess("tactile_features", log_path=tmp_path / f"f{skew}.log"):
+                h.wait_connected()
+                stamps[skew] = from_time(h.send(line_frame(1.0, row=22)).header.stamp) - 1.0
+    assert stamps[False] == pytest.approx(0.0, abs=2e-9)
+    # rows 21-23 are the 7th-9th of the second 15-row block: sampled 7/15 of a frame late
+    assert stamps[True] == pytest.approx(7 / 15 / 300, abs=0.5 / 15 / 300)
+
+
 def features(stamp, c, v, contact=True):
-    msg = Odometry()
-    msg.header.stamp = to_time(stamp)
-    msg.child_frame_id = "contact" if contact else "no_contact"
-    msg.pose.pose.position.x = c
-    msg.twist.twist.linear.x = v
-    return msg
+    return features_message(TactileFeatures(stamp, contact, c, 0.0, v, 1.0, 1e-4, 4))
 
 
 def test_pid_node_never_publishes_nan_or_beyond_its_limit(tmp_path):
@@ -148,7 +197,8 @@ def test_ddmpc_node_never_publishes_nan_and_reports_its_solves(tmp_path):
                    h.send(features(0.08, 0.13, math.inf)),
                    h.send(features(0.055, 0.13, 0.0))]  # stamp before the last accepted one
             lost = h.send(features(0.09, 0.13, 0.0, contact=False))
-            wait_until(lambda: listener.spin_once(0.01) or len(status) >= 3, 5.0, poll_s=0.0)
+            assert wait_until(lambda: listener.spin_once(0.01) or len(status) >= 3, 10.0,
+                              poll_s=0.0), status
             proc.stop()
     alphas = [o.position[0] for o in good + bad + [lost]]
     assert all(math.isfinite(a) and abs(a) <= 0.25 for a in alphas)
@@ -158,8 +208,9 @@ def test_ddmpc_node_never_publishes_nan_and_reports_its_solves(tmp_path):
     assert good[-1].position[0] > 0.0
     assert status, "no status published"
     keys = {kv.key: kv.value for kv in status[-1].status[0].values}
-    assert {"solver_status", "iterations", "solve_time_ms", "slack_ratio"} <= set(keys)
-    assert keys["solver_status"].startswith("PROXQP_SOLVED"), keys  # maybe _OVER_TIME_BUDGET
+    assert {"status", "solver_status", "iterations", "solve_time_ms", "slack_ratio"} <= set(keys)
+    assert keys["status"].startswith("SOLVED"), keys  # maybe SOLVED_OVER_TIME_BUDGET
+    assert keys["solver_status"] == "PROXQP_SOLVED", keys
     out = proc.output()
     for field in ("pose.pose.position.x", "twist.twist.linear.x", "header.stamp"):
         assert f"field '{field}'" in out, (field, out)

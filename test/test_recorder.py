@@ -1,6 +1,5 @@
 """bag_recorder on a running simulator: complete on a clean stop, up to the last second on SIGKILL."""
 import signal
-import time
 
 from rosbags.rosbag2 import Reader
 
@@ -14,7 +13,7 @@ SIM_TOPICS = ["skin/frame:2", "sim/contact_truth:2", "joint_states:2", "/clock:2
 
 def start(tmp_path, name, duration):
     rec = NodeProcess("bag_recorder", overrides={"output_dir": str(tmp_path / name),
-                                                 "use_sim_time": True},
+                                                 "use_sim_time": True, "flush_period_s": 0.05},
                       log_path=tmp_path / f"{name}_recorder.log")
     sim = NodeProcess("bottle_sim", [resolve_config_path("bottle_sim.yaml")],
                       {"clock.duration_s": duration, "clock.max_realtime_factor": 1.0,
@@ -29,7 +28,10 @@ def test_clean_stop_gives_a_complete_rosbag2_folder(tmp_path):
         assert wait_until(lambda: listener.spin_once(0.01) or sim.poll() is not None, 60,
                           poll_s=0.0)
         assert sim.stop() == 0, sim.output()
-        time.sleep(0.5)
+        # until the recorder has written every frame to disk (it flushes every 50 ms)
+        assert wait_until(lambda: sum(m.topic == "/skin/frame" for m in
+                                      read_messages(tmp_path / "clean")) == 300, 30, 0.1), \
+            rec.output()
         assert rec.stop() == 0, rec.output()
     with Reader(tmp_path / "clean") as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}

@@ -84,34 +84,45 @@ def test_invalid_parameters_stop_the_node_naming_the_parameter(tmp_path, overrid
 
 
 def test_bad_commands_are_rejected_and_the_last_valid_one_is_held(tmp_path):
+    """Deterministic: the lockstep handshake holds the sim at its first frame until a command
+    stamped past it arrives, and that release is sent after every bad message was seen
+    rejected (commands come in order from one publisher; the push's rejection is awaited in
+    the node's log)."""
+    from tactile_servo.ros.messages import to_time
+
     reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     with SkinListener() as listener:
         pub = listener.node.create_publisher(JointState, "joint_commands", reliable)
         push = listener.node.create_publisher(Vector3Stamped, "sim/bottle_impulse", reliable)
         proc = run_node(tmp_path, "commands", **{"clock.duration_s": 3.0,
-                                                 "clock.max_realtime_factor": 1.0})
+                                                 "clock.wait_for_command": True,
+                                                 "clock.command_timeout_s": 600.0})
         wait_for_match(listener, pub)
         wait_for_match(listener, push)
+        bad = Vector3Stamped()
+        bad.vector.x = math.inf
+        push.publish(bad)
+        assert wait_until(lambda: listener.spin_once(0.01) or "vector.x" in proc.output(), 30,
+                          poll_s=0.0), proc.output()
 
-        def send(names, positions):
-            pub.publish(JointState(name=names, position=positions))
-            listener.spin_once(0.05)
+        def send(names, positions, stamp_s=0.0):
+            msg = JointState(name=names, position=positions)
+            msg.header.stamp = to_time(stamp_s)
+            pub.publish(msg)
 
         send(["elbow"], [0.75])
         for names, positions in ([["elbow"], [math.nan]], [["knee"], [0.1]],
                                  [["elbow", "wrist_yaw"], [0.7]], [["elbow"], [3.0]],
                                  [[], []]):
             send(names, positions)
-        bad = Vector3Stamped()
-        bad.vector.x = math.inf
-        push.publish(bad)
-        spin_until_exit(listener, proc, 60)
+        send(["wrist_yaw"], [0.0], stamp_s=1000.0)  # valid; answers every frame: the release
+        spin_until_exit(listener, proc, 120)
         assert proc.stop() == 0
     out = proc.output()
     for field in ("position[0]", "name[0]", "position'", "name'"):
         assert f"field '{field}" in out, (field, out)
     assert "vector.x" in out
-    assert "6 rejected messages" in out
+    assert "6 rejected messages" in out and "0 command timeouts" in out
     elbow = [q[3] for _, q in listener.joints[-30:]]
     assert np.allclose(elbow, 0.75, atol=2e-3)  # held at the valid command, not 3.0 or NaN
 

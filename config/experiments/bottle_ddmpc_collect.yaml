@@ -13,8 +13,13 @@ experiment:
     duration_s: 12.0
     seed: 101
     nodes: [bottle_sim, tactile_features, pid_controller, forearm_ik, bag_recorder]
-    settling_band_m: 0.005
+    simulator: bottle_sim
+    analysis:
+      module: bottle
+      reference_param: pid_controller.pid.reference_m
+      settling_band_m: 0.005
     dataset:
+      enabled: true
       sample_every: 2
       order: 4
       outputs: 2

@@ -12,8 +12,17 @@ experiment:
     duration_s: 20.0
     seed: 1
     nodes: [bottle_sim, tactile_features, ddmpc_controller, forearm_ik, bag_recorder]
-    settling_band_m: 0.005
+    simulator: bottle_sim
+    analysis:
+      module: bottle
+      reference_param: ddmpc_controller.controller.reference_m
+      settling_band_m: 0.005
+    # a wall-clock budget would make lockstep results depend on machine load
+    lockstep_sets: ["ddmpc_controller.controller.ddmpc.enforce_time_budget=false"]
+    realtime_sets: ["ddmpc_controller.controller.ddmpc.enforce_time_budget=true"]
+    # the dataset: made by this collection experiment when the file is missing
     collect: experiments/bottle_ddmpc_collect.yaml
+    collect_param: ddmpc_controller.dataset_file
 
 bottle_sim:
   ros__parameters:

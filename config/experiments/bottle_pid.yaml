@@ -11,7 +11,11 @@ experiment:
     duration_s: 20.0
     seed: 1
     nodes: [bottle_sim, tactile_features, pid_controller, forearm_ik, bag_recorder]
-    settling_band_m: 0.005
+    simulator: bottle_sim
+    analysis:
+      module: bottle
+      reference_param: pid_controller.pid.reference_m
+      settling_band_m: 0.005
 
 bottle_sim:
   ros__parameters:

@@ -46,6 +46,7 @@ weak regularisation ``h`` fits the data's noise and the plans swing from sample 
 """
 from __future__ import annotations
 
+import enum
 import math
 import time
 from dataclasses import dataclass
@@ -55,7 +56,7 @@ import proxsuite
 
 from tactile_servo.core.config import ConfigError, param
 
-__all__ = ["hankel", "DdmpcConfig", "Dataset", "DatasetError", "DdmpcStep", "Ddmpc",
+__all__ = ["hankel", "DdmpcConfig", "Dataset", "DatasetError", "DdmpcStep", "StepStatus", "Ddmpc",
            "persistency_rank"]
 
 
@@ -157,13 +158,33 @@ class DdmpcConfig:
                                       "load (over-budget solves are still reported)")
 
 
+class StepStatus(enum.Enum):
+    """How a control step's input came about."""
+
+    SOLVED = "SOLVED"  # the QP was solved within the time budget
+    SOLVED_OVER_TIME_BUDGET = "SOLVED_OVER_TIME_BUDGET"  # solved late, used (budget not enforced)
+    PLAN = "PLAN"  # the next input of the last solve (multi-step scheme), no solve
+    FALLBACK_SOLVER_FAILED = "FALLBACK_SOLVER_FAILED"  # no usable solution: fallback applied
+    FALLBACK_OVER_TIME_BUDGET = "FALLBACK_OVER_TIME_BUDGET"  # solved too late: fallback applied
+    FALLBACK_BAD_INPUT = "FALLBACK_BAD_INPUT"  # non-finite past inputs or outputs: fallback
+
+    @property
+    def is_fallback(self) -> bool:
+        return self.name.startswith("FALLBACK")
+
+    @property
+    def over_time_budget(self) -> bool:
+        return self in (StepStatus.SOLVED_OVER_TIME_BUDGET, StepStatus.FALLBACK_OVER_TIME_BUDGET)
+
+
 @dataclass(frozen=True)
 class DdmpcStep:
     """One control step's result and diagnostics."""
 
     u: float  # the input to apply now
     ok: bool  # solved in time; False: the previous plan (or u^s) is applied (fallback)
-    status: str
+    status: StepStatus
+    solver_status: str  # proxsuite's own status of this step's solve ("" without a solve)
     iterations: int
     solve_time_s: float
     predicted_y: np.ndarray  # (L, p) predicted outputs (empty on fallback)
@@ -340,20 +361,24 @@ class Ddmpc:
         approached at the rate limit. The result is always finite and within the input limits.
         """
         cfg = self.config
-        if self._plan:
-            u = self._plan.pop(0)
-            return self._result(u, True, "PLAN", 0, 0.0, np.zeros((0, self.p)), np.zeros(0),
-                                math.nan, math.nan)
         u_past = np.asarray(u_past, dtype=float).ravel()
         y_past = np.asarray(y_past, dtype=float).reshape(self.n, self.p)
+        # checked before a queued input is taken: bad input never passes as "PLAN"
         if not (np.all(np.isfinite(u_past)) and np.all(np.isfinite(y_past))):
-            return self._fallback("BAD_INPUT", 0, 0.0)
-        h, status, iters, seconds = self.solve(u_past, y_past)
+            return self._fallback(StepStatus.FALLBACK_BAD_INPUT, "", 0, 0.0)
+        if self._plan:
+            u = self._plan.pop(0)
+            return self._result(u, True, StepStatus.PLAN, "", 0, 0.0, np.zeros((0, self.p)),
+                                np.zeros(0), math.nan, math.nan)
+        h, solver_status, iters, seconds = self.solve(u_past, y_past)
         over_budget = seconds > cfg.time_budget_s
-        if h is None or (over_budget and cfg.enforce_time_budget):
-            return self._fallback(status if h is None else "OVER_TIME_BUDGET", iters, seconds)
-        if over_budget:
-            status += "_OVER_TIME_BUDGET"  # solved, used, reported
+        if h is None:
+            return self._fallback(StepStatus.FALLBACK_SOLVER_FAILED, solver_status, iters,
+                                  seconds)
+        if over_budget and cfg.enforce_time_budget:
+            return self._fallback(StepStatus.FALLBACK_OVER_TIME_BUDGET, solver_status, iters,
+                                  seconds)
+        status = StepStatus.SOLVED_OVER_TIME_BUDGET if over_budget else StepStatus.SOLVED
         planned, predicted, sigma = self.predict(h, y_past)
         planned = np.clip(planned, -cfg.u_max_rad, cfg.u_max_rad)
         h_data = h if self.basis is None else self.basis @ h  # the paper's h
@@ -361,8 +386,21 @@ class Ddmpc:
         max_sigma = float(np.abs(sigma).max())
         self._safe_plan = list(planned)
         self._plan = list(planned[1:cfg.steps_per_solve])
-        return self._result(float(planned[0]), True, status, iters, seconds, predicted, planned,
-                            max_sigma, max_sigma / bound if bound > 0 else math.inf)
+        return self._result(float(planned[0]), True, status, solver_status, iters, seconds,
+                            predicted, planned, max_sigma,
+                            max_sigma / bound if bound > 0 else math.inf)
+
+    def reset(self) -> None:
+        """Forget the queued and the safe plan; the last input returns to u^s (the solver's
+        warm start is kept: it only speeds up the next solve)."""
+        self.clear_plan()
+        self._safe_plan = []
+        self._last_u = float(self.u_s[0])
+
+    def clear_plan(self) -> None:
+        """Drop the inputs still queued from the last solve (their initial condition is gone,
+        e.g. after a lost contact); the next step solves afresh."""
+        self._plan = []
 
     def set_last_input(self, u: float) -> None:
         """Tell the controller the input actually in force (rate limits start from it)."""
@@ -373,7 +411,8 @@ class Ddmpc:
         self._last_u = other._last_u
         self._safe_plan = list(other._safe_plan)
 
-    def _fallback(self, status: str, iters: int, seconds: float) -> DdmpcStep:
+    def _fallback(self, status: StepStatus, solver_status: str, iters: int,
+                  seconds: float) -> DdmpcStep:
         plan = self._safe_plan
         if len(plan) > 1:
             plan.pop(0)
@@ -382,14 +421,16 @@ class Ddmpc:
             du = self.config.du_max_rad
             u = self._last_u + float(np.clip(self.u_s[0] - self._last_u, -du, du))
         self._plan = []
-        return self._result(u, False, status, iters, seconds, np.zeros((0, self.p)), np.zeros(0),
-                            math.nan, math.nan)
+        return self._result(u, False, status, solver_status, iters, seconds,
+                            np.zeros((0, self.p)), np.zeros(0), math.nan, math.nan)
 
-    def _result(self, u, ok, status, iters, seconds, predicted, planned, max_sigma, ratio):
+    def _result(self, u, ok, status, solver_status, iters, seconds, predicted, planned,
+                max_sigma, ratio):
         cfg = self.config
         # never beyond the limits, whatever happened upstream
         u = float(np.clip(u, self._last_u - cfg.du_max_rad, self._last_u + cfg.du_max_rad))
         u = float(np.clip(u, -cfg.u_max_rad, cfg.u_max_rad))
         self._last_u = u
-        return DdmpcStep(u, ok, status, iters, seconds, predicted, planned, max_sigma, ratio)
+        return DdmpcStep(u, ok, status, solver_status, iters, seconds, predicted, planned,
+                         max_sigma, ratio)
 

@@ -25,11 +25,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tactile_servo.core.config import param
-from tactile_servo.core.ddmpc import Dataset, Ddmpc, DdmpcConfig, DdmpcStep, hankel
+from tactile_servo.core.ddmpc import Dataset, Ddmpc, DdmpcConfig, hankel
 from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
+from tactile_servo.core.servo import FeatureSample, ServoOutput, TiltServo
 
-__all__ = ["OnlineDataConfig", "DdmpcServoConfig", "DdmpcServo", "ServoOutput",
-           "input_excitation"]
+__all__ = ["OnlineDataConfig", "DdmpcServoConfig", "DdmpcServo", "input_excitation"]
 
 
 @dataclass
@@ -59,14 +59,6 @@ class DdmpcServoConfig:
     online: OnlineDataConfig = field(default_factory=OnlineDataConfig)
 
 
-@dataclass(frozen=True)
-class ServoOutput:
-    alpha: float
-    sampled: bool  # this sample was a control instant
-    step: DdmpcStep | None  # the controller's result at a control instant with history
-    data_swapped: bool = False  # the online window replaced the data at this instant
-
-
 def input_excitation(u: np.ndarray, depth: int) -> float:
     """Smallest singular value of ``H_depth(u)`` divided by sqrt(columns): how persistently
     exciting ``u`` is (0 when Definition 1 fails), comparable across data lengths."""
@@ -74,27 +66,36 @@ def input_excitation(u: np.ndarray, depth: int) -> float:
     return float(np.linalg.svd(H, compute_uv=False)[-1] / math.sqrt(H.shape[1]))
 
 
-class DdmpcServo:
-    """Call :meth:`update` once per feature sample."""
+class DdmpcServo(TiltServo):
+    """Call :meth:`update` once per feature sample; ``step`` of its output is the
+    :class:`~tactile_servo.core.ddmpc.DdmpcStep` at control instants with a full history."""
 
     def __init__(self, dataset: Dataset, config: DdmpcServoConfig):
         self.config = config
         self.p = dataset.y.shape[1]
         self.y_scale = np.array([config.position_scale_m, config.velocity_scale_m_s][:self.p])
         self.u_s = np.array([config.alpha_rest_rad])
+        self._offline = dataset
         self.mpc = self._controller(dataset)
         self.n = dataset.order
-        self._history: deque = deque(maxlen=self.n)  # (u applied before, y measured)
-        self._count = 0
-        self.alpha = config.alpha_rest_rad
-        self._applied = config.alpha_rest_rad  # the input in force before this instant
-        cfg = config.online
         depth = config.ddmpc.horizon + 2 * self.n
-        self._window: deque = deque(maxlen=min(config.ddmpc.data_length, len(dataset.u)))
+        self._window_length = min(config.ddmpc.data_length, len(dataset.u))
         # the offline data's excitation, the bar a window must clear (an SVD: only if used)
         self._reference_excitation = input_excitation(
-            self.mpc.dataset.u[-self._window.maxlen:], depth) if cfg.enabled else 0.0
-        self._dither = PrbsExcitation(cfg.dither)
+            dataset.u[-self._window_length:], depth) if config.online.enabled else 0.0
+        self.reset()
+
+    def reset(self) -> None:
+        cfg = self.config
+        if self.mpc.dataset is not self._offline:  # online data had replaced it
+            self.mpc = self._controller(self._offline)
+        self.mpc.reset()
+        self._history: deque = deque(maxlen=self.n)  # (u applied before, y measured)
+        self._count = 0
+        self.alpha = cfg.alpha_rest_rad
+        self._applied = cfg.alpha_rest_rad  # the input in force before this instant
+        self._window: deque = deque(maxlen=self._window_length)
+        self._dither = PrbsExcitation(cfg.online.dither)
         self._instants = 0
         self.swaps = 0
 
@@ -105,15 +106,17 @@ class DdmpcServo:
     def rate_hz(self) -> float:
         return self.mpc.dataset.rate_hz
 
-    def update(self, in_contact: bool, position_m: float, velocity_m_s: float) -> ServoOutput:
+    def update(self, sample: FeatureSample) -> ServoOutput:
         cfg = self.config
         sampled = self._count % cfg.sample_every == 0
         self._count += 1
         if not sampled:
             return ServoOutput(self.alpha, False, None)
-        y = np.array([position_m - cfg.reference_m, velocity_m_s])[:self.p]
-        if not (in_contact and np.all(np.isfinite(y))):
+        y = np.array([sample.position_m - cfg.reference_m, sample.velocity_m_s])[:self.p]
+        if not (sample.in_contact and np.all(np.isfinite(y))):
+            # the initial condition is gone: so is every input planned from it
             self._history.clear()
+            self.mpc.clear_plan()
             du = cfg.ddmpc.du_max_rad
             self.alpha += float(np.clip(cfg.alpha_rest_rad - self.alpha, -du, du))
             self.mpc.set_last_input(self.alpha)  # the limits of the next plan start from here

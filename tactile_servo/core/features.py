@@ -36,7 +36,7 @@ from tactile_servo.core.errors import InputError
 from tactile_servo.core.skin_layout import SkinCalibration
 
 __all__ = ["FeatureConfig", "VelocityFilterConfig", "ContactFeatures", "ContactExtractor",
-           "VelocityEstimator", "FrameError", "centre_of_pressure", "fir_lowpass",
+           "VelocityEstimator", "TactileFeatures", "FeaturePipeline", "FrameError", "centre_of_pressure", "fir_lowpass",
            "normalized_cross_correlation"]
 
 
@@ -189,6 +189,52 @@ class VelocityEstimator:
             self._raw.extend([0.0] * (len(self.taps) - 1))
         self._raw.append(raw)
         return float(self.taps @ np.asarray(self._raw)[::-1])
+
+
+@dataclass(frozen=True)
+class TactileFeatures:
+    """What the features node publishes for one frame: y = [c, c_dot] (eq. 3) and the contact.
+
+    Without contact ``position_m`` holds the last contact's value (0 before any) and
+    ``velocity_m_s`` is 0; ``lateral_m`` is 0.
+    """
+
+    stamp_s: float
+    in_contact: bool
+    position_m: float
+    lateral_m: float
+    velocity_m_s: float
+    force_n: float
+    area_m2: float
+    region_tactels: int
+
+
+class FeaturePipeline:
+    """Frame -> :class:`TactileFeatures`: extraction, eq. (1), then the velocity, eq. (2), with
+    the velocity reset on a lost contact. The features node and the in-process loop both run it.
+    """
+
+    def __init__(self, extractor: ContactExtractor, velocity: VelocityFilterConfig):
+        self.extractor = extractor
+        self.velocity = VelocityEstimator(velocity)
+        self.reset()
+
+    def reset(self) -> None:
+        self.velocity.reset()
+        self._held_position = 0.0
+
+    def update(self, stamp_s: float, image: np.ndarray) -> TactileFeatures:
+        """Features of one frame (rows x cols, N per tactel); FrameError on a bad frame (the
+        pipeline's state is then unchanged)."""
+        f = self.extractor.extract(stamp_s, image)
+        if f.in_contact:
+            c_dot = self.velocity.update(f.stamp_s, f.position_m)
+            self._held_position = f.position_m
+            return TactileFeatures(f.stamp_s, True, f.position_m, f.lateral_m, c_dot, f.force_n,
+                                   f.area_m2, f.region_tactels)
+        self.velocity.reset()
+        return TactileFeatures(f.stamp_s, False, self._held_position, 0.0, 0.0, f.force_n,
+                               f.area_m2, f.region_tactels)
 
 
 def normalized_cross_correlation(a: np.ndarray, b: np.ndarray,

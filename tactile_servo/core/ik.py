@@ -21,16 +21,19 @@ A target the arm cannot reach within ``reach_tolerance`` raises :class:`IkError`
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from tactile_servo.core.config import param
+from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.errors import InputError
+from tactile_servo.core.robot import ARM_JOINT_NAMES, arm_urdf_path
+from tactile_servo.core.trajectory import ReferenceTrajectoryConfig, reference_offset
 
-__all__ = ["IkConfig", "IkError", "ForearmIk", "ACTIVE_JOINTS", "TASK_FRAME"]
+__all__ = ["IkConfig", "IkError", "ForearmIk", "ForearmCommanderConfig", "ForearmCommander",
+           "ACTIVE_JOINTS", "TASK_FRAME"]
 
 ACTIVE_JOINTS = ("shoulder_pitch", "shoulder_roll", "upper_arm_yaw", "elbow", "forearm_roll")
 TASK_FRAME = "forearm_link"
@@ -152,3 +155,68 @@ class ForearmIk:
         pin.updateFramePlacements(self.model, self.data)
         J = pin.getFrameJacobian(self.model, self.data, self.frame, pin.LOCAL_WORLD_ALIGNED)
         return J[:, self.v_index]
+
+
+@dataclass
+class ForearmCommanderConfig:
+    """The ``forearm_ik`` node's parameters."""
+
+    ik: IkConfig = field(default_factory=IkConfig)
+    initial_positions_rad: list[float] = param(
+        [-0.7, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0], "joint positions the arm starts from (the "
+        "simulator's sim.world.arm.initial_positions_rad); their forearm pose is the reference",
+        unit="rad", low=-math.pi, high=math.pi)
+    command_period_s: float = param(1.0 / 300.0, "time between tilt messages, for the "
+                                    "velocity limit", unit="s", low=1e-4, high=1.0)
+    urdf_file: str = param("", "robot URDF ('' = the simulated arm's, from the package share)")
+    # a built-in reference motion (Fig. 9), evaluated at each tilt message's stamp so lockstep
+    # runs stay deterministic; a forearm/reference message overrides it
+    trajectory: ReferenceTrajectoryConfig = field(default_factory=ReferenceTrajectoryConfig)
+
+    def check(self):
+        if len(self.initial_positions_rad) != len(ARM_JOINT_NAMES):
+            raise ConfigError("initial_positions_rad", self.initial_positions_rad,
+                              f"{len(ARM_JOINT_NAMES)} values ({', '.join(ARM_JOINT_NAMES)})")
+
+
+class ForearmCommander:
+    """Tilt commands -> joint commands, holding the last valid command: what the ``forearm_ik``
+    node and the in-process loop run.
+
+    The elbow point's target is, in this order: the last accepted explicit reference
+    (:meth:`set_reference`), the built-in trajectory at the command's stamp, the start pose.
+    """
+
+    def __init__(self, config: ForearmCommanderConfig):
+        self.config = config
+        q0 = np.array(config.initial_positions_rad, dtype=float)
+        self.ik = ForearmIk(config.urdf_file or arm_urdf_path(), config.ik, ARM_JOINT_NAMES, q0)
+        outside = np.flatnonzero((q0 < self.ik.lower) | (q0 > self.ik.upper))
+        if outside.size:
+            i = int(outside[0])
+            raise ConfigError(f"initial_positions_rad[{i}]", float(q0[i]),
+                              f"[{self.ik.lower[i]:g}, {self.ik.upper[i]:g}] rad")
+        self.reset()
+
+    def reset(self) -> None:
+        self.q = np.array(self.config.initial_positions_rad, dtype=float)
+        self.reference: np.ndarray | None = None
+
+    def set_reference(self, position: np.ndarray) -> None:
+        """A new elbow-point target [m] (base frame); IkError if not finite or not reachable
+        with the forearm level (the previous reference is kept)."""
+        position = np.asarray(position, dtype=float)
+        if not np.all(np.isfinite(position)):
+            raise IkError("pose.position", "is not finite")
+        self.ik.solve(0.0, self.q, math.inf, position)
+        self.reference = position
+
+    def command(self, alpha_rad: float, stamp_s: float) -> np.ndarray:
+        """The joint command for tilt ``alpha_rad`` at ``stamp_s``; on IkError (not finite,
+        beyond the limit, out of reach) the last valid command is kept and the error raised."""
+        reference = self.reference
+        if reference is None and self.config.trajectory.active:
+            reference = self.ik.reference_position + reference_offset(self.config.trajectory,
+                                                                      stamp_s)
+        self.q = self.ik.solve(alpha_rad, self.q, self.config.command_period_s, reference)
+        return self.q

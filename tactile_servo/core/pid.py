@@ -18,8 +18,9 @@ from dataclasses import dataclass
 
 from tactile_servo.core.config import param
 from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
+from tactile_servo.core.servo import FIRST_SAMPLE_PERIOD_S, FeatureSample, ServoOutput, TiltServo
 
-__all__ = ["PidConfig", "IncrementalPid"]
+__all__ = ["PidConfig", "IncrementalPid", "PidServoConfig", "PidServo"]
 
 
 @dataclass
@@ -43,7 +44,11 @@ class IncrementalPid:
 
     def __init__(self, config: PidConfig, alpha0_rad: float = 0.0):
         self.config = config
-        self.alpha = float(alpha0_rad)
+        self._alpha0 = float(alpha0_rad)
+        self.reset()
+
+    def reset(self) -> None:
+        self.alpha = self._alpha0
         self._prev: tuple[float, float] | None = None  # (e, e_dot) of the last step
 
     def step(self, in_contact: bool, position_m: float, velocity_m_s: float, dt_s: float) -> float:
@@ -76,35 +81,42 @@ class PidServoConfig:
                               low=1, high=100, integer=True)
 
 
-class PidServo:
+class PidServo(TiltServo):
     """The PID at a (possibly reduced) control rate with an optional excitation added to its
-    output: what the ``pid_controller`` node runs. The PID's own state never sees the
-    excitation (it is added after), so the baseline's behaviour is unchanged when it is off."""
+    output: what the ``pid_controller`` node and the in-process loop run. The PID's own state
+    never sees the excitation (it is added after), so the baseline's behaviour is unchanged
+    when it is off."""
 
     def __init__(self, pid: PidConfig, servo: PidServoConfig,
                  excitation: ExcitationConfig | None = None):
         self.pid = IncrementalPid(pid)
         self.config = servo
-        self.excitation = PrbsExcitation(excitation or ExcitationConfig())
+        self._excitation_config = excitation or ExcitationConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        self.pid.reset()
+        self.excitation = PrbsExcitation(self._excitation_config)
         self.alpha = self.pid.alpha
         self._count = 0
         self._last_sample_s: float | None = None
         self._first_s: float | None = None
 
-    def update(self, in_contact: bool, position_m: float, velocity_m_s: float,
-               stamp_s: float) -> float:
-        """The command for a feature sample at ``stamp_s`` [s]."""
+    def update(self, sample: FeatureSample) -> ServoOutput:
+        """The command for a feature sample; the PID's dt is the time since its last control
+        instant (``sample_every`` nominal periods for the first)."""
         sampled = self._count % self.config.sample_every == 0
         self._count += 1
         if not sampled:
-            return self.alpha
+            return ServoOutput(self.alpha, False)
+        stamp_s = sample.stamp_s
         if self._first_s is None:
             self._first_s = stamp_s
-        dt = (self.config.sample_every / 300.0 if self._last_sample_s is None
+        dt = (self.config.sample_every * FIRST_SAMPLE_PERIOD_S if self._last_sample_s is None
               else stamp_s - self._last_sample_s)
         self._last_sample_s = stamp_s
-        base = self.pid.step(in_contact, position_m, velocity_m_s, dt)
+        base = self.pid.step(sample.in_contact, sample.position_m, sample.velocity_m_s, dt)
         lim = self.pid.config.alpha_limit_rad
-        extra = self.excitation.value(stamp_s - self._first_s) if in_contact else 0.0
+        extra = self.excitation.value(stamp_s - self._first_s) if sample.in_contact else 0.0
         self.alpha = min(max(base + extra, -lim), lim)
-        return self.alpha
+        return ServoOutput(self.alpha, True)

@@ -1,11 +1,13 @@
 """Facts about the simulated arm shared by the simulator and the controllers (no ROS, no PyBullet).
 
-The URDF lives with the simulator (``sim_bridge/urdf``); pinocchio loads the same file.
+The URDF is installed to ``share/tactile_servo/urdf/`` (found through the ament index, see
+:mod:`tactile_servo.paths`); PyBullet and pinocchio load the same file.
 """
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
+
+from tactile_servo.paths import share_dir
 
 __all__ = ["ARM_JOINT_NAMES", "arm_urdf_path"]
 
@@ -14,5 +16,5 @@ ARM_JOINT_NAMES = ("shoulder_pitch", "shoulder_roll", "upper_arm_yaw", "elbow", 
 
 
 def arm_urdf_path() -> Path:
-    """The arm's URDF (package data of ``sim_bridge``; reading it imports no simulator)."""
-    return Path(str(resources.files("sim_bridge") / "urdf" / "trx_arm.urdf"))
+    """The arm's URDF, ``share/tactile_servo/urdf/trx_arm.urdf``."""
+    return share_dir("urdf") / "trx_arm.urdf"

@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-__all__ = ["SkinLayout", "SkinCalibration", "LayoutError", "make_calibration"]
+__all__ = ["SkinLayout", "SkinCalibration", "LayoutError", "make_calibration", "LAYOUT_FIELDS",
+           "LayoutPoints", "pack_layout_points", "unpack_layout_points"]
 
 
 class LayoutError(ValueError):
@@ -223,3 +224,30 @@ def make_calibration(layout: SkinLayout, seed: int, *, offset_std_m: float = 1.0
     if dead_count:
         dead[rng.choice(len(xy), size=dead_count, replace=False)] = True
     return SkinCalibration(layout, np.column_stack([mounted, z]), dead)
+
+
+# the skin/layout message's per-tactel fields (sensor_msgs/PointCloud2, float32 each)
+LAYOUT_FIELDS = ("x", "y", "z", "row", "col", "sample_offset_s", "dead")
+
+
+@dataclass(frozen=True)
+class LayoutPoints:
+    """Per tactel (tactel id = index): calibrated position, cell, row sample offset, dead."""
+
+    positions_m: np.ndarray  # (n, 3)
+    rows: np.ndarray  # (n,) int
+    cols: np.ndarray  # (n,) int
+    sample_offsets_s: np.ndarray  # (n,)
+    dead: np.ndarray  # (n,) bool
+
+
+def pack_layout_points(positions_m, rows, cols, sample_offsets_s, dead) -> np.ndarray:
+    """The (n, 7) float32 table of :data:`LAYOUT_FIELDS` the layout message carries."""
+    return np.column_stack([positions_m, rows, cols, sample_offsets_s, dead]).astype(np.float32)
+
+
+def unpack_layout_points(table: np.ndarray) -> LayoutPoints:
+    """The reader of :func:`pack_layout_points` (values as float32 carried them)."""
+    d = np.asarray(table, dtype=np.float32).astype(float)
+    return LayoutPoints(d[:, :3], d[:, 3].astype(int), d[:, 4].astype(int), d[:, 5],
+                        d[:, 6] > 0.5)

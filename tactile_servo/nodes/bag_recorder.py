@@ -44,19 +44,29 @@ def _message_class(type_name: str):
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
-def _qos_yaml(infos) -> str:
-    """offered_qos_profiles for metadata.yaml (rosbag2's format)."""
-    items = []
+def _duration(d) -> dict:
+    sec, nsec = divmod(int(d.nanoseconds), 1_000_000_000)
+    return {"sec": sec, "nsec": nsec}
+
+
+def offered_qos_profiles(infos) -> list[dict]:
+    """The publishers' QoS profiles as rosbag2 (metadata version 9) writes them."""
+    return [{"history": q.history.name.lower(), "depth": int(q.depth),
+             "reliability": q.reliability.name.lower(),
+             "durability": q.durability.name.lower(), "deadline": _duration(q.deadline),
+             "lifespan": _duration(q.lifespan), "liveliness": q.liveliness.name.lower(),
+             "liveliness_lease_duration": _duration(q.liveliness_lease_duration),
+             "avoid_ros_namespace_conventions": bool(q.avoid_ros_namespace_conventions)}
+            for q in (i.qos_profile for i in infos)]
+
+
+def type_hash(infos) -> str:
+    """``RIHS01_...`` of the topic's type, as the publishers announce it ('' if none does)."""
     for i in infos:
-        q = i.qos_profile
-        items.append(f"- history: {int(q.history)}\n  depth: {int(q.depth)}\n"
-                     f"  reliability: {int(q.reliability)}\n  durability: {int(q.durability)}\n"
-                     "  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n"
-                     "  lifespan:\n    sec: 2147483647\n    nsec: 4294967295\n"
-                     f"  liveliness: {int(q.liveliness)}\n"
-                     "  liveliness_lease_duration:\n    sec: 2147483647\n    nsec: 4294967295\n"
-                     "  avoid_ros_namespace_conventions: false")
-    return "\n".join(items)
+        text = str(i.topic_type_hash)
+        if text.startswith("RIHS"):
+            return text
+    return ""
 
 
 class BagRecorderNode(Node):
@@ -88,7 +98,8 @@ class BagRecorderNode(Node):
             type_name = types[0]
             try:
                 cls = _message_class(type_name)
-                self.writer.add_topic(topic, type_name, _qos_yaml(infos))
+                self.writer.add_topic(topic, type_name, offered_qos_profiles(infos),
+                                      type_hash(infos))
             except (ImportError, AttributeError, FileNotFoundError) as exc:
                 self.get_logger().warning(f"not recording {topic} ({type_name}): {exc}",
                                           throttle_duration_sec=10.0)

@@ -14,9 +14,7 @@ Commands are always within the URDF's position and velocity limits (tactile_serv
 """
 from __future__ import annotations
 
-import math
 import sys
-from dataclasses import dataclass, field
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -24,36 +22,17 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.errors import InputError
-from tactile_servo.core.ik import ForearmIk, IkConfig
-from tactile_servo.core.robot import ARM_JOINT_NAMES, arm_urdf_path
-from tactile_servo.core.trajectory import ReferenceTrajectoryConfig, reference_offset
+from tactile_servo.core.ik import ForearmCommander
+from tactile_servo.core.robot import ARM_JOINT_NAMES
+from tactile_servo.pipeline import ForearmIkParams
 from tactile_servo.ros.messages import from_time
-from tactile_servo.ros.tilt_controller import TILT_JOINT
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 from tactile_servo.ros.throttle import RejectLog
+from tactile_servo.ros.tilt_controller import TILT_JOINT
 
-
-@dataclass
-class ForearmIkParams:
-    ik: IkConfig = field(default_factory=IkConfig)
-    initial_positions_rad: list[float] = param(
-        [-0.7, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0], "joint positions the arm starts from (the "
-        "simulator's sim.world.arm.initial_positions_rad); their forearm pose is the reference",
-        unit="rad", low=-math.pi, high=math.pi)
-    command_period_s: float = param(1.0 / 300.0, "time between tilt messages, for the "
-                                    "velocity limit", unit="s", low=1e-4, high=1.0)
-    urdf_file: str = param("", "robot URDF ('' = the simulated arm's)")
-    # a built-in reference motion (Fig. 9), evaluated at each tilt message's stamp so lockstep
-    # runs stay deterministic; a forearm/reference message overrides it
-    trajectory: ReferenceTrajectoryConfig = field(default_factory=ReferenceTrajectoryConfig)
-
-    def check(self):
-        if len(self.initial_positions_rad) != len(ARM_JOINT_NAMES):
-            raise ConfigError("initial_positions_rad", self.initial_positions_rad,
-                              f"{len(ARM_JOINT_NAMES)} values ({', '.join(ARM_JOINT_NAMES)})")
+__all__ = ["ForearmIkNode", "ForearmIkParams", "main"]
 
 
 class ForearmIkNode(Node):
@@ -61,16 +40,7 @@ class ForearmIkNode(Node):
         super().__init__("forearm_ik", **kwargs)
         self.params: ForearmIkParams = declare_config(self, ForearmIkParams)
         reject_unknown_parameters(self)
-        q0 = np.array(self.params.initial_positions_rad)
-        self.ik = ForearmIk(self.params.urdf_file or arm_urdf_path(), self.params.ik,
-                            ARM_JOINT_NAMES, q0)
-        outside = np.flatnonzero((q0 < self.ik.lower) | (q0 > self.ik.upper))
-        if outside.size:
-            i = int(outside[0])
-            raise ConfigError(f"initial_positions_rad[{i}]", float(q0[i]),
-                              f"[{self.ik.lower[i]:g}, {self.ik.upper[i]:g}] rad")
-        self.command = q0
-        self.reference: np.ndarray | None = None
+        self.commander = ForearmCommander(self.params)
         self.rejects = RejectLog(self.get_logger())
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(JointState, "joint_commands", qos)
@@ -79,37 +49,25 @@ class ForearmIkNode(Node):
 
     def on_reference(self, msg: PoseStamped) -> None:
         p = msg.pose.position
-        position = np.array([p.x, p.y, p.z])
-        if not np.all(np.isfinite(position)):
-            self.rejects.reject("forearm/reference", "pose.position", "is not finite",
-                                "previous reference kept")
-            return
-        try:  # reachable with the forearm level?
-            self.ik.solve(0.0, self.command, math.inf, position)
+        try:
+            self.commander.set_reference(np.array([p.x, p.y, p.z]))
         except InputError as exc:
-            self.rejects.reject("forearm/reference", "pose.position", str(exc),
+            self.rejects.reject("forearm/reference", exc.field, str(exc),
                                 "previous reference kept")
-            return
-        self.reference = position
 
     def on_tilt(self, msg: JointState) -> None:
         try:
             if list(msg.name) != [TILT_JOINT] or len(msg.position) != 1:
                 raise InputError("name", f"expected exactly ['{TILT_JOINT}'] with one position, "
                                          f"got {list(msg.name)} / {len(msg.position)} positions")
-            reference = self.reference
-            if reference is None and self.params.trajectory.active:
-                reference = self.ik.reference_position + reference_offset(
-                    self.params.trajectory, from_time(msg.header.stamp))
-            self.command = self.ik.solve(msg.position[0], self.command,
-                                         self.params.command_period_s, reference)
+            self.commander.command(msg.position[0], from_time(msg.header.stamp))
         except InputError as exc:
             self.rejects.reject("controller/forearm_tilt", exc.field, str(exc),
                                 "last valid command repeated")
         out = JointState()
         out.header.stamp = msg.header.stamp
         out.name = list(ARM_JOINT_NAMES)
-        out.position = self.command.tolist()
+        out.position = self.commander.q.tolist()
         self.pub.publish(out)
 
 

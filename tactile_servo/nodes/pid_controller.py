@@ -12,36 +12,18 @@ and the last command is repeated.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field
 
-from tactile_servo.core.excitation import ExcitationConfig
-from tactile_servo.core.pid import PidConfig, PidServo, PidServoConfig
-from tactile_servo.ros.messages import FeatureSample
+from tactile_servo.pipeline import PidControllerParams, pid_servo
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.tilt_controller import TiltControllerNode
 
-
-@dataclass
-class PidControllerParams:
-    pid: PidConfig = field(default_factory=PidConfig)
-    servo: PidServoConfig = field(default_factory=PidServoConfig)
-    # PRBS added to the command: the DDMPC's data collection (bottle_ddmpc_collect.yaml)
-    excitation: ExcitationConfig = field(default_factory=ExcitationConfig)
+__all__ = ["PidControllerNode", "PidControllerParams", "main"]
 
 
 class PidControllerNode(TiltControllerNode):
     def __init__(self, **kwargs):
         super().__init__("pid_controller", PidControllerParams, **kwargs)
-        self.servo = PidServo(self.params.pid, self.params.servo, self.params.excitation)
-        self.start()
-
-    @property
-    def alpha(self) -> float:
-        return self.servo.alpha
-
-    def control(self, sample: FeatureSample, stamp_msg) -> float:
-        return self.servo.update(sample.in_contact, sample.position_m, sample.velocity_m_s,
-                                 sample.stamp_s)
+        self.start(pid_servo(self.params))
 
 
 def main(args=None) -> int:

@@ -9,6 +9,8 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
+from tactile_servo.core.config import ConfigError
+
 __all__ = ["spin_node"]
 
 
@@ -29,12 +31,19 @@ def spin_node(factory: Callable[[], Node], name: str, args=None,
     rclpy.init(args=args)
     node = None
     code = 0
+    started = False
     try:
         node = factory()
+        started = True
         executor = EventsExecutor()
         executor.add_node(node)
         loop(node, executor)
-    except ValueError as exc:  # ConfigError and the cores' own checks
+    except ValueError as exc:
+        # at start-up: ConfigError and the cores' checks of their configuration; later only a
+        # ConfigError is a parameter's fault (e.g. clock.start_when_subscribed), anything else
+        # raised while spinning is a bug and is reported as one
+        if started and not isinstance(exc, ConfigError):
+            raise
         print(f"{name}: invalid parameter: {exc}", file=sys.stderr)
         code = 2
     except TimeoutError as exc:

@@ -1,9 +1,12 @@
 """What the controller nodes share: ``tactile/features`` in, ``controller/forearm_tilt`` out.
 
-A feature message with NaN/inf values or a stamp that does not increase is rejected (error naming
-the field, at most once per second per field) and the last command is published again, so the
-lockstep simulator always gets its answer and the IK never sees NaN. Subclasses implement
-:meth:`TiltControllerNode.control` and keep their command in ``alpha``.
+The node reads each feature message (:func:`tactile_servo.ros.messages.read_features_message`),
+admits it through the core :class:`~tactile_servo.core.servo.FeatureGate` and hands the sample to
+its :class:`~tactile_servo.core.servo.TiltServo`, exactly as the in-process loop does. A feature
+message with NaN/inf values or a stamp that does not increase is rejected (error naming the
+field, at most once per second per field) and the last command is published again, so the
+lockstep simulator always gets its answer and the IK never sees NaN. Subclasses build the servo
+and may publish more from each :class:`~tactile_servo.core.servo.ServoOutput`.
 """
 from __future__ import annotations
 
@@ -12,7 +15,9 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from tactile_servo.ros.messages import FeatureSample, read_features
+from tactile_servo.core.errors import InputError
+from tactile_servo.core.servo import FeatureGate, FeatureSample, ServoOutput, TiltServo
+from tactile_servo.ros.messages import read_features_message
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 from tactile_servo.ros.throttle import RejectLog
 
@@ -32,35 +37,36 @@ def tilt_message(stamp, alpha: float, rate: float) -> JointState:
 
 
 class TiltControllerNode(Node):
+    servo: TiltServo
+
     def __init__(self, node_name: str, params_type: type, **kwargs):
         super().__init__(node_name, **kwargs)
         self.params = declare_config(self, params_type)
         reject_unknown_parameters(self)
-        self.last_stamp: float | None = None
+        self.gate = FeatureGate()
         self.rejects = RejectLog(self.get_logger())
         self.qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(JointState, "controller/forearm_tilt", self.qos)
 
-    def start(self) -> None:
-        """Subscribe once the subclass is ready for messages."""
+    def start(self, servo: TiltServo) -> None:
+        """Take the servo and subscribe (the subclass is ready for messages)."""
+        self.servo = servo
         self.create_subscription(Odometry, "tactile/features", self.on_features, self.qos)
 
-    @property
-    def alpha(self) -> float:
-        raise NotImplementedError
-
-    def control(self, sample: FeatureSample, stamp_msg) -> float:
-        """The new command for an accepted sample."""
-        raise NotImplementedError
+    def on_output(self, msg: Odometry, sample: FeatureSample, out: ServoOutput) -> None:
+        """Hook before each command goes out: subclasses publish their status here (first, so
+        that it is out before the simulator, waiting for the command, steps on)."""
 
     def on_features(self, msg: Odometry) -> None:
-        previous = self.alpha
-        sample, bad = read_features(msg, self.last_stamp)
-        if bad is not None:
-            self.rejects.reject("tactile/features", bad, f"field '{bad}' is not usable",
-                                "last command repeated")
+        previous = self.servo.alpha
+        f = read_features_message(msg)
+        try:
+            sample = self.gate.admit(f.stamp_s, f.in_contact, f.position_m, f.velocity_m_s)
+        except InputError as exc:
+            self.rejects.reject("tactile/features", exc.field, str(exc), "last command repeated")
             self.pub.publish(tilt_message(msg.header.stamp, previous, 0.0))
             return
-        self.last_stamp = sample.stamp_s
-        alpha = self.control(sample, msg.header.stamp)
-        self.pub.publish(tilt_message(msg.header.stamp, alpha, (alpha - previous) / sample.dt_s))
+        out = self.servo.update(sample)
+        self.on_output(msg, sample, out)
+        self.pub.publish(tilt_message(msg.header.stamp, out.alpha,
+                                      (out.alpha - previous) / sample.dt_s))

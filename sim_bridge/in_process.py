@@ -1,0 +1,158 @@
+"""An experiment file run in one process, frame by frame, without ROS: the graph's own objects.
+
+``tactile-servo experiment FILE --layout in-process`` and the tuning and sweep tools use it. It
+builds, from the same experiment file and overrides as the graph runner
+(:func:`tactile_servo.experiment.run_overrides`), the same core objects the nodes wrap
+(:mod:`tactile_servo.pipeline`), and passes between them what the messages would carry, with
+the same rounding (stamps to nanoseconds, tactel forces and the layout table to float32):
+
+    world.step_frame -> FeaturePipeline.update -> FeatureGate.admit -> TiltServo.update
+                     -> ForearmCommander.command -> merge_joint_command -> world
+
+The command answering a frame takes effect before the next frame, the lockstep graph's
+causality. The run is scored by the scenario's analysis on the same kind of series a bag gives,
+so its metrics equal the graph's (``test_in_process_equals_graph``).
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sim_bridge.skin_sim import SimulationConfig, SkinSimulation
+from tactile_servo.analysis import analyse_series
+from tactile_servo.analysis.bottle import SeriesRecorder
+from tactile_servo.core.commands import JointLimits, merge_joint_command
+from tactile_servo.core.ddmpc_servo import DdmpcServo
+from tactile_servo.core.errors import InputError
+from tactile_servo.core.ik import ForearmCommander
+from tactile_servo.core.servo import FeatureGate
+from tactile_servo.core.skin_layout import pack_layout_points, unpack_layout_points
+from tactile_servo.core.stamps import wire_stamp
+from tactile_servo.experiment_file import Experiment, load_experiment
+from tactile_servo.paths import resolve_config_path
+from tactile_servo.pipeline import (TILT_CONTROLLERS, ForearmIkParams, TactileFeaturesParams,
+                                    calibration_from_points, ddmpc_status_values,
+                                    feature_pipeline)
+
+__all__ = ["run_in_process", "run_bottle_loop"]
+
+FEATURES, IK = "tactile_features", "forearm_ik"
+
+
+def _controller_node(exp: Experiment) -> str:
+    found = [n for n in exp.nodes if n in TILT_CONTROLLERS]
+    if len(found) != 1:
+        raise ValueError(f"{exp.path}: in process needs exactly one tilt controller among "
+                         f"{exp.nodes} (one of {sorted(TILT_CONTROLLERS)})")
+    return found[0]
+
+
+def run_bottle_loop(exp: Experiment, overrides: dict[str, dict], duration_s: float,
+                    progress: bool = False):
+    """The bottle graph in one process; returns (series, wall time [s])."""
+    sim_cfg = exp.config(exp.run.simulator, SimulationConfig, "sim.", sets=overrides)
+    features_params = exp.config(FEATURES, TactileFeaturesParams, sets=overrides)
+    controller = _controller_node(exp)
+    params_type, build = TILT_CONTROLLERS[controller]
+    servo = build(exp.config(controller, params_type, sets=overrides))
+    commander = ForearmCommander(exp.config(IK, ForearmIkParams, sets=overrides))
+    world = SkinSimulation(sim_cfg)
+    try:
+        cal = world.calibration
+        rows, cols = cal.layout.cell_index
+        # what the latched skin/layout message carries (float32 table), as the node reads it
+        points = unpack_layout_points(pack_layout_points(
+            cal.positions_m, rows, cols, world.skin.sample_offsets_s, cal.dead))
+        calibration, offsets = calibration_from_points(cal.layout, points)
+        features = feature_pipeline(features_params, calibration, offsets)
+        gate = FeatureGate()
+        limits = JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper)
+        command = np.array(sim_cfg.world.arm.initial_positions_rad, dtype=float)
+        rec = SeriesRecorder()
+        frames = int(round(duration_s / world.frame_period_s))
+        bar = _progress(frames, progress)
+        start = time.perf_counter()
+        for _ in range(frames):
+            r = world.step_frame()
+            now = wire_stamp(world.time_s)
+            rec.truth.append((now, r.truth.position_m, r.truth.velocity_m_s, r.truth.gap_m))
+            image = cal.layout.to_image(r.frame.forces_n).astype(np.float32)
+            try:
+                f = features.update(wire_stamp(r.frame.stamp_s), image)
+            except InputError:
+                continue  # the node publishes nothing for a rejected frame
+            stamp = wire_stamp(f.stamp_s)
+            rec.features.append((stamp, f.position_m, f.velocity_m_s, f.in_contact))
+            alpha = servo.alpha
+            try:
+                sample = gate.admit(stamp, f.in_contact, f.position_m, f.velocity_m_s)
+                out = servo.update(sample)
+                alpha = out.alpha
+                if out.step is not None and isinstance(servo, DdmpcServo):
+                    values = ddmpc_status_values(out.step, out.alpha, servo.swaps)
+                    values["t"] = stamp
+                    rec.ddmpc_status.append(values)
+            except InputError:
+                pass  # the node repeats its last command
+            rec.tilt.append((stamp, alpha))
+            try:
+                commander.command(alpha, stamp)
+            except InputError:
+                pass  # the IK node repeats its last valid command
+            rec.command.append((stamp, commander.q.tolist()))
+            try:
+                command = merge_joint_command(world.joint_names, commander.q, limits, command)
+                world.set_joint_command(command)
+            except InputError:
+                pass  # the simulator holds its last valid command
+            if bar is not None:
+                bar.update(1)
+        wall = time.perf_counter() - start
+        if bar is not None:
+            bar.close()
+        return rec.series(), wall
+    finally:
+        world.close()
+
+
+def _progress(frames: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=frames, unit="frame", desc="in process", leave=False)
+
+
+LOOPS = {"bottle_sim": run_bottle_loop}  # simulator node -> its in-process loop
+
+
+def run_in_process(path: str | Path, out: str | Path | None = None, seed: int | None = None,
+                   duration_s: float | None = None, sets: list[str] = (),
+                   progress: bool = False, overwrite: bool = False) -> dict:
+    """Run an experiment file in process; its metrics (and, with ``out``, ``metrics.json``,
+    plots and a collection run's dataset inputs) like the graph runner's."""
+    from tactile_servo.experiment import collected_data_sets, finish_run, run_overrides
+
+    path = resolve_config_path(path)
+    exp = load_experiment(path)
+    run = exp.run
+    seed = run.seed if seed is None else int(seed)
+    duration = run.duration_s if duration_s is None else float(duration_s)
+    out_dir = None if out is None else Path(out)
+    runner = (lambda p, o, **kw: run_in_process(p, o, **kw))
+    sets = list(sets) + collected_data_sets(exp, out_dir or Path("."), list(sets), progress,
+                                            overwrite, runner=runner)
+    if run.simulator not in LOOPS:
+        raise ValueError(f"{path}: no in-process loop for simulator '{run.simulator}' "
+                         f"(have {sorted(LOOPS)})")
+    overrides = run_overrides(exp, seed=seed, duration_s=duration, realtime=False, sets=sets,
+                              bag=None)
+    series, wall = LOOPS[run.simulator](exp, overrides, duration, progress)
+    metrics = analyse_series(series, exp, out_dir, seed=seed, duration_s=duration,
+                             wall_time_s=wall)
+    metrics["layout"] = "in-process"
+    if out_dir is not None:
+        finish_run(exp, metrics, series, f"in-process run of {exp.name} seed {seed}", out_dir)
+    return metrics

@@ -1,0 +1,206 @@
+"""What every simulator node shares (ROS side): the clock, the lockstep handshake, joint commands.
+
+A simulator node wraps one :class:`sim_bridge.world.SimWorld`. :class:`SimNode` owns
+
+* the **clock** (``clock.*``): ``lockstep`` steps as fast as allowed (optionally bounded), so
+  results do not depend on machine load; ``realtime`` paces by the wall clock and counts
+  overruns; ``/clock`` is published after every frame;
+* the **start-up gate** (``clock.start_when_subscribed``): sim time stays at 0 until the listed
+  topics have subscribers (and, with the handshake, ``joint_commands`` a publisher);
+* the **lockstep handshake** (``clock.wait_for_command``): after each frame, wait for the joint
+  command stamped at or after it, so the loop closes frame by frame at any machine speed;
+* **joint commands** (``joint_commands``, sensor_msgs/JointState by name, partial allowed):
+  NaN/inf, unknown or repeated names, mismatched lengths and positions beyond the limits are
+  rejected naming the field; the last valid command holds.
+
+A world's node subclasses it, creates its publishers, and implements :meth:`SimNode.publish_frame`
+(what one frame's result becomes on the wire).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from sim_bridge.world import SimWorld
+from tactile_servo.core.commands import CommandError, JointLimits, merge_joint_command
+from tactile_servo.core.config import ConfigError, param
+from tactile_servo.ros.messages import from_time, to_time
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.throttle import RejectLog
+
+__all__ = ["ClockConfig", "SimNode", "run_sim_node", "RELIABLE", "LATCHED"]
+
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+@dataclass
+class ClockConfig:
+    mode: str = param("lockstep", "lockstep: as fast as allowed, deterministic; realtime: paced "
+                      "by the wall clock", choices=("lockstep", "realtime"))
+    max_realtime_factor: float = param(
+        0.0, "lockstep only: upper bound on sim time / wall time (0 = unbounded)", low=0.0,
+        high=1000.0)
+    duration_s: float = param(0.0, "stop after this much sim time (0 = run until shut down)",
+                              unit="s", low=0.0)
+    wait_for_command: bool = param(
+        False, "lockstep only: after each frame, wait for a joint command stamped at or after "
+        "it (the controller graph's answer), so the loop closes the same way at any speed")
+    command_timeout_s: float = param(2.0, "wall time to wait for that command before going on "
+                                     "(counted and logged)", unit="s", low=0.001, high=600.0)
+    start_when_subscribed: list[str] = param(
+        [], "hold sim time at 0 until each of these published topics has a subscriber, or "
+        "'topic:N' N of them (a graph that records from the first frame)")
+    start_timeout_s: float = param(30.0, "give up waiting for those subscribers after this long",
+                                   unit="s", low=0.0)
+    start_settle_s: float = param(
+        0.5, "wall time to wait after they matched (the reader may match the writer later than "
+        "the writer matches the reader)", unit="s", low=0.0, high=10.0)
+
+
+class SimNode(Node):
+    """Base of the simulator nodes; ``params`` must have a ``clock`` (:class:`ClockConfig`)."""
+
+    def __init__(self, node_name: str, params_type: type, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.params = declare_config(self, params_type)
+        reject_unknown_parameters(self)
+        self.rejects = RejectLog(self.get_logger())
+        self.last_command_stamp = -math.inf  # of any message on joint_commands, valid or not
+        self.last_frame_stamp = -math.inf
+        self.command_timeouts = 0
+        self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
+
+    def attach_world(self, world: SimWorld, initial_command: np.ndarray) -> None:
+        """Take the world and start listening for joint commands."""
+        self.world = world
+        self.limits = JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper)
+        self.command = np.asarray(initial_command, dtype=float).copy()
+        sub = self.create_subscription(JointState, "joint_commands", self.on_joint_command,
+                                       RELIABLE)
+        self.command_topic = sub.topic_name
+
+    def reject(self, topic: str, error: CommandError) -> None:
+        self.rejects.reject(topic, error.field, str(error), "last valid command held")
+
+    def on_joint_command(self, msg: JointState) -> None:
+        self.last_command_stamp = max(self.last_command_stamp, from_time(msg.header.stamp))
+        try:
+            self.command = merge_joint_command(msg.name, msg.position, self.limits, self.command)
+        except CommandError as exc:
+            self.reject("joint_commands", exc)
+            return
+        self.world.set_joint_command(self.command)
+
+    # -- one frame --------------------------------------------------------------------------------
+    def publish_frame(self, result) -> float:
+        """Publish one frame's result; returns the stamp a joint command must reach to answer it
+        (the sensor frame's stamp)."""
+        raise NotImplementedError
+
+    def step_and_publish(self) -> None:
+        result = self.world.step_frame()
+        self.pub_clock.publish(Clock(clock=to_time(self.world.time_s)))
+        self.last_frame_stamp = self.publish_frame(result)
+
+    def finished(self) -> bool:
+        duration = self.params.clock.duration_s
+        return duration > 0.0 and self.world.time_s >= duration - 1e-9
+
+    def close(self) -> None:
+        self.world.close()
+
+    def gated_publishers(self) -> dict:
+        """topic (without leading '/') -> publisher, for ``clock.start_when_subscribed``."""
+        return {p.topic_name.lstrip("/"): p for p in self.publishers}
+
+
+def wait_for_command(node: SimNode, executor) -> None:
+    """Lockstep handshake: serve callbacks until a command answers the last frame."""
+    timeout = node.params.clock.command_timeout_s
+    deadline = time.monotonic() + timeout
+    # a command stamped within the frame (features carry the rows' sample time) answers it
+    while rclpy.ok() and node.last_command_stamp < node.last_frame_stamp - 1e-9:
+        if time.monotonic() > deadline:
+            node.command_timeouts += 1
+            node.get_logger().warning(
+                f"no joint command for the frame at {node.last_frame_stamp:.4f} s within "
+                f"{timeout:g} s ({node.command_timeouts} timeouts): going on",
+                throttle_duration_sec=1.0)
+            return
+        executor.spin_once(timeout_sec=0.01)
+
+
+def wait_for_subscribers(node: SimNode, executor) -> None:
+    """Hold the simulation until the topics in ``clock.start_when_subscribed`` have readers
+    (and, with ``clock.wait_for_command``, ``joint_commands`` has a writer)."""
+    cfg = node.params.clock
+    lockstep_ack = cfg.wait_for_command and cfg.mode == "lockstep"
+    if not cfg.start_when_subscribed and not lockstep_ack:
+        return
+    publishers = node.gated_publishers()
+    wanted = []  # (publisher, fewest subscribers); an entry is "topic" or "topic:count"
+    for entry in cfg.start_when_subscribed:
+        topic, _, count = entry.partition(":")
+        if topic.lstrip("/") not in publishers or (count and not count.isdigit()):
+            raise ConfigError("clock.start_when_subscribed", cfg.start_when_subscribed,
+                              f"entries 'topic' or 'topic:count' for topics this node "
+                              f"publishes ({', '.join(sorted(publishers))})")
+        wanted.append((publishers[topic.lstrip("/")], int(count or 1)))
+    deadline = time.monotonic() + cfg.start_timeout_s
+    while rclpy.ok():
+        unmatched = [f"{p.topic_name} ({p.get_subscription_count()}/{n} subscribers)"
+                     for p, n in wanted if p.get_subscription_count() < n]
+        if lockstep_ack and node.count_publishers(node.command_topic) == 0:
+            unmatched.append(node.command_topic + " (no publisher)")
+        if not unmatched:
+            break
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"still waiting for {unmatched} after {cfg.start_timeout_s:g} s "
+                               f"(clock.start_when_subscribed)")
+        executor.spin_once(timeout_sec=0.01)
+    settle_until = time.monotonic() + cfg.start_settle_s
+    while rclpy.ok() and time.monotonic() < settle_until:
+        executor.spin_once(timeout_sec=0.01)
+
+
+def run_sim_node(node: SimNode, executor) -> None:
+    """The simulator's own loop: serve callbacks, step one frame, pace by the clock mode."""
+    wait_for_subscribers(node, executor)
+    period = node.world.frame_period_s
+    cfg = node.params.clock
+    pace = 1.0 if cfg.mode == "realtime" else cfg.max_realtime_factor
+    handshake = cfg.mode == "lockstep" and cfg.wait_for_command
+    start_wall = time.perf_counter()
+    overruns = 0
+    try:
+        while rclpy.ok() and not node.finished():
+            executor.spin_once(timeout_sec=0.0)
+            node.step_and_publish()
+            if handshake:
+                wait_for_command(node, executor)
+            if pace > 0.0:
+                due = start_wall + node.world.time_s / pace
+                lag = time.perf_counter() - due
+                if lag < 0.0:
+                    time.sleep(-lag)
+                elif lag > period and cfg.mode == "realtime":
+                    overruns += 1
+                    start_wall += lag  # do not burst to catch up; count it instead
+    finally:  # also on Ctrl-C / SIGINT
+        wall = time.perf_counter() - start_wall
+        node.get_logger().info(
+            f"stopped at sim time {node.world.time_s:.3f} s after {wall:.2f} s wall "
+            f"({node.world.time_s / max(wall, 1e-9):.1f}x real time), {overruns} real-time "
+            f"overruns, {node.rejects.count} rejected messages, "
+            f"{node.command_timeouts} command timeouts")

@@ -1,0 +1,45 @@
+"""The interface every simulated world implements (no ROS): one call, one sensor frame.
+
+A world owns its physics and its sensor emulation, steps them one sensor frame at a time
+(:meth:`SimWorld.step_frame`), takes position commands for its joints and keeps its own
+simulation time. The simulator node (:mod:`sim_bridge.sim_node`: clock, lockstep handshake,
+joint commands) and the in-process loop (:mod:`sim_bridge.in_process`) drive any world through
+this interface; the bottle on the forearm (:class:`sim_bridge.skin_sim.SkinSimulation`) is one
+implementation, the pad of paper 001 the next. Worlds are headless and seeded.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SimWorld"]
+
+
+class SimWorld(ABC):
+    joint_names: tuple[str, ...]
+    joint_lower: np.ndarray  # rad
+    joint_upper: np.ndarray  # rad
+
+    @property
+    @abstractmethod
+    def time_s(self) -> float:
+        """Simulation time [s]."""
+
+    @property
+    @abstractmethod
+    def frame_period_s(self) -> float:
+        """Time one :meth:`step_frame` advances [s]."""
+
+    @abstractmethod
+    def step_frame(self) -> Any:
+        """Advance one frame period; the world's frame result (sensor frame, truth, joints)."""
+
+    @abstractmethod
+    def set_joint_command(self, positions: np.ndarray) -> None:
+        """Position command for every joint (``joint_names`` order), within the limits."""
+
+    @abstractmethod
+    def close(self) -> None:
+        """Release the physics engine."""

@@ -1,0 +1,44 @@
+"""Reading a run back: one module per scenario, chosen by the experiment's ``analysis.module``.
+
+A scenario module (``tactile_servo.analysis.<module>``) provides
+
+* ``series_from_bag(bag)``: the run's time series, read from a recorded bag with the project's
+  message codecs (:mod:`tactile_servo.ros.messages`);
+* ``score(series, exp, seed=, duration_s=, wall_time_s=)``: ``metrics.json``'s dict;
+* ``plot(series, exp, seed, out_dir)``: the run's figures.
+
+The in-process loop (``sim_bridge.in_process``) builds the same series without a bag, so both
+drivers are scored by the same code.
+"""
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from types import ModuleType
+
+from tactile_servo.experiment_file import Experiment
+
+__all__ = ["scenario_module", "analyse_bag", "analyse_series"]
+
+
+def scenario_module(exp: Experiment) -> ModuleType:
+    return importlib.import_module(f"tactile_servo.analysis.{exp.run.analysis.module}")
+
+
+def analyse_series(series, exp: Experiment, out: Path | None, *, seed: int, duration_s: float,
+                   wall_time_s: float) -> dict:
+    """Score a run's series (and plot it into ``out`` if given)."""
+    module = scenario_module(exp)
+    metrics = module.score(series, exp, seed=seed, duration_s=duration_s,
+                           wall_time_s=wall_time_s)
+    if out is not None:
+        module.plot(series, exp, seed, Path(out))
+    return metrics
+
+
+def analyse_bag(bag: Path, out: Path, exp: Experiment, *, seed: int, duration_s: float,
+                wall_time_s: float) -> dict:
+    """Read a recorded run's bag, score and plot it."""
+    series = scenario_module(exp).series_from_bag(bag)
+    return analyse_series(series, exp, out, seed=seed, duration_s=duration_s,
+                          wall_time_s=wall_time_s)

@@ -1,0 +1,206 @@
+"""The bottle scenario (paper 000) read back: series, metrics (tactile_servo.core.metrics), plots.
+
+Series come from a bag (:func:`series_from_bag`, decoded with the project's codecs) or from the
+in-process loop (:class:`SeriesRecorder`); :func:`score` and :func:`plot` take either.
+"""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from tactile_servo.bag import read_messages
+from tactile_servo.core.metrics import compute_metrics
+from tactile_servo.experiment_file import Experiment
+
+__all__ = ["BottleSeries", "SeriesRecorder", "series_from_bag", "score", "plot",
+           "ddmpc_solver_stats", "TRUTH_TOPIC", "FEATURES_TOPIC", "TILT_TOPIC",
+           "COMMAND_TOPIC", "DDMPC_STATUS_TOPIC"]
+
+TRUTH_TOPIC = "/sim/contact_truth"
+FEATURES_TOPIC = "/tactile/features"
+TILT_TOPIC = "/controller/forearm_tilt"
+COMMAND_TOPIC = "/joint_commands"
+DDMPC_STATUS_TOPIC = "/controller/ddmpc_status"
+
+
+@dataclass
+class BottleSeries:
+    """A run's time series, each sorted by its header stamps (sim time)."""
+
+    t_truth: np.ndarray
+    c_true: np.ndarray  # contact position c [m]
+    v_true: np.ndarray  # dc/dt [m/s]
+    gap: np.ndarray  # bottle-skin gap [m]
+    t_features: np.ndarray
+    c_meas: np.ndarray
+    v_meas: np.ndarray
+    in_contact: np.ndarray  # bool
+    t_tilt: np.ndarray
+    alpha: np.ndarray  # tilt command [rad]
+    t_command: np.ndarray
+    q_command: np.ndarray  # (k, joints) joint position commands [rad]
+    ddmpc_status: list[dict] = field(default_factory=list)  # per control instant, with "t"
+    message_counts: dict[str, int] = field(default_factory=dict)
+
+
+class SeriesRecorder:
+    """Collects a run's samples as they happen (the in-process loop; the bag reader)."""
+
+    def __init__(self):
+        self.truth: list[tuple] = []
+        self.features: list[tuple] = []
+        self.tilt: list[tuple] = []
+        self.command: list[tuple] = []
+        self.ddmpc_status: list[dict] = []
+        self.counts: dict[str, int] = {}
+
+    def series(self) -> BottleSeries:
+        def cols(rows, n):
+            rows = sorted(rows, key=lambda r: r[0])  # stable: ties keep arrival order
+            return [np.array([r[i] for r in rows]) for i in range(n)]
+
+        t_truth, c, v, gap = cols(self.truth, 4)
+        t_feat, c_m, v_m, contact = cols(self.features, 4)
+        t_tilt, alpha = cols(self.tilt, 2)
+        rows = sorted(self.command, key=lambda r: r[0])
+        t_cmd = np.array([r[0] for r in rows])
+        q = np.array([r[1] for r in rows]) if rows else np.zeros((0, 0))
+        return BottleSeries(t_truth, c, v, gap, t_feat, c_m, v_m, contact.astype(bool), t_tilt,
+                            alpha, t_cmd, q, sorted(self.ddmpc_status, key=lambda r: r["t"]),
+                            dict(self.counts))
+
+
+def series_from_bag(bag: str | Path) -> BottleSeries:
+    """The run's series from its bag, in one pass."""
+    from rclpy.serialization import deserialize_message
+
+    from tactile_servo.ros.messages import from_time, read_features_message
+
+    classes = {}
+    rec = SeriesRecorder()
+    wanted = {TRUTH_TOPIC, FEATURES_TOPIC, TILT_TOPIC, COMMAND_TOPIC, DDMPC_STATUS_TOPIC}
+    for m in read_messages(bag):
+        rec.counts[m.topic] = rec.counts.get(m.topic, 0) + 1
+        if m.topic not in wanted:
+            continue
+        if m.type not in classes:
+            pkg, _, name = m.type.replace("/msg/", "/").partition("/")
+            classes[m.type] = getattr(importlib.import_module(f"{pkg}.msg"), name)
+        msg = deserialize_message(m.data, classes[m.type])
+        t = from_time(msg.header.stamp)
+        if m.topic == FEATURES_TOPIC:
+            f = read_features_message(msg)
+            rec.features.append((f.stamp_s, f.position_m, f.velocity_m_s, f.in_contact))
+        elif m.topic == TRUTH_TOPIC:
+            p = msg.pose.pose.position
+            rec.truth.append((t, p.x, msg.twist.twist.linear.x, p.z))
+        elif m.topic == TILT_TOPIC:
+            rec.tilt.append((t, msg.position[0]))
+        elif m.topic == COMMAND_TOPIC:
+            rec.command.append((t, list(msg.position)))
+        else:
+            values = {kv.key: kv.value for kv in msg.status[0].values}
+            values["t"] = t
+            rec.ddmpc_status.append(values)
+    return rec.series()
+
+
+def ddmpc_solver_stats(rows: list[dict]) -> dict:
+    """Solves, fallbacks (by step status), solves over the time budget (used or not), solve time
+    percentiles, iterations, the worst slack ratio of bound (10)."""
+    if not rows:
+        return {"solves": 0}
+    times = np.array([float(r["solve_time_ms"]) for r in rows])
+    iters = np.array([int(r["iterations"]) for r in rows])
+    ratio = np.array([float(r["slack_ratio"]) for r in rows])
+    fallbacks: dict[str, int] = {}
+    for r in rows:
+        if r["ok"] != "true":
+            fallbacks[r["status"]] = fallbacks.get(r["status"], 0) + 1
+    ok = np.isfinite(ratio)
+    over = sum(r["status"].endswith("OVER_TIME_BUDGET") for r in rows)
+    return {"solves": len(rows), "fallbacks": fallbacks, "over_time_budget": int(over),
+            "solve_time_ms": {"p50": float(np.median(times)),
+                              "p99": float(np.percentile(times, 99)),
+                              "max": float(times.max())},
+            "iterations": {"p50": float(np.median(iters)), "max": int(iters.max())},
+            "max_slack_ratio": float(ratio[ok].max()) if ok.any() else None}
+
+
+def reference(exp: Experiment) -> float:
+    """The set point, from the parameter ``analysis.reference_param`` names."""
+    name = exp.run.analysis.reference_param
+    value = exp.param(name) if name else None
+    if value is None:
+        from tactile_servo.core.config import ConfigError
+
+        raise ConfigError(f"{exp.path}: experiment.analysis.reference_param", name,
+                          "node.param of a parameter this file sets")
+    return float(value)
+
+
+def disturbance_times(exp: Experiment) -> list[float]:
+    return [float(t) for t in exp.param(f"{exp.run.simulator}.sim.world.disturbance.times_s",
+                                        [])]
+
+
+def score(s: BottleSeries, exp: Experiment, *, seed: int, duration_s: float,
+          wall_time_s: float) -> dict:
+    ref = reference(exp)
+    m = compute_metrics(controller=exp.run.controller, seed=seed, t=s.t_truth, c_true=s.c_true,
+                        gap=s.gap, t_cmd=s.t_tilt, alpha=s.alpha, reference_m=ref,
+                        disturbance_times_s=disturbance_times(exp), duration_s=duration_s,
+                        wall_time_s=wall_time_s,
+                        settling_band_m=exp.run.analysis.settling_band_m).to_dict()
+    m["experiment"] = exp.name
+    m["reference_m"] = ref
+    m["message_counts"] = s.message_counts
+    if s.ddmpc_status or DDMPC_STATUS_TOPIC in s.message_counts:
+        m["ddmpc"] = ddmpc_solver_stats(s.ddmpc_status)
+    return m
+
+
+def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path) -> None:
+    """``run.png``, Fig. 7-like: position error, velocity, alpha, joint commands over time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from tactile_servo.core.robot import ARM_JOINT_NAMES
+
+    ref = reference(exp)
+    pushes = disturbance_times(exp)
+    fig, axes = plt.subplots(4, 1, figsize=(11, 10), sharex=True, constrained_layout=True)
+    ax = axes[0]
+    if len(s.t_features):
+        ax.plot(s.t_features, 1e3 * (s.c_meas - ref), "C1-", lw=0.6,
+                label="measured e_c (features)")
+    ax.plot(s.t_truth, 1e3 * (s.c_true - ref), "k-", lw=1.5, label="true e_c")
+    ax.set_ylabel("position error [mm]")
+    ax = axes[1]
+    if len(s.t_features):
+        ax.plot(s.t_features, s.v_meas, "C1-", lw=0.6, label="measured dc/dt")
+    ax.plot(s.t_truth, s.v_true, "k-", lw=1.5, label="true dc/dt")
+    ax.set_ylabel("velocity [m/s]")
+    ax = axes[2]
+    ax.plot(s.t_tilt, np.degrees(s.alpha), "C0-", lw=0.8, label="alpha command")
+    ax.set_ylabel("alpha [deg]")
+    ax = axes[3]
+    for i, name in enumerate(ARM_JOINT_NAMES[:5]):  # the wrist is held
+        if s.q_command.ndim == 2 and s.q_command.shape[1] > i:
+            ax.plot(s.t_command, s.q_command[:, i], lw=0.8, label=name)
+    ax.set_ylabel("joint command [rad]")
+    ax.set_xlabel("sim time [s]")
+    for ax in axes:
+        for t in pushes:
+            ax.axvline(t, color="0.6", ls="--", lw=0.8)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[0].set_title(f"{exp.name}, seed {seed} (dashed: pushes)")
+    out.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out / "run.png", dpi=100)
+    plt.close(fig)

@@ -1,0 +1,142 @@
+"""The core objects each node wraps, built from that node's parameters. No rclpy.
+
+One pipeline, several drivers: the nodes (``tactile_servo.nodes``) and the in-process loop
+(``sim_bridge.in_process``) both build their features, controller and IK here, from the same
+parameter dataclasses, so a run in process equals the graph's.
+
+===================  ==========================  ===========================================
+node                 parameters                  core object
+===================  ==========================  ===========================================
+tactile_features     :class:`TactileFeaturesParams`  :class:`~tactile_servo.core.features.FeaturePipeline`
+pid_controller       :class:`PidControllerParams`    :class:`~tactile_servo.core.pid.PidServo`
+ddmpc_controller     :class:`DdmpcControllerParams`  :class:`~tactile_servo.core.ddmpc_servo.DdmpcServo`
+forearm_ik           :class:`ForearmIkParams`        :class:`~tactile_servo.core.ik.ForearmCommander`
+===================  ==========================  ===========================================
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from tactile_servo.core.config import ConfigError, param
+from tactile_servo.core.ddmpc import Dataset, DatasetError
+from tactile_servo.core.ddmpc_servo import DdmpcServo, DdmpcServoConfig
+from tactile_servo.core.excitation import ExcitationConfig
+from tactile_servo.core.features import (ContactExtractor, FeatureConfig, FeaturePipeline,
+                                         VelocityFilterConfig)
+from tactile_servo.core.ik import ForearmCommanderConfig
+from tactile_servo.core.pid import PidConfig, PidServo, PidServoConfig
+from tactile_servo.core.servo import TiltServo
+from tactile_servo.core.errors import InputError
+from tactile_servo.core.skin_layout import LayoutError, LayoutPoints, SkinCalibration, SkinLayout
+from tactile_servo.paths import resolve_config_path
+
+__all__ = ["TactileFeaturesParams", "PidControllerParams", "DdmpcControllerParams",
+           "ForearmIkParams", "load_skin_layout", "calibration_from_points", "feature_pipeline", "pid_servo",
+           "ddmpc_servo", "load_dataset", "ddmpc_status_values", "TILT_CONTROLLERS", "tilt_servo"]
+
+
+@dataclass
+class TactileFeaturesParams:
+    layout_file: str = param("skin/forearm_layout.yaml", "the tactel matrix (shape, pitch): the "
+                             "same file the skin uses (relative: config/); calibrated positions, "
+                             "dead tactels and row timing come from the latched skin/layout")
+    max_frames_before_layout: int = param(300, "frames kept while skin/layout has not arrived "
+                                          "(older ones are dropped and counted)", low=0,
+                                          high=100000, integer=True)
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    velocity: VelocityFilterConfig = field(default_factory=VelocityFilterConfig)
+
+
+@dataclass
+class PidControllerParams:
+    pid: PidConfig = field(default_factory=PidConfig)
+    servo: PidServoConfig = field(default_factory=PidServoConfig)
+    # PRBS added to the command: the DDMPC's data collection (bottle_ddmpc_collect.yaml)
+    excitation: ExcitationConfig = field(default_factory=ExcitationConfig)
+
+
+@dataclass
+class DdmpcControllerParams:
+    dataset_file: str = param("datasets/bottle_ddmpc.npz", "dataset from `tactile-servo "
+                              "dataset` (.npz); relative: from the working directory, else the "
+                              "package's config folder")
+    publish_prediction: bool = param(True, "publish the predicted contact and planned tilt")
+    controller: DdmpcServoConfig = field(default_factory=DdmpcServoConfig)
+
+
+ForearmIkParams = ForearmCommanderConfig
+
+
+def load_skin_layout(layout_file: str) -> SkinLayout:
+    try:
+        return SkinLayout.load(resolve_config_path(layout_file))
+    except (LayoutError, FileNotFoundError) as exc:
+        raise ConfigError("layout_file", layout_file, f"a readable layout file ({exc})") from exc
+
+
+def calibration_from_points(layout: SkinLayout, points: LayoutPoints) -> tuple[SkinCalibration,
+                                                                              np.ndarray]:
+    """(calibration, row sample offsets) from the layout message's points, for the matrix
+    ``layout``; InputError names the message field that does not fit."""
+    rows, cols = layout.cell_index
+    if len(points.rows) != layout.count:
+        raise InputError("width", f"{len(points.rows)} tactels, layout '{layout.name}' has "
+                                  f"{layout.count}")
+    if not (np.array_equal(points.rows, rows) and np.array_equal(points.cols, cols)):
+        raise InputError("data", f"row/col of the tactels differ from layout '{layout.name}'")
+    return SkinCalibration(layout, points.positions_m, points.dead), points.sample_offsets_s
+
+
+def feature_pipeline(params: TactileFeaturesParams, calibration: SkinCalibration,
+                     sample_offsets_s: np.ndarray) -> FeaturePipeline:
+    """The features of a skin whose calibration and row sample offsets are known (from the
+    ``skin/layout`` message in the node, from the simulator in process)."""
+    return FeaturePipeline(ContactExtractor(calibration, params.features, sample_offsets_s),
+                           params.velocity)
+
+
+def pid_servo(params: PidControllerParams) -> PidServo:
+    return PidServo(params.pid, params.servo, params.excitation)
+
+
+def load_dataset(path_param: str) -> Dataset:
+    try:
+        return Dataset.load(resolve_config_path(path_param))
+    except (DatasetError, FileNotFoundError) as e:
+        raise ConfigError("dataset_file", path_param, f"a readable dataset ({e})") from e
+
+
+def ddmpc_servo(params: DdmpcControllerParams) -> DdmpcServo:
+    """The DDMPC servo on its dataset; ConfigError names the parameter that does not fit."""
+    dataset = load_dataset(params.dataset_file)
+    try:
+        return DdmpcServo(dataset, params.controller)
+    except DatasetError as e:
+        raise ConfigError("dataset_file", params.dataset_file, str(e)) from e
+    except ConfigError as e:  # the core names fields of DdmpcConfig
+        raise e.with_prefix("controller.ddmpc.") from e
+
+
+def ddmpc_status_values(step, alpha_rad: float, data_swaps: int) -> dict[str, str]:
+    """The DDMPC's per-instant status as the ``controller/ddmpc_status`` key-values carry it
+    (one writer: the node publishes it, the in-process loop records it)."""
+    return {"status": step.status.value, "solver_status": step.solver_status,
+            "ok": str(step.ok).lower(), "iterations": str(step.iterations),
+            "solve_time_ms": f"{step.solve_time_s * 1e3:.4f}",
+            "max_abs_sigma": f"{step.max_abs_sigma:.6g}",
+            "slack_ratio": f"{step.slack_ratio:.6g}", "alpha_rad": f"{alpha_rad:.9g}",
+            "data_swaps": str(data_swaps)}
+
+
+# tilt-controller node name -> (its parameters, how its servo is built)
+TILT_CONTROLLERS: dict[str, tuple[type, Callable[..., TiltServo]]] = {
+    "pid_controller": (PidControllerParams, pid_servo),
+    "ddmpc_controller": (DdmpcControllerParams, ddmpc_servo),
+}
+
+
+def tilt_servo(node: str, params) -> TiltServo:
+    return TILT_CONTROLLERS[node][1](params)
