@@ -93,6 +93,8 @@ class BottleSimNode(SimNode):
             world = self.sim.world
             v = sum(v[i] * world.skin_axis_world(i) for i in range(3))
         self.sim.world.apply_impulse(v)
+        self.get_logger().info(f"push of {np.round(v, 6).tolist()} N s (world) received at sim "
+                               f"time {self.sim.time_s:.4f} s: applied in the next step")
 
     def publish_frame(self, result: FrameResult) -> float:
         now = to_time(self.sim.time_s)

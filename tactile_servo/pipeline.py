@@ -4,14 +4,10 @@ One pipeline, several drivers: the nodes (``tactile_servo.nodes``) and the in-pr
 (``sim_bridge.in_process``) both build their features, controller and IK here, from the same
 parameter dataclasses, so a run in process equals the graph's.
 
-===================  ==========================  ===========================================
-node                 parameters                  core object
-===================  ==========================  ===========================================
-tactile_features     :class:`TactileFeaturesParams`  :class:`~tactile_servo.core.features.FeaturePipeline`
-pid_controller       :class:`PidControllerParams`    :class:`~tactile_servo.core.pid.PidServo`
-ddmpc_controller     :class:`DdmpcControllerParams`  :class:`~tactile_servo.core.ddmpc_servo.DdmpcServo`
-forearm_ik           :class:`ForearmIkParams`        :class:`~tactile_servo.core.ik.ForearmCommander`
-===================  ==========================  ===========================================
+* ``tactile_features``: :class:`TactileFeaturesParams` -> ``core.features.FeaturePipeline``
+* ``pid_controller``: :class:`PidControllerParams` -> ``core.pid.PidServo``
+* ``ddmpc_controller``: :class:`DdmpcControllerParams` -> ``core.ddmpc_servo.DdmpcServo``
+* ``forearm_ik``: :data:`ForearmIkParams` -> ``core.ik.ForearmCommander``
 """
 from __future__ import annotations
 

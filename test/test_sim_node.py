@@ -128,18 +128,31 @@ def test_bad_commands_are_rejected_and_the_last_valid_one_is_held(tmp_path):
 
 
 def test_impulse_topic_pushes_the_bottle(tmp_path):
+    """Deterministic: the lockstep handshake holds the sim at its first frame; the release
+    (a command answering every frame) is sent once the node has logged the push."""
+    from tactile_servo.ros.messages import to_time
+
     reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     with SkinListener() as listener:
         push = listener.node.create_publisher(Vector3Stamped, "sim/bottle_impulse", reliable)
+        release = listener.node.create_publisher(JointState, "joint_commands", reliable)
         proc = run_node(tmp_path, "impulse", **{"clock.duration_s": 2.0,
-                                                "clock.max_realtime_factor": 1.0})
+                                                "clock.wait_for_command": True,
+                                                "clock.command_timeout_s": 600.0})
         wait_for_match(listener, push)
+        wait_for_match(listener, release)
         msg = Vector3Stamped()
         msg.header.frame_id = "forearm_skin"
         msg.vector.x = 0.02
         push.publish(msg)
-        spin_until_exit(listener, proc, 60)
+        assert wait_until(lambda: listener.spin_once(0.01) or "push of" in proc.output(), 30,
+                          poll_s=0.0), proc.output()
+        go = JointState(name=["wrist_yaw"], position=[0.0])
+        go.header.stamp = to_time(1000.0)
+        release.publish(go)
+        spin_until_exit(listener, proc, 120)
         assert proc.stop() == 0
+    assert "0 command timeouts" in proc.output()
     v = np.array([t[2] for t in sorted(listener.truth)])
     jump = np.diff(v).max()  # the push acts within one physics step
     assert jump == pytest.approx(0.02 / (1.5 * 0.5), rel=0.15)

@@ -224,8 +224,8 @@ class FeaturePipeline:
         self._held_position = 0.0
 
     def update(self, stamp_s: float, image: np.ndarray) -> TactileFeatures:
-        """Features of one frame (rows x cols, N per tactel); FrameError on a bad frame (the
-        pipeline's state is then unchanged)."""
+        """Features of one frame (rows x cols, N per tactel); FrameError on a bad frame (nothing
+        is published for it)."""
         f = self.extractor.extract(stamp_s, image)
         if f.in_contact:
             c_dot = self.velocity.update(f.stamp_s, f.position_m)
