@@ -77,6 +77,8 @@ setup(
         "console_scripts": [
             *(f"{name} = {target}" for name, target in NODES.items()),
             "tactile-servo = tactile_servo.cli:main",
+            # several nodes in one process (the runner's --layout single-process)
+            "graph_container = tactile_servo.ros.container:main",
         ],
     },
 )

@@ -171,6 +171,7 @@ class BottleWorld:
                               f"[{self.lower[i]:g}, {self.upper[i]:g}] rad ({JOINT_NAMES[i]})")
         for j, q in zip(self.joint_ids, q0):
             p.resetJointState(self.arm, j, q, 0.0)
+        self.q_cmd: np.ndarray | None = None  # the motors' target
         self.set_joint_command(q0)
 
         self.foam_bounds_m = self._foam_bounds()
@@ -230,7 +231,10 @@ class BottleWorld:
         each joint by ``k (q_cmd - q)`` per step with ``k = dt / tau`` (a first-order lag of time
         constant ``tau``), at most at the joint's velocity limit, with the URDF's effort limit.
         """
-        self.q_cmd = np.clip(np.asarray(positions, dtype=float), self.lower, self.upper)
+        q_cmd = np.clip(np.asarray(positions, dtype=float), self.lower, self.upper)
+        if self.q_cmd is not None and np.array_equal(q_cmd, self.q_cmd):
+            return  # the motors already hold this target: setting it again changes nothing
+        self.q_cmd = q_cmd
         gain = min(1.0, self.dt / max(self.config.arm.tracking_time_constant_s, self.dt))
         for j, q, v, f in zip(self.joint_ids, self.q_cmd, self.max_velocity, self.max_effort):
             self.sim.setJointMotorControl2(self.arm, j, pybullet.POSITION_CONTROL,

@@ -280,6 +280,8 @@ class SkinEmulator:
         self._drift_decay = math.exp(-self.frame_period_s / rc.drift_time_constant_s)
         self._drift_innovation = rc.drift_counts * math.sqrt(1.0 - self._drift_decay**2)
         self._drift = rc.drift_counts * self._noise_rng.standard_normal(self.n)  # stationary start
+        # counts_to_force of every whole count: exact, as the formula is elementwise
+        self._force_of_count = self.counts_to_force(np.arange(int(rc.full_scale) + 1, dtype=float))
 
     # -- step 1-2: contacts -> true tactel forces ------------------------------------------------
     def contact_forces(self, patches: Sequence[ContactPatch]) -> np.ndarray:
@@ -350,7 +352,10 @@ class SkinEmulator:
         """Piezoresistive response, noise, ADC and the driver's inverse response [N]."""
         rc = self.config.readout
         full = rc.full_scale
-        xg = np.maximum(force_n * self._gain_over_half, 0.0) ** rc.response_exponent
+        # the response only where there is force (most of the sheet is unloaded: 0 -> 0 counts)
+        xg = np.maximum(force_n * self._gain_over_half, 0.0)
+        loaded = np.flatnonzero(xg)
+        xg[loaded] **= rc.response_exponent
         counts = full * xg / (1.0 + xg)
         if rc.noise_counts > 0.0:
             self._noise_rng.standard_normal(out=self._noise)
@@ -368,6 +373,9 @@ class SkinEmulator:
             counts[self._dead_ids] = 0.0
         if self._stuck_ids.size:
             counts[self._stuck_ids] = rc.stuck_counts
+        if rc.quantize and float(rc.stuck_counts).is_integer():
+            # whole counts 0..full: the inverse response from a table of the same formula
+            return self._force_of_count[counts.astype(np.intp)]
         return self.counts_to_force(counts)
 
     def counts_to_force(self, counts: np.ndarray) -> np.ndarray:

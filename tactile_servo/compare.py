@@ -122,7 +122,7 @@ def _metrics_figure(out: Path, names: list[str], seeds: list[int], runs: dict):
 
 
 def compare(experiments: list[str], seeds: list[int], out: str | Path,
-            overwrite: bool = False, sets: list[str] = ()) -> dict:
+            overwrite: bool = False, sets: list[str] = (), layout: str = "processes") -> dict:
     """``sets`` (``node.param=value``) apply to the experiments that run that node."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -137,7 +137,7 @@ def compare(experiments: list[str], seeds: list[int], out: str | Path,
             print(f"[{i * len(seeds) + j + 1}/{total}] {exp.name} seed {seed}", flush=True)
             mine = [s for s in sets if s.partition(".")[0] in exp.nodes]
             m = run_experiment(path, out / exp.name / f"seed-{seed}", seed=seed,
-                               overwrite=overwrite, sets=mine)
+                               overwrite=overwrite, sets=mine, layout=layout)
             runs[exp.name].append(m)
     summary = {n: _aggregate(runs[n]) for n in names}
     result = {"seeds": seeds, "experiments": {n: str(p) for n, p in zip(names, experiments)},
@@ -154,7 +154,7 @@ def compare(experiments: list[str], seeds: list[int], out: str | Path,
 def main(args) -> int:
     seeds = [int(s) for s in args.seeds.split(",")]
     try:
-        compare(args.experiments, seeds, args.out, args.overwrite, args.set)
+        compare(args.experiments, seeds, args.out, args.overwrite, args.set, args.layout)
     except KeyboardInterrupt:
         return 130
     print((Path(args.out) / "comparison.md").read_text())

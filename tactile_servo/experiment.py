@@ -19,6 +19,8 @@ import sys
 import time
 from pathlib import Path
 
+import yaml
+
 from tactile_servo.experiment_file import Experiment, load_experiment, parse_sets
 from tactile_servo.graph import NodeProcess, isolate_ros_environment, wait_until
 from tactile_servo.paths import resolve_config_path
@@ -43,10 +45,35 @@ def run_overrides(exp: Experiment, *, seed: int, duration_s: float, realtime: bo
     return overrides
 
 
+LAYOUTS = ("processes", "single-process")
+
+
+def overrides_file(overrides: dict[str, dict], path: Path) -> Path:
+    """The overrides as a ROS 2 parameter file (one section per node, dotted names nested), for
+    a process that runs several nodes: ``-p`` would reach all of them."""
+    doc = {}
+    for node, params in overrides.items():
+        tree: dict = {}
+        for dotted, value in params.items():
+            *parents, leaf = dotted.split(".")
+            branch = tree
+            for key in parents:
+                branch = branch.setdefault(key, {})
+            branch[leaf] = list(value) if isinstance(value, tuple) else value
+        doc[node] = {"ros__parameters": tree}
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
 def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
                    duration_s: float | None = None, sets: list[str] = (),
                    realtime: bool = False, progress: bool = True,
-                   overwrite: bool = False) -> dict:
+                   overwrite: bool = False, layout: str = "processes") -> dict:
+    """Run the experiment's node graph and score it. ``layout``: ``processes`` (every node its
+    own process, what ``ros2 run`` does) or ``single-process`` (every node in one
+    ``graph_container`` process with one executor)."""
+    if layout not in LAYOUTS:
+        raise ValueError(f"layout {layout!r}: one of {LAYOUTS}")
     isolate_ros_environment()
     from tactile_servo.ros.graph_watch import GraphWatch  # rclpy after the environment is set
 
@@ -73,14 +100,23 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
     wall_start = time.monotonic()
     with GraphWatch() as watch:
         try:
-            for node in [n for n in exp.nodes if n != sim]:
-                procs[node] = NodeProcess(node, [path], overrides[node],
-                                          log_path=out / "logs" / f"{node}.log")
-            if not wait_until(lambda: watch.spin() or all(
-                    watch.connected(t, *need) for t, need in edges.items()), 60.0, poll_s=0.0):
-                _fail(procs, f"controller graph did not connect: {watch.describe(edges)}")
-            procs[sim] = NodeProcess(sim, [path], overrides[sim],
-                                     log_path=out / "logs" / f"{sim}.log")
+            if layout == "single-process":
+                # one process: the simulator's start-up gate waits for the others
+                extra = overrides_file(overrides, out / "logs" / "overrides.yaml")
+                procs[sim] = NodeProcess(
+                    "graph_container", [path, extra],
+                    extra_args=["--nodes", ",".join(exp.nodes), "--simulator", sim],
+                    log_path=out / "logs" / "graph_container.log")
+            else:
+                for node in [n for n in exp.nodes if n != sim]:
+                    procs[node] = NodeProcess(node, [path], overrides[node],
+                                              log_path=out / "logs" / f"{node}.log")
+                if not wait_until(lambda: watch.spin() or all(
+                        watch.connected(t, *need) for t, need in edges.items()), 60.0,
+                        poll_s=0.0):
+                    _fail(procs, f"controller graph did not connect: {watch.describe(edges)}")
+                procs[sim] = NodeProcess(sim, [path], overrides[sim],
+                                         log_path=out / "logs" / f"{sim}.log")
             wall_start = time.monotonic()
             watch.follow_clock(duration, progress)
             while procs[sim].poll() is None:
@@ -100,7 +136,7 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
 
     series = scenario_module(exp).series_from_bag(bag)
     metrics = analyse_series(series, exp, out, seed=seed, duration_s=duration, wall_time_s=wall)
-    metrics["layout"] = "processes"
+    metrics["layout"] = layout
     finish_run(exp, metrics, series, bag.as_posix(), out)
     return metrics
 
@@ -164,7 +200,8 @@ def main(args) -> int:
                                      args.set, progress=True, overwrite=args.overwrite)
         else:
             metrics = run_experiment(args.experiment, args.out, args.seed, args.duration,
-                                     args.set, args.realtime, overwrite=args.overwrite)
+                                     args.set, args.realtime, overwrite=args.overwrite,
+                                     layout=args.layout)
     except KeyboardInterrupt:
         print("interrupted: every node was stopped", file=sys.stderr)
         return 130

@@ -120,6 +120,26 @@ def test_in_process_equals_graph(tmp_path, name):
     _bag_reads_with_rosbags_and_mcap_ros2(tmp_path / "graph" / "bag")
 
 
+def test_single_process_layout_equals_in_process(tmp_path):
+    """Every node in one graph_container process, one executor: the same PID run, to the last
+    digit, and the bag as complete as with separate processes."""
+    from sim_bridge.in_process import run_in_process
+
+    path = "config/experiments/bottle_pid.yaml"
+    sets = ["bottle_sim.sim.world.disturbance.times_s=[1.0]",
+            "bottle_sim.sim.world.disturbance.impulses_n_s=[0.03]"]
+    single = run_experiment(path, tmp_path / "single", seed=2, duration_s=3.0, sets=sets,
+                            progress=False, layout="single-process")
+    in_process = run_in_process(path, None, seed=2, duration_s=3.0, sets=sets)
+    assert single["layout"] == "single-process"
+    _same(single, in_process, *TOLERANCE["bottle_pid"])
+    counts = single["message_counts"]
+    for topic in EXPECTED_TOPICS - {"/skin/layout"}:
+        assert counts[topic] == 900, (topic, counts)
+    log = (tmp_path / "single" / "logs" / "graph_container.log").read_text()
+    assert "0 command timeouts" in log
+
+
 def _bag_reads_with_rosbags_and_mcap_ros2(bag):
     """Every message of a recorder-made bag, iterated by ``rosbags`` (AnyReader, deserialised)
     and by the ``mcap_ros2`` decoder, matches the counts of metadata.yaml."""

@@ -88,3 +88,13 @@ def test_a_reference_trajectory_moves_the_forearm_level(ik):
     p, _ = ik.forward(q)
     assert np.allclose(p, target, atol=1e-4)
     assert ik.tilt(q) == pytest.approx(0.0, abs=1e-4)
+
+
+def test_the_same_question_gets_the_same_answer_without_sharing_it(ik):
+    """A held tilt asks the IK the same as last time: the cached answer is returned, as a copy."""
+    q1 = ik.solve(0.05, Q0, 1 / 300)
+    q2 = ik.solve(0.05, Q0, 1 / 300)
+    assert np.array_equal(q1, q2) and q1 is not q2
+    q2[0] += 1.0
+    assert np.array_equal(ik.solve(0.05, Q0, 1 / 300), q1)
+    assert not np.array_equal(ik.solve(0.06, Q0, 1 / 300), q1)  # another question

@@ -17,7 +17,11 @@ def console_scripts():
 
 
 def test_every_node_is_a_console_script():
-    assert {"bottle_sim", "tactile-servo"} <= set(console_scripts())
+    from tactile_servo.node_registry import NODES, node_class, params_class
+
+    assert set(NODES) | {"tactile-servo", "graph_container"} <= set(console_scripts())
+    for name in NODES:  # the registry points at real classes
+        assert node_class(name).__name__ and params_class(name).__name__
 
 
 def test_colcon_build_installs_marker_config_and_executables(tmp_path):

@@ -126,3 +126,20 @@ def test_dead_and_stuck_tactels(calibration):
     assert out[10] == 0.0 and np.all(out[calibration.dead] == 0.0)
     assert out[20] == pytest.approx(em.counts_to_force(np.array([2048.0]))[0])
     assert out[0] == pytest.approx(0.3)
+
+
+def test_the_inverse_response_table_equals_the_formula_for_every_count(calibration):
+    """Quantised read-outs look the inverse response up in a table made by the same formula:
+    bit for bit the same as evaluating it (a partially loaded sheet with the default noise)."""
+    em = emulator(calibration, SkinConfig(), seed=5)
+    counts = np.arange(int(em.config.readout.full_scale) + 1, dtype=float)
+    assert np.array_equal(em._force_of_count, em.counts_to_force(counts))
+    twin = emulator(calibration, SkinConfig(), seed=5)
+    f = np.zeros(em.n)
+    f[100:160] = np.linspace(0.01, 2.0, 60)  # most of the sheet unloaded
+    table = em.read_out(f)
+    twin.config.readout.stuck_counts = 2048.5  # not a whole count: the formula path
+    formula = twin.read_out(f)
+    stuck = twin._stuck_ids
+    keep = np.setdiff1d(np.arange(em.n), stuck)
+    assert np.array_equal(table[keep], formula[keep])

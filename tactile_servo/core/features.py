@@ -123,19 +123,25 @@ class ContactExtractor:
             raise FrameError("data", f"{int(bad.sum())} non-finite tactels (first at row {r}, "
                                      f"col {k})")
         active = (image > self.config.threshold_n) & self.usable
-        labels, count = ndimage.label(active, structure=self.structure)
         none = ContactFeatures(stamp_s, False, math.nan, math.nan, 0.0, 0.0, 0)
-        if count == 0:
+        loaded = np.flatnonzero(active.any(axis=1))
+        if loaded.size == 0:
             return none
-        region_force = ndimage.sum_labels(image, labels, index=np.arange(1, count + 1))
+        # only the rows between the first and the last loaded one: the same regions, in the same
+        # (raster) order, as on the whole matrix, for a fraction of the work
+        rows = slice(int(loaded[0]), int(loaded[-1]) + 1)
+        labels, count = ndimage.label(active[rows], structure=self.structure)
+        window = image[rows]
+        region_force = np.bincount(labels.ravel(), weights=window.ravel(),
+                                   minlength=count + 1)[1:]  # what ndimage.sum_labels computes
         best = int(np.argmax(region_force)) + 1
         region = labels == best
-        f = image[region].astype(float)
+        f = window[region].astype(float)
         total = float(f.sum())
         n = int(region.sum())
-        c = float(f @ self.x_img[region]) / total
-        lateral = float(f @ self.y_img[region]) / total
-        t = stamp_s + float(f @ self.offsets_img[region]) / total
+        c = float(f @ self.x_img[rows][region]) / total
+        lateral = float(f @ self.y_img[rows][region]) / total
+        t = stamp_s + float(f @ self.offsets_img[rows][region]) / total
         contact = n >= self.config.min_region_tactels and total >= self.config.min_force_n
         return ContactFeatures(t, contact, c, lateral, total, n * self.cell_area_m2, n)
 

@@ -87,6 +87,8 @@ class ForearmIk:
         self.reference_rotation = R
         w = [config.position_weight] * 3 + [config.orientation_weight] * 3
         self.W = np.diag(w)
+        self._last_key: tuple | None = None  # the last successful solve's inputs and result
+        self._last_q: np.ndarray | None = None
 
     def _pin_q(self, q: np.ndarray) -> np.ndarray:
         full = pin.neutral(self.model)
@@ -119,6 +121,10 @@ class ForearmIk:
         """Joint command for tilt ``alpha_rad`` (and task-frame ``position``), starting from and
         velocity-limited against ``q_previous`` over ``dt_s``. Raises IkError if unreachable."""
         cfg = self.config
+        key = (alpha_rad, dt_s, None if position is None else tuple(np.asarray(position, float)),
+               np.asarray(q_previous, dtype=float).tobytes())
+        if key == self._last_key:  # the same question as last time: the same answer (held input)
+            return self._last_q.copy()
         if not math.isfinite(alpha_rad) or abs(alpha_rad) > cfg.alpha_limit_rad:
             raise IkError("position[0]", f"alpha {alpha_rad} rad is not finite or beyond "
                                          f"+-{cfg.alpha_limit_rad} rad")
@@ -143,7 +149,9 @@ class ForearmIk:
                           f"target out of reach (position error {position_error:.4f} m, "
                           f"orientation error {rotation_error:.4f} rad)")
         step = np.clip(q - q_previous, -self.max_velocity * dt_s, self.max_velocity * dt_s)
-        return np.clip(np.asarray(q_previous) + step, self.lower, self.upper)
+        q_out = np.clip(np.asarray(q_previous) + step, self.lower, self.upper)
+        self._last_key, self._last_q = key, q_out.copy()
+        return q_out
 
     def _task_error(self, q, p_ref, R_des) -> np.ndarray:
         p, R = self.forward(q)

@@ -2,7 +2,8 @@
 from __future__ import annotations
 
 import sys
-from typing import Callable
+import time
+from typing import Callable, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -11,7 +12,7 @@ from rclpy.node import Node
 
 from tactile_servo.core.config import ConfigError
 
-__all__ = ["spin_node"]
+__all__ = ["spin_node", "spin_nodes"]
 
 
 def _spin(node: Node, executor) -> None:
@@ -28,16 +29,32 @@ def spin_node(factory: Callable[[], Node], name: str, args=None,
     call ``spin_once`` with a timeout. Exit codes: 0 clean, 2 invalid parameters (the message
     names the parameter and its allowed range), 3 timed out waiting for the graph.
     """
+    return spin_nodes([factory], name, args, loop)
+
+
+def spin_nodes(factories: Sequence[Callable[[], Node]], name: str, args=None,
+               loop: Callable[[Node, object], None] = _spin, main: int = 0,
+               drain_s: float = 0.0) -> int:
+    """:func:`spin_node` for several nodes in one process and one executor (composition):
+    ``loop`` runs on ``factories[main]``'s node and serves every node's callbacks; when it
+    returns, the executor serves what is still queued for ``drain_s`` (the last messages of a
+    finished simulation reach the recorder beside it), then every node is closed and
+    destroyed, last first."""
     rclpy.init(args=args)
-    node = None
+    nodes: list[Node] = []
     code = 0
     started = False
     try:
-        node = factory()
+        for factory in factories:
+            nodes.append(factory())
         started = True
         executor = EventsExecutor()
-        executor.add_node(node)
-        loop(node, executor)
+        for node in nodes:
+            executor.add_node(node)
+        loop(nodes[main], executor)
+        end = time.monotonic() + drain_s
+        while rclpy.ok() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
     except ValueError as exc:
         # at start-up: ConfigError and the cores' checks of their configuration; later only a
         # ConfigError is a parameter's fault (e.g. clock.start_when_subscribed), anything else
@@ -58,7 +75,7 @@ def spin_node(factory: Callable[[], Node], name: str, args=None,
         if rclpy.ok():
             raise
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             close = getattr(node, "close", None)
             if close:
                 close()
