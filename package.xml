@@ -33,8 +33,8 @@
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>proxsuite</exec_depend>
   <exec_depend>python3-pybullet</exec_depend>
-  <!-- mcap (the bag writer) has no rosdep key we could verify: `pip install .` brings it
-       (setup.py install_requires). -->
+  <!-- mcap (the bag writer) and daqp (a QP solver of the DDMPC) have no rosdep key we could
+       verify: `pip install .` brings them (setup.py install_requires). -->
 
   <test_depend>python3-pytest</test_depend>
   <!-- rosbags, mcap-ros2-support (independent bag readers), osqp, cvxpy (independent QP

@@ -48,6 +48,7 @@ setup(
         "pybullet>=3.2.5",
         "pin>=2.7",
         "proxsuite>=0.6",
+        "daqp>=0.7",  # the DDMPC's second QP solver (ddmpc.solver: daqp)
         "mcap>=1.1",
         "matplotlib>=3.6",
         "tqdm",

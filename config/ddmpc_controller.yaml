@@ -7,6 +7,9 @@ ddmpc_controller:
     dataset_file: "datasets/bottle_ddmpc.npz"
     # publish the predicted contact and planned tilt; allowed true or false
     publish_prediction: true
+    # publish them at every k-th solve (10: 15 Hz at 150 Hz control; they are for looking at, and 50
+    # poses per solve cost more than the solve); allowed [1, 100000]
+    prediction_every: 10
     controller:
       # desired contact position c_ref along the forearm [m]; allowed [0, 1] m
       reference_m: 0.13
@@ -48,6 +51,11 @@ ddmpc_controller:
         max_iter: 1000
         # a solve slower than this counts as failed [s]; allowed [1e-05, 10] s
         time_budget_s: 0.003
+        # QP solver: daqp (dual active set, the working set kept from step to step: p99 0.09 ms,
+        # runs reproducible bit for bit) or proxsuite (proximal ALM, warm started: p99 0.5 ms, its
+        # AVX2 build rounds differently from process to process); bench ddmpc; allowed one of
+        # 'daqp', 'proxsuite'
+        solver: "daqp"
         # fall back when a solve exceeds the budget; the experiment runner turns this off in
         # lockstep, where a wall-clock limit would make results depend on machine load (over-budget
         # solves are still reported); allowed true or false

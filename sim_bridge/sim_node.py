@@ -13,6 +13,17 @@ A simulator node wraps one :class:`sim_bridge.world.SimWorld`. :class:`SimNode` 
   NaN/inf, unknown or repeated names, mismatched lengths and positions beyond the limits are
   rejected naming the field; the last valid command holds.
 
+Real time is paced per physics step: each step runs when the wall clock reaches its start,
+commands are taken as they arrive (and act from the next physics step on, as on a real arm),
+and a frame is published when its scan ends.
+
+It also measures the loop (:class:`LoopTiming`), in both clock modes: for every frame, the
+end-to-end latency from the sample time the answering command carries (the features' row sample
+time, passed on by controller and IK) to that command's arrival here, deadlines missed (no
+answer before the next frame is published, one scan period later) and frames late (real time:
+a frame published more than one period after its scan ended). They go to ``/diagnostics`` (diagnostic_msgs/
+DiagnosticArray, once per wall second and at the end) and into the final log line.
+
 A world's node subclasses it, creates its publishers, and implements :meth:`SimNode.publish_frame`
 (what one frame's result becomes on the wire).
 """
@@ -24,6 +35,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -36,7 +50,7 @@ from tactile_servo.ros.messages import from_time, to_time
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 from tactile_servo.ros.throttle import RejectLog
 
-__all__ = ["ClockConfig", "SimNode", "run_sim_node", "RELIABLE", "LATCHED"]
+__all__ = ["ClockConfig", "SimNode", "LoopTiming", "run_sim_node", "RELIABLE", "LATCHED"]
 
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                       history=HistoryPolicy.KEEP_LAST)
@@ -68,6 +82,61 @@ class ClockConfig:
         "the writer matches the reader)", unit="s", low=0.0, high=10.0)
 
 
+class LoopTiming:
+    """Per-frame timing of the closed loop as the simulator sees it (wall clock)."""
+
+    def __init__(self):
+        self.e2e_s: list[float] = []  # per answered frame
+        self.answer_s: list[float] = []  # frame publication to its answer's arrival
+        self.first_wall: float | None = None
+        self.last_wall = 0.0
+        self.frames = 0
+        self.missed_deadlines = 0
+        self.late_answers = 0
+        self._last_answered_stamp = -math.inf
+        self.late_frames = 0
+        self._open: tuple[float, float, float] | None = None  # (stamp, publish wall, end sim)
+
+    def published(self, stamp_s: float, frame_end_s: float) -> None:
+        """A frame scanned from ``stamp_s`` to ``frame_end_s`` (sim time) was published now."""
+        self.frames += 1
+        now = time.perf_counter()
+        self.first_wall = now if self.first_wall is None else self.first_wall
+        self.last_wall = now
+        self._open = (stamp_s, now, frame_end_s)
+
+    def command(self, stamp_s: float) -> None:
+        """A joint command stamped ``stamp_s`` arrived now: the first that reaches the open
+        frame's stamp answers it."""
+        if self._open is not None and stamp_s >= self._open[0] - 1e-9:
+            _, published, end = self._open
+            answer = time.perf_counter() - published
+            self.answer_s.append(answer)
+            self.e2e_s.append(answer + (end - stamp_s))
+            self._open = None
+        elif stamp_s > self._last_answered_stamp:
+            self.late_answers += 1  # the answer to a frame whose deadline has passed
+        self._last_answered_stamp = max(self._last_answered_stamp, stamp_s)
+
+    def next_frame(self) -> None:
+        """The next frame is about to be published: an unanswered frame missed its deadline."""
+        if self._open is not None:
+            self.missed_deadlines += 1
+            self._open = None
+
+    def summary(self) -> dict[str, float]:
+        out = {"frames": self.frames, "answered_frames": len(self.e2e_s),
+               "missed_deadlines": self.missed_deadlines, "late_answers": self.late_answers,
+               "late_frames": self.late_frames,
+               "loop_wall_s": (self.last_wall - self.first_wall) if self.first_wall else 0.0}
+        for name, values in (("e2e", self.e2e_s), ("answer", self.answer_s)):
+            v = np.array(values) * 1e3
+            for label, f in (("p50", np.median), ("p99", lambda x: np.percentile(x, 99)),
+                             ("max", np.max)):
+                out[f"{name}_{label}_ms"] = float(f(v)) if v.size else math.nan
+        return out
+
+
 class SimNode(Node):
     """Base of the simulator nodes; ``params`` must have a ``clock`` (:class:`ClockConfig`)."""
 
@@ -79,7 +148,11 @@ class SimNode(Node):
         self.last_command_stamp = -math.inf  # of any message on joint_commands, valid or not
         self.last_frame_stamp = -math.inf
         self.command_timeouts = 0
+        self.timing = LoopTiming()
         self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
+        self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
+        wall = RosClock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self.publish_diagnostics, clock=wall)
 
     def attach_world(self, world: SimWorld, initial_command: np.ndarray) -> None:
         """Take the world and start listening for joint commands."""
@@ -94,7 +167,9 @@ class SimNode(Node):
         self.rejects.reject(topic, error.field, str(error), "last valid command held")
 
     def on_joint_command(self, msg: JointState) -> None:
-        self.last_command_stamp = max(self.last_command_stamp, from_time(msg.header.stamp))
+        stamp = from_time(msg.header.stamp)
+        self.timing.command(stamp)
+        self.last_command_stamp = max(self.last_command_stamp, stamp)
         try:
             self.command = merge_joint_command(msg.name, msg.position, self.limits, self.command)
         except CommandError as exc:
@@ -108,10 +183,31 @@ class SimNode(Node):
         (the sensor frame's stamp)."""
         raise NotImplementedError
 
-    def step_and_publish(self) -> None:
-        result = self.world.step_frame()
+    def step_and_publish(self, before_step=None, before_publish=None) -> None:
+        """One frame: physics and scan (``before_step(t)`` before each physics step), then
+        ``before_publish()``, then its messages."""
+        result = self.world.step_frame(before_step)
+        if before_publish is not None:
+            before_publish()
+        self.timing.next_frame()
         self.pub_clock.publish(Clock(clock=to_time(self.world.time_s)))
         self.last_frame_stamp = self.publish_frame(result)
+        self.timing.published(self.last_frame_stamp, self.world.time_s)
+
+    def publish_diagnostics(self) -> None:
+        """The simulator's state and loop timing on /diagnostics (cumulative since start)."""
+        values = {**self.timing.summary(), "sim_time_s": self.world.time_s,
+                  "clock_mode": self.params.clock.mode, "rejected_messages": self.rejects.count,
+                  "command_timeouts": self.command_timeouts}
+        status = DiagnosticStatus(name=f"{self.get_name()}: loop", hardware_id=self.get_name())
+        late = self.timing.missed_deadlines or self.timing.late_frames or self.command_timeouts
+        status.level = DiagnosticStatus.WARN if late else DiagnosticStatus.OK
+        status.message = "deadlines missed or frames late" if late else "on time"
+        status.values = [KeyValue(key=k, value=f"{v:.6g}" if isinstance(v, float) else str(v))
+                         for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = to_time(self.world.time_s)
+        self.pub_diagnostics.publish(array)
 
     def finished(self) -> bool:
         duration = self.params.clock.duration_s
@@ -183,24 +279,38 @@ def run_sim_node(node: SimNode, executor) -> None:
     handshake = cfg.mode == "lockstep" and cfg.wait_for_command
     start_wall = time.perf_counter()
     overruns = 0
+
+    def serve_until(t_sim: float) -> None:
+        """Serve callbacks (commands act as they arrive) until sim time ``t_sim`` is due."""
+        due = start_wall + t_sim / pace
+        while rclpy.ok() and (remaining := due - time.perf_counter()) > 0.0:
+            executor.spin_once(timeout_sec=remaining)
+
+    def publish_when_scanned() -> None:
+        nonlocal start_wall, overruns
+        serve_until(node.world.time_s)  # the scan ends now
+        lag = time.perf_counter() - (start_wall + node.world.time_s / pace)
+        if lag > period and cfg.mode == "realtime":
+            overruns += 1
+            node.timing.late_frames += 1
+            start_wall += lag  # do not burst to catch up; count it instead
+
+    paced = (serve_until, publish_when_scanned) if pace > 0.0 else (None, None)
     try:
         while rclpy.ok() and not node.finished():
             executor.spin_once(timeout_sec=0.0)
-            node.step_and_publish()
+            node.step_and_publish(*paced)
             if handshake:
                 wait_for_command(node, executor)
-            if pace > 0.0:
-                due = start_wall + node.world.time_s / pace
-                lag = time.perf_counter() - due
-                if lag < 0.0:
-                    time.sleep(-lag)
-                elif lag > period and cfg.mode == "realtime":
-                    overruns += 1
-                    start_wall += lag  # do not burst to catch up; count it instead
     finally:  # also on Ctrl-C / SIGINT
         wall = time.perf_counter() - start_wall
+        if rclpy.ok():
+            node.publish_diagnostics()  # the final, complete figures
+        t = node.timing.summary()
         node.get_logger().info(
             f"stopped at sim time {node.world.time_s:.3f} s after {wall:.2f} s wall "
             f"({node.world.time_s / max(wall, 1e-9):.1f}x real time), {overruns} real-time "
             f"overruns, {node.rejects.count} rejected messages, "
-            f"{node.command_timeouts} command timeouts")
+            f"{node.command_timeouts} command timeouts; end-to-end latency p50 "
+            f"{t['e2e_p50_ms']:.2f} ms, p99 {t['e2e_p99_ms']:.2f} ms, max {t['e2e_max_ms']:.2f} ms; "
+            f"{t['missed_deadlines']} missed deadlines of {t['frames']} frames")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -92,17 +93,22 @@ class SkinSimulation(SimWorld):
     def frame_period_s(self) -> float:
         return self.skin.frame_period_s
 
-    def step_frame(self) -> FrameResult:
-        """Advance one scan period and return the frame scanned during it."""
+    def step_frame(self, before_step: Callable[[float], None] | None = None) -> FrameResult:
+        """Advance one scan period and return the frame scanned during it; ``before_step(t)``
+        (if given) is called before each physics step starting at sim time ``t``."""
         samples = self.skin.samples_per_frame
         steps_per_sample = self.skin.steps_per_frame // samples
         states = np.empty((samples + 1, self.skin.n))
         states[0] = self._last_state
         stamp = self.world.time_s
         for m in range(1, samples + 1):
-            t0 = time.perf_counter()
             for _ in range(steps_per_sample):
+                if before_step is not None:
+                    before_step(self.world.time_s)
+                t0 = time.perf_counter()
                 self.world.step()
+                self.physics_time_s += time.perf_counter() - t0
+            t0 = time.perf_counter()
             patches = self.world.contact_patches()
             t1 = time.perf_counter()
             states[m] = self.skin.contact_forces(patches)

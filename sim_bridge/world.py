@@ -10,7 +10,7 @@ implementation, the pad of paper 001 the next. Worlds are headless and seeded.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -33,8 +33,10 @@ class SimWorld(ABC):
         """Time one :meth:`step_frame` advances [s]."""
 
     @abstractmethod
-    def step_frame(self) -> Any:
-        """Advance one frame period; the world's frame result (sensor frame, truth, joints)."""
+    def step_frame(self, before_step: Callable[[float], None] | None = None) -> Any:
+        """Advance one frame period; the world's frame result (sensor frame, truth, joints).
+        ``before_step(t)``, if given, runs before each physics step that starts at sim time
+        ``t`` (a real-time clock paces there and takes the commands that arrived)."""
 
     @abstractmethod
     def set_joint_command(self, positions: np.ndarray) -> None:

@@ -7,6 +7,8 @@ the shipped dataset, the Hankel matrices from its newest N samples) is solved by
   row space of the data (exact), everything that does not change per step built once, warm
   start; timed over ``Ddmpc.step`` (update of the linear term and equality right-hand side,
   solve, first input);
+* ``daqp``: the same controller with ``solver: daqp`` (dual active set, the working set kept
+  from step to step), timed the same way;
 * ``osqp``: our reduced QP, factorised once, per step ``update(q, l, u)`` + warm start;
 * ``cvxpy``: the straightforward formulation of eq. (6)-(9) with ``h`` and ``sigma`` as
   variables and the initial condition as parameters (default solver, warm start).
@@ -55,8 +57,8 @@ def _stats(times, du0, solver, N, L, failures):
             "max_abs_du0": float(np.max(du0)), "failures": int(failures)}
 
 
-def _ours(mpc_factory, problems, ref):
-    mpc = mpc_factory()
+def _ours(mpc_factory, problems, ref, solver="proxsuite"):
+    mpc = mpc_factory(solver)
     times, du0, fails = [], [], 0
     for (u_past, y_past), r in zip(problems, ref):
         mpc.set_last_input(float(u_past[-1]))
@@ -136,7 +138,7 @@ def _cvxpy(mpc: Ddmpc, problems, ref):
 
 
 def run(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
-        solvers=("proxsuite", "osqp", "cvxpy")) -> list[dict]:
+        solvers=("proxsuite", "daqp", "osqp", "cvxpy")) -> list[dict]:
     data = Dataset.load(resolve_config_path(dataset_path))
     base = DdmpcServoConfig()
     y_scale = np.array([base.position_scale_m, base.velocity_scale_m_s][:data.y.shape[1]])
@@ -148,7 +150,10 @@ def run(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
         # receding horizon (every step solves), no budget: time is what is measured
         cfg = replace(base.ddmpc, horizon=L, data_length=N, steps_per_solve=1,
                       time_budget_s=10.0)
-        factory = lambda: Ddmpc(data, cfg, np.zeros(1), np.zeros(data.y.shape[1]), y_scale)
+        def factory(solver="proxsuite"):
+            return Ddmpc(data, replace(cfg, solver=solver), np.zeros(1),
+                         np.zeros(data.y.shape[1]), y_scale)
+
         try:
             mpc = factory()
         except DatasetError as e:  # e.g. N = 200 cannot be exciting of order L + 2n = 108
@@ -159,8 +164,8 @@ def run(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
         ref = [_reference_u0(mpc, *pr) for pr in tqdm(problems, desc=f"reference N={N} L={L}",
                                                         leave=False)]
         for solver in solvers:
-            if solver == "proxsuite":
-                t, d, f = _ours(factory, problems, ref)
+            if solver in ("proxsuite", "daqp"):
+                t, d, f = _ours(factory, problems, ref, solver)
             elif solver == "osqp":
                 t, d, f = _osqp(mpc, problems, ref)
             else:

@@ -87,6 +87,12 @@ def _bench_ddmpc(args) -> int:
     return bench_ddmpc.main(args)
 
 
+def _bench_graph(args) -> int:
+    from tactile_servo import bench_graph
+
+    return bench_graph.main(args)
+
+
 def _demo(args) -> int:
     from tactile_servo import demo
 
@@ -113,6 +119,15 @@ def build_parser() -> argparse.ArgumentParser:
                     help="NxL configurations (default: N 200/400/800 x L 25/50/100)")
     bd.add_argument("--dataset", default="datasets/bottle_ddmpc.npz")
     bd.set_defaults(func=_bench_ddmpc)
+    bg = bench_sub.add_parser("graph", help="the node graph: lockstep speed per layout, real-time "
+                              "timing (latency, deadlines) idle and loaded")
+    bg.add_argument("--json", help="write the rows to this JSON file")
+    bg.add_argument("--experiment", default="config/experiments/bottle_ddmpc.yaml")
+    bg.add_argument("--duration", type=float, default=60.0,
+                    help="sim seconds per real-time run (default 60)")
+    bg.add_argument("--lockstep-duration", type=float, default=20.0,
+                    help="sim seconds per lockstep run (default 20)")
+    bg.set_defaults(func=_bench_graph)
 
     tune = sub.add_parser("tune", help="gain searches on training seeds")
     tune_sub = tune.add_subparsers(dest="tune", required=True)

@@ -28,11 +28,11 @@ from tactile_servo.paths import resolve_config_path
 
 def run_overrides(exp: Experiment, *, seed: int, duration_s: float, realtime: bool,
                   sets: list[str], bag: Path | None) -> dict[str, dict]:
-    """Every node's parameter overrides for one run: sim time for all but the simulator; the
+    """Every node's parameter overrides for one run: sim time for ``sim_time_nodes``; the
     simulator's clock, duration, seed and start-up gate; the recorder's folder; the file's
     overrides for the clock mode; then the user's ``--set``."""
     run = exp.run
-    overrides = {n: {} if n == run.simulator else {"use_sim_time": True} for n in exp.nodes}
+    overrides = {n: {"use_sim_time": True} if n in run.sim_time_nodes else {} for n in exp.nodes}
     overrides[run.simulator].update({
         "clock.mode": "realtime" if realtime else "lockstep",
         "clock.wait_for_command": not realtime, "clock.duration_s": duration_s,

@@ -69,6 +69,10 @@ class ExperimentConfig:
         "the simulator's clock.start_when_subscribed: sim time holds at 0 until these have "
         "readers (the recorder and the features see the first frame)")
     seed_param: str = param("sim.seed", "the simulator's seed parameter")
+    sim_time_nodes: list[str] = param(
+        ["bag_recorder"], "nodes that run on the simulator's /clock (use_sim_time): those that "
+        "read the ROS clock (the recorder's log times); the others work from message stamps "
+        "and would only pay for a /clock message per frame")
     lockstep_sets: list[str] = param([], "node.param=value applied in lockstep runs")
     realtime_sets: list[str] = param([], "node.param=value applied in real-time runs")
     collect: str = param("", "collection experiment to run first when the file named by "
@@ -83,6 +87,9 @@ class ExperimentConfig:
                 raise ConfigError(key, getattr(self, key), "a non-empty string")
         if self.simulator not in self.nodes:
             raise ConfigError("simulator", self.simulator, f"one of nodes {self.nodes}")
+        unknown = [n for n in self.sim_time_nodes if n not in self.nodes]
+        if unknown:
+            raise ConfigError("sim_time_nodes", self.sim_time_nodes, f"nodes of {self.nodes}")
         if self.recorder and self.recorder not in self.nodes:
             raise ConfigError("recorder", self.recorder, f"'' or one of nodes {self.nodes}")
         if bool(self.collect) != bool(self.collect_param):

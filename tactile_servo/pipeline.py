@@ -60,6 +60,9 @@ class DdmpcControllerParams:
                               "dataset` (.npz); relative: from the working directory, else the "
                               "package's config folder")
     publish_prediction: bool = param(True, "publish the predicted contact and planned tilt")
+    prediction_every: int = param(10, "publish them at every k-th solve (10: 15 Hz at 150 Hz "
+                                  "control; they are for looking at, and 50 poses per solve "
+                                  "cost more than the solve)", low=1, high=100000, integer=True)
     controller: DdmpcServoConfig = field(default_factory=DdmpcServoConfig)
 
 

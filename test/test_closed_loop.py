@@ -45,8 +45,8 @@ def test_ddmpc_keeps_the_bottle_on_for_20_s_with_noise_and_three_pushes(tmp_path
     assert counts["/controller/forearm_tilt"] == 6000  # a command for every frame (held)
     # 150 Hz control: 3000 instants, the first n - 1 = 3 only fill the history
     assert counts["/controller/ddmpc_status"] == 2997, counts
-    assert counts["/controller/predicted_contact"] + sum(
-        metrics["ddmpc"]["fallbacks"].values()) == 2997
+    # the prediction at every 10th solve (prediction_every), all of them solved
+    assert counts["/controller/predicted_contact"] == counts["/controller/planned_tilt"] == 300
     stats = metrics["ddmpc"]
     # lockstep: the time budget is reported, not enforced, so every step is a solved QP
     assert stats["fallbacks"] == {}, stats
@@ -91,20 +91,18 @@ def _same(graph: dict, in_process: dict, rel: float, settle_s: float):
             assert g == p, (key, g, p)
 
 
-# The PID's arithmetic is the same in every process: its metrics agree to the last digit. The
-# DDMPC's matrix-vector products (numpy on OpenBLAS) round differently with the arrays' memory
-# alignment, which differs from process to process: its inputs then differ by ~1e-17 rad at the
-# first solves, and the rolling bottle amplifies that to ~1e-6 in 3 s. Measured, 2026-12-13: the
-# same in-process run in five fresh processes gave alpha series identical or 3e-16 apart.
-TOLERANCE = {"bottle_pid": (0.0, 0.0), "bottle_ddmpc": (1e-4, 1 / 300 + 1e-9)}
+# Both controllers' arithmetic is the same in every process: the metrics agree to the last
+# digit. (Not so with proxsuite as the DDMPC's solver: its AVX2 build rounds differently from
+# process to process, ~1e-15 rad in the first inputs, which the rolling bottle amplifies; the
+# default solver, DAQP, reproduces bit for bit: test_daqp_runs_are_reproducible_...)
+TOLERANCE = {"bottle_pid": (0.0, 0.0), "bottle_ddmpc": (0.0, 0.0)}
 
 
 @pytest.mark.parametrize("name", ["bottle_pid", "bottle_ddmpc"])
 def test_in_process_equals_graph(tmp_path, name):
-    """One pipeline, two drivers: the in-process loop (no ROS) gives the graph's metrics on a
-    run with a push (so tuning and sweeps in process are trustworthy): the PID's to the last
-    digit, the DDMPC's to floating-point round-off (TOLERANCE). The graph's bag is also read
-    message by message by two independent readers."""
+    """One pipeline, two drivers: the in-process loop (no ROS) gives the graph's metrics, to
+    the last digit, on a run with a push (so tuning and sweeps in process are trustworthy).
+    The graph's bag is also read message by message by two independent readers."""
     from sim_bridge.in_process import run_in_process
 
     path = f"config/experiments/{name}.yaml"
@@ -118,6 +116,13 @@ def test_in_process_equals_graph(tmp_path, name):
     assert not graph["bottle_fell"] and graph["max_abs_position_error_m"] > 0.005  # pushed
     _same(graph, in_process, *TOLERANCE[name])
     _bag_reads_with_rosbags_and_mcap_ros2(tmp_path / "graph" / "bag")
+    # the simulator's loop timing on /diagnostics: lockstep answers every frame in time
+    from tactile_servo.bench_graph import sim_loop_status
+
+    loop = sim_loop_status(tmp_path / "graph" / "bag")
+    assert loop["frames"] == loop["answered_frames"] == "900", loop
+    assert loop["missed_deadlines"] == "0" and loop["late_frames"] == "0", loop
+    assert 0.0 < float(loop["answer_p50_ms"]) <= float(loop["answer_max_ms"]), loop
 
 
 def test_single_process_layout_equals_in_process(tmp_path):

@@ -65,18 +65,22 @@ def test_a_dataset_that_is_not_persistently_exciting_is_refused():
         Ddmpc(data, DdmpcConfig(horizon=10, data_length=120), [0.0], [0.0, 0.0])
 
 
+SOLVED = {"proxsuite": "PROXQP_SOLVED", "daqp": "DAQP_SOLVED"}
+
+
+@pytest.mark.parametrize("solver", sorted(SOLVED))
 @pytest.mark.parametrize("seed", range(5))
-def test_qp_solution_equals_osqp_on_random_instances(seed):
+def test_qp_solution_equals_osqp_on_random_instances(seed, solver):
     rng = np.random.default_rng(10 + seed)
     data, system = dataset(rng, eps=0.01)
     cfg = DdmpcConfig(horizon=10, data_length=120, du_max_rad=0.05, u_max_rad=0.2,
                       lambda_h=1.0, lambda_sigma=1e3, q_position=10.0, q_velocity=1.0,
-                      eps_abs=1e-9)
+                      eps_abs=1e-9, solver=solver)
     ctrl = Ddmpc(data, cfg, [0.0], [0.0, 0.0])
     u_past = rng.uniform(-0.1, 0.1, 3)
     y_past = simulate(system, u_past[:, None], rng.normal(size=3) * 0.1)
     h, status, _, _ = ctrl.solve(u_past, y_past)
-    assert status == "PROXQP_SOLVED"
+    assert status == SOLVED[solver]
     P, g, A, b, C, lo, hi = ctrl.qp_matrices(u_past, y_past)
     solver = osqp.OSQP()
     solver.setup(sparse.csc_matrix(P), g, sparse.csc_matrix(np.vstack([A, C])),
@@ -128,20 +132,21 @@ def test_bench_reduced_qp_matches_the_full_formulation_in_cvxpy():
         assert {"N", "L", "p50_ms", "p99_ms", "max_ms"} <= set(r)
 
 
-def test_solver_failure_and_time_budget_fall_back_to_the_last_plan():
+@pytest.mark.parametrize("solver", sorted(SOLVED))
+def test_solver_failure_and_time_budget_fall_back_to_the_last_plan(solver):
     rng = np.random.default_rng(4)
     data, system = dataset(rng, eps=0.01)
-    base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1)
+    base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1, solver=solver)
     ctrl = Ddmpc(data, DdmpcConfig(**base), [0.0], [0.0, 0.0])
     u_past, y_past = np.zeros(3), np.full((3, 2), 0.3)
     first = ctrl.step(u_past, y_past)
     assert first.ok and first.status is StepStatus.SOLVED
-    assert first.solver_status == "PROXQP_SOLVED"
+    assert first.solver_status == SOLVED[solver]
     plan = list(first.planned_u)
     ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5)  # no solve is that fast
     late = ctrl.step(np.full(3, first.u), y_past)
     assert not late.ok and late.status is StepStatus.FALLBACK_OVER_TIME_BUDGET
-    assert late.solver_status == "PROXQP_SOLVED"  # solved, but too late
+    assert late.solver_status == SOLVED[solver]  # solved, but too late
     assert late.u == pytest.approx(np.clip(plan[1], first.u - 0.02, first.u + 0.02))
     ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5, enforce_time_budget=False)
     used = ctrl.step(np.full(3, late.u), y_past)
@@ -149,5 +154,48 @@ def test_solver_failure_and_time_budget_fall_back_to_the_last_plan():
     failing = Ddmpc(data, DdmpcConfig(**base, max_iter=1), [0.0], [0.0, 0.0])
     step = failing.step(u_past, y_past)
     assert not step.ok and step.status is StepStatus.FALLBACK_SOLVER_FAILED
-    assert step.solver_status != "PROXQP_SOLVED" and np.isfinite(step.u)
+    assert step.solver_status != SOLVED[solver] and np.isfinite(step.u)
     assert abs(step.u) <= 0.02 + 1e-12  # no plan yet: towards u^s at the rate limit
+
+
+def test_daqp_solves_the_same_qp_as_proxsuite():
+    """The second solver on the same problems: the same first input (both to their
+    tolerances), also with the input bounds active."""
+    rng = np.random.default_rng(7)
+    data, system = dataset(rng, eps=0.01)
+    base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1)
+    prox = Ddmpc(data, DdmpcConfig(**base, solver="proxsuite"), [0.0], [0.0, 0.0])
+    dq = Ddmpc(data, DdmpcConfig(**base, solver="daqp"), [0.0], [0.0, 0.0])
+    u = np.zeros(3)
+    active = 0
+    for k in range(40):
+        y = np.full((3, 2), 0.6 * np.sin(k / 5.0)) + rng.normal(0, 0.01, (3, 2))
+        a, b = prox.step(u, y), dq.step(u, y)
+        assert a.ok and b.ok and b.status is StepStatus.SOLVED and b.solver_status == "DAQP_SOLVED"
+        assert b.u == pytest.approx(a.u, abs=1e-6)
+        assert np.abs(b.planned_u - a.planned_u).max() < 1e-5
+        active += np.isclose(np.abs(a.planned_u), 0.1).any()
+        u = np.r_[u[1:], a.u]
+    assert active > 0  # some plans rest on the input bound
+
+
+def test_daqp_runs_are_reproducible_from_process_to_process():
+    """The bottle with the DDMPC on DAQP, 2 s in process, in three fresh processes: the same
+    commands to the last bit. (With proxsuite's AVX2 build the same run came out in two
+    rounding variants, 4 and 2 of 6 processes, 2026-12-13: docs/measurements.md.)"""
+    import subprocess
+    import sys
+
+    code = ("import hashlib\n"
+            "from sim_bridge.in_process import run_bottle_loop\n"
+            "from tactile_servo.experiment import run_overrides\n"
+            "from tactile_servo.experiment_file import load_experiment\n"
+            "exp = load_experiment('config/experiments/bottle_ddmpc.yaml')\n"
+            "sets = ['ddmpc_controller.controller.ddmpc.solver=daqp']\n"
+            "ov = run_overrides(exp, seed=2, duration_s=2.0, realtime=False, sets=sets,"
+            " bag=None)\n"
+            "series, _ = run_bottle_loop(exp, ov, 2.0)\n"
+            "print(hashlib.sha256(series.alpha.tobytes()).hexdigest())\n")
+    digests = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              check=True).stdout for _ in range(3)}
+    assert len(digests) == 1, digests

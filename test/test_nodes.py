@@ -210,7 +210,7 @@ def test_ddmpc_node_never_publishes_nan_and_reports_its_solves(tmp_path):
     keys = {kv.key: kv.value for kv in status[-1].status[0].values}
     assert {"status", "solver_status", "iterations", "solve_time_ms", "slack_ratio"} <= set(keys)
     assert keys["status"].startswith("SOLVED"), keys  # maybe SOLVED_OVER_TIME_BUDGET
-    assert keys["solver_status"] == "PROXQP_SOLVED", keys
+    assert keys["solver_status"] == "DAQP_SOLVED", keys  # the default solver
     out = proc.output()
     for field in ("pose.pose.position.x", "twist.twist.linear.x", "header.stamp"):
         assert f"field '{field}'" in out, (field, out)

@@ -152,6 +152,11 @@ class DdmpcConfig:
     max_iter: int = param(1000, "solver iteration limit", low=1, high=1000000, integer=True)
     time_budget_s: float = param(0.003, "a solve slower than this counts as failed", unit="s",
                                  low=1e-5, high=10.0)
+    solver: str = param("daqp", "QP solver: daqp (dual active set, the working set kept from "
+                        "step to step: p99 0.09 ms, runs reproducible bit for bit) or proxsuite "
+                        "(proximal ALM, warm started: p99 0.5 ms, its AVX2 build rounds "
+                        "differently from process to process); bench ddmpc",
+                        choices=("daqp", "proxsuite"))
     enforce_time_budget: bool = param(True, "fall back when a solve exceeds the budget; the "
                                       "experiment runner turns this off in lockstep, where a "
                                       "wall-clock limit would make results depend on machine "
@@ -198,6 +203,71 @@ class _Blocks:
     init: slice
     free: slice
     term: slice
+
+
+class _Proxsuite:
+    """proxsuite's dense ProxQP, warm started from the previous solution."""
+
+    def __init__(self, P, A, C, lower, upper, cfg: DdmpcConfig):
+        self.P, self.A, self.C, self.lower, self.upper = P, A, C, lower, upper
+        self.qp = proxsuite.proxqp.dense.QP(P.shape[0], A.shape[0], C.shape[0])
+        self.qp.settings.eps_abs = cfg.eps_abs
+        self.qp.settings.eps_rel = 0.0
+        self.qp.settings.max_iter = cfg.max_iter
+        self.qp.settings.verbose = False
+        self._solved_once = False
+
+    def solve(self, g, b):
+        """(h or None, solver status, iterations) of ``min 1/2 h'Ph + g'h``, ``A h = b``,
+        ``lower <= C h <= upper``."""
+        if not self._solved_once:
+            # proxsuite 0.8 dense: update() before the first solve() with a warm start from the
+            # previous result crashes; the first solve runs from init() without a guess.
+            self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+            self.qp.init(self.P, g, self.A, b, self.C, self.lower, self.upper)
+            self.qp.solve()
+            self._solved_once = True
+            self.qp.settings.initial_guess = \
+                proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        else:
+            self.qp.update(g=g, b=b)
+            self.qp.solve()
+        info = self.qp.results.info
+        status = str(info.status).split(".")[-1]
+        h = np.array(self.qp.results.x)
+        ok = status == "PROXQP_SOLVED" and np.all(np.isfinite(h))
+        return (h if ok else None), status, int(info.iter)
+
+
+class _Daqp:
+    """DAQP (dual active set) on the same QP: equalities and the two-sided inequalities as one
+    constraint stack (equalities marked active and immutable); its workspace keeps the working
+    set from solve to solve (the warm start)."""
+
+    EQUALITY = 5  # DAQP's sense bits: ACTIVE (1) | IMMUTABLE (4)
+
+    def __init__(self, P, A, C, lower, upper, cfg: DdmpcConfig):
+        import daqp  # optional: only when selected
+
+        self.m_eq = A.shape[0]
+        self.A = np.vstack([A, C])
+        self.lower = np.concatenate([np.zeros(self.m_eq), lower])
+        self.upper = np.concatenate([np.zeros(self.m_eq), upper])
+        sense = np.concatenate([np.full(self.m_eq, self.EQUALITY), np.zeros(C.shape[0])])
+        self.model = daqp.Model()
+        self.model.setup(P, np.zeros(P.shape[0]), self.A, self.upper, self.lower,
+                         sense.astype(np.int32))
+        self.model.settings = {"iter_limit": cfg.max_iter}
+
+    def solve(self, g, b):
+        self.lower[:self.m_eq] = b
+        self.upper[:self.m_eq] = b
+        self.model.update(f=g, bupper=self.upper, blower=self.lower)
+        x, _, flag, info = self.model.solve()
+        h = np.array(x)
+        ok = flag == 1 and np.all(np.isfinite(h))
+        status = "DAQP_SOLVED" if flag == 1 else f"DAQP_EXITFLAG_{flag}"
+        return (h if ok else None), status, int(info["iterations"])
 
 
 class Ddmpc:
@@ -284,6 +354,7 @@ class Ddmpc:
             g0 += -2.0 * (Y.T * weight) @ self.y_s
         self.P = 0.5 * (P + P.T)
         self.g0 = g0
+        self._init_gain = -2.0 * lam * np.vstack(self._init_y_rows).T  # (c, n p)
         # equalities: past inputs (n rows, rhs changes each step), terminal inputs = u^s
         self.A = np.vstack([self.Hu[:n], self.Hu[L:L + n]])
         self.b = np.concatenate([np.zeros(n), np.full(n, self.u_s[0])])
@@ -293,20 +364,14 @@ class Ddmpc:
         self.C = np.vstack([box, rate])
         self.l = np.concatenate([np.full(L, -cfg.u_max_rad), np.full(L, -cfg.du_max_rad)])
         self.u_ub = np.concatenate([np.full(L, cfg.u_max_rad), np.full(L, cfg.du_max_rad)])
-        self.qp = proxsuite.proxqp.dense.QP(c, self.A.shape[0], self.C.shape[0])
-        self.qp.settings.eps_abs = cfg.eps_abs
-        self.qp.settings.eps_rel = 0.0
-        self.qp.settings.max_iter = cfg.max_iter
-        self.qp.settings.verbose = False
-        self._solved_once = False
+        backends = {"proxsuite": _Proxsuite, "daqp": _Daqp}
+        self.backend = backends[cfg.solver](self.P, self.A, self.C, self.l, self.u_ub, cfg)
 
     def linear_term(self, y_past: np.ndarray) -> np.ndarray:
         """The QP's linear term for past outputs ``y_past`` (n, p)."""
-        g = self.g0.copy()
         y_past = np.asarray(y_past, dtype=float).reshape(self.n, -1) / self.y_scale
-        for Y, y in zip(self._init_y_rows, y_past):
-            g += -2.0 * self.config.lambda_sigma * Y.T @ y
-        return g
+        # sum over the past samples j of -2 lambda_sigma Y_j' y_j, as one product
+        return self.g0 + self._init_gain @ y_past.ravel()
 
     def qp_matrices(self, u_past: np.ndarray, y_past: np.ndarray):
         """(P, g, A, b, C, l, u) of the step's QP ``min 1/2 h'Ph + g'h``: for cross-checks."""
@@ -320,24 +385,9 @@ class Ddmpc:
         (h or None, status, iterations, seconds)."""
         _, g, _, b, _, _, _ = self.qp_matrices(u_past, y_past)
         start = time.perf_counter()
-        if not self._solved_once:
-            # proxsuite 0.8 dense: update() before the first solve() with a warm start from the
-            # previous result crashes; the first solve runs from init() without a guess.
-            self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
-            self.qp.init(self.P, g, self.A, b, self.C, self.l, self.u_ub)
-            self.qp.solve()
-            self._solved_once = True
-            self.qp.settings.initial_guess = \
-                proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-        else:
-            self.qp.update(g=g, b=b)
-            self.qp.solve()
+        h, status, iterations = self.backend.solve(g, b)
         seconds = time.perf_counter() - start
-        info = self.qp.results.info
-        status = str(info.status).split(".")[-1]
-        h = np.array(self.qp.results.x)
-        ok = status == "PROXQP_SOLVED" and np.all(np.isfinite(h))
-        return (h if ok else None), status, int(info.iter), seconds
+        return h, status, iterations, seconds
 
     def predict(self, h: np.ndarray, y_past: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(planned u (L,), predicted y (L, p), sigma (n + L, p)) for a solution ``h``; outputs
@@ -428,8 +478,8 @@ class Ddmpc:
                 max_sigma, ratio):
         cfg = self.config
         # never beyond the limits, whatever happened upstream
-        u = float(np.clip(u, self._last_u - cfg.du_max_rad, self._last_u + cfg.du_max_rad))
-        u = float(np.clip(u, -cfg.u_max_rad, cfg.u_max_rad))
+        u = min(max(float(u), self._last_u - cfg.du_max_rad), self._last_u + cfg.du_max_rad)
+        u = min(max(u, -cfg.u_max_rad), cfg.u_max_rad)
         self._last_u = u
         return DdmpcStep(u, ok, status, solver_status, iters, seconds, predicted, planned,
                          max_sigma, ratio)

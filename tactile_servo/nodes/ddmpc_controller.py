@@ -13,7 +13,8 @@ Publishes, once per feature message (holding the input between control instants,
 * ``controller/predicted_contact`` (nav_msgs/Path): the predicted contact position over the
   horizon (pose x = c in ``forearm_skin``, the features' frame; stamps at the predicted
   instants), and
-  ``controller/planned_tilt`` (trajectory_msgs/JointTrajectory): the planned inputs.
+  ``controller/planned_tilt`` (trajectory_msgs/JointTrajectory): the planned inputs; both at
+  every ``prediction_every``-th solve.
 
 The dataset (``dataset_file``, from ``tactile-servo dataset``) is loaded at start; one that is not
 persistently exciting or does not match the configuration stops the node with an error naming
@@ -52,6 +53,8 @@ class DdmpcControllerNode(TiltControllerNode):
         self.path_pub = self.create_publisher(Path, "controller/predicted_contact", self.qos)
         self.plan_pub = self.create_publisher(JointTrajectory, "controller/planned_tilt",
                                               self.qos)
+        self._prediction = None  # (Path, JointTrajectory), reused
+        self._solves = 0
         self.start(servo)
 
     def on_output(self, msg, sample: FeatureSample, out: ServoOutput) -> None:
@@ -70,31 +73,43 @@ class DdmpcControllerNode(TiltControllerNode):
         array.header.stamp = stamp_msg
         array.status = [status]
         self.status_pub.publish(array)
-        if not self.params.publish_prediction or len(step.predicted_y) == 0:
+        self._solves += 1
+        if (not self.params.publish_prediction or len(step.predicted_y) == 0
+                or (self._solves - 1) % self.params.prediction_every):
             return
         period = 1.0 / self.servo.rate_hz
-        # the predicted c is a coordinate along the skin, in the frame the features measure it
-        path = Path()
-        path.header.stamp = stamp_msg
-        path.header.frame_id = SKIN_FRAME
         ref = self.params.controller.reference_m
-        for k, y in enumerate(step.predicted_y):
-            pose = PoseStamped()
-            pose.header.frame_id = SKIN_FRAME
+        path, plan = self._prediction_messages(len(step.predicted_y), period)
+        path.header.stamp = stamp_msg
+        for k, (pose, y) in enumerate(zip(path.poses, step.predicted_y)):
             pose.header.stamp = to_time(stamp + (k + 1) * period)
             pose.pose.position.x = float(y[0] + ref)
-            pose.pose.orientation.w = 1.0
-            path.poses.append(pose)
         self.path_pub.publish(path)
-        plan = JointTrajectory()
         plan.header.stamp = stamp_msg
-        plan.joint_names = [TILT_JOINT]
-        for k, u in enumerate(step.planned_u):
-            t = k * period
-            plan.points.append(JointTrajectoryPoint(
-                positions=[float(u)], time_from_start=Duration(sec=int(t),
-                                                               nanosec=int((t % 1) * 1e9))))
+        for point, u in zip(plan.points, step.planned_u):
+            point.positions[0] = float(u)
         self.plan_pub.publish(plan)
+
+    def _prediction_messages(self, horizon: int, period: float):
+        """The Path and JointTrajectory, built once and refilled per publication (building 50
+        poses per solve cost more than the solve)."""
+        if self._prediction is None or len(self._prediction[0].poses) != horizon:
+            path = Path()
+            path.header.frame_id = SKIN_FRAME  # c is a coordinate along the skin
+            for _ in range(horizon):
+                pose = PoseStamped()
+                pose.header.frame_id = SKIN_FRAME
+                pose.pose.orientation.w = 1.0
+                path.poses.append(pose)
+            plan = JointTrajectory()
+            plan.joint_names = [TILT_JOINT]
+            for k in range(horizon):
+                t = k * period
+                plan.points.append(JointTrajectoryPoint(
+                    positions=[0.0], time_from_start=Duration(sec=int(t),
+                                                              nanosec=int((t % 1) * 1e9))))
+            self._prediction = (path, plan)
+        return self._prediction
 
 
 def main(args=None) -> int:

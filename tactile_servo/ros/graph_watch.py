@@ -1,13 +1,12 @@
-"""The experiment runner's own node: graph queries and a progress bar on /clock."""
+"""The experiment runner's own node: graph queries and a progress bar on the simulator's
+/diagnostics (once per wall second: following /clock would add a 300 Hz reader to the graph)."""
 from __future__ import annotations
 
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
+from diagnostic_msgs.msg import DiagnosticArray
 from tqdm import tqdm
-
-from tactile_servo.ros.messages import from_time
 
 __all__ = ["GraphWatch"]
 
@@ -37,17 +36,22 @@ class GraphWatch:
                          f"{self.node.count_subscribers('/' + t)} subscribers" for t in edges)
 
     def follow_clock(self, duration_s: float, show: bool = True) -> None:
+        """Follow the simulator's sim time (its loop status on /diagnostics)."""
         if show:
             self.bar = tqdm(total=round(duration_s, 3), unit="sim s", desc="experiment",
                             bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}]")
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self.node.create_subscription(Clock, "/clock", self._on_clock, qos)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, qos)
 
-    def _on_clock(self, msg: Clock) -> None:
-        t = from_time(msg.clock)
-        if self.bar is not None and t - self.bar.n >= 0.05:
-            self.bar.update(round(t - self.bar.n, 3))
-        self.sim_time = t
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if not status.name.endswith(": loop"):
+                continue
+            values = {kv.key: kv.value for kv in status.values}
+            t = float(values.get("sim_time_s", self.sim_time))
+            if self.bar is not None and t > self.bar.n:
+                self.bar.update(round(t - self.bar.n, 3))
+            self.sim_time = t
 
     def close_progress(self) -> None:
         if self.bar is not None:

@@ -1,0 +1,140 @@
+"""``tactile-servo bench graph``: the node graph's speed in lockstep and its timing in real time.
+
+Lockstep rows: sim seconds per wall second of one experiment (default ``bottle_ddmpc``, 20 s)
+run in process (no ROS), with every node its own process, and with all in one process.
+
+Real-time rows: the same experiment for ``--duration`` sim seconds (default 60) against the wall
+clock, with every node its own process and in one process, once on an idle machine and once with
+every core kept busy by another process; from the simulator's ``/diagnostics`` (its loop timing,
+:class:`sim_bridge.sim_node.LoopTiming`) and the bag: skin frame rate, control rate (DDMPC solves
+or PID instants per second), end-to-end latency from a frame's row sample time to the arrival of
+the joint command computed from it (p50, p99, max), missed control deadlines (no command before
+the next frame's physics), frames late, and whether the bottle stayed on. ``--json`` writes the
+rows with named fields.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+__all__ = ["run", "main"]
+
+FIELDS = ("layout", "executor", "load", "duration_s", "skin_rate_hz", "control_rate_hz",
+          "e2e_p50_ms", "e2e_p99_ms", "e2e_max_ms", "missed_deadlines", "late_frames",
+          "bottle_fell", "rms_position_error_m")
+
+
+def sim_loop_status(bag: Path) -> dict[str, str]:
+    """The simulator's last loop status on /diagnostics (cumulative figures)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+
+    from tactile_servo.bag import read_messages
+
+    last: dict[str, str] = {}
+    for m in read_messages(bag):
+        if m.topic != "/diagnostics":
+            continue
+        for status in deserialize_message(m.data, DiagnosticArray).status:
+            if status.name.endswith(": loop"):
+                last = {kv.key: kv.value for kv in status.values}
+    return last
+
+
+class CpuLoad:
+    """Every core busy with another process (a spinning Python loop each) while in use."""
+
+    def __init__(self, processes: int | None = None):
+        self.count = processes or os.cpu_count() or 1
+        self.procs: list[subprocess.Popen] = []
+
+    def __enter__(self):
+        self.procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+                      for _ in range(self.count)]
+        return self
+
+    def __exit__(self, *exc):
+        for p in self.procs:
+            p.kill()
+            p.wait()
+
+
+def _realtime_row(experiment: str, layout: str, load: str, duration: float, out: Path) -> dict:
+    from tactile_servo.experiment import run_experiment
+
+    if load == "loaded":
+        with CpuLoad():
+            m = run_experiment(experiment, out, duration_s=duration, realtime=True,
+                               progress=False, overwrite=True, layout=layout)
+    else:
+        m = run_experiment(experiment, out, duration_s=duration, realtime=True, progress=False,
+                           overwrite=True, layout=layout)
+    loop = sim_loop_status(out / "bag")
+    wall = duration / m["realtime_factor"]
+    counts = m["message_counts"]
+    control = counts.get("/controller/ddmpc_status") or counts.get("/controller/forearm_tilt", 0)
+    return {"layout": layout, "executor": "events", "load": load, "duration_s": duration,
+            "skin_rate_hz": counts.get("/skin/frame", 0) / wall,
+            "control_rate_hz": control / wall,
+            "e2e_p50_ms": float(loop.get("e2e_p50_ms", "nan")),
+            "e2e_p99_ms": float(loop.get("e2e_p99_ms", "nan")),
+            "e2e_max_ms": float(loop.get("e2e_max_ms", "nan")),
+            "missed_deadlines": int(loop.get("missed_deadlines", -1)),
+            "late_frames": int(loop.get("late_frames", -1)),
+            "bottle_fell": m["bottle_fell"], "rms_position_error_m": m["rms_position_error_m"]}
+
+
+def _lockstep_rows(experiment: str, duration: float, out: Path) -> list[dict]:
+    from sim_bridge.in_process import run_in_process
+    from tactile_servo.experiment import run_experiment
+
+    rows = []
+    t = time.perf_counter()
+    m = run_in_process(experiment, None, duration_s=duration)
+    rows.append({"mode": "lockstep", "layout": "in-process", "duration_s": duration,
+                 "x_real_time": duration / (time.perf_counter() - t),
+                 "loop_x_real_time": m["realtime_factor"]})
+    for layout in ("processes", "single-process"):
+        m = run_experiment(experiment, out / f"lockstep-{layout}", duration_s=duration,
+                           progress=False, overwrite=True, layout=layout)
+        loop = sim_loop_status(out / f"lockstep-{layout}" / "bag")
+        rows.append({"mode": "lockstep", "layout": layout, "duration_s": duration,
+                     "x_real_time": m["realtime_factor"],
+                     "e2e_p50_ms": float(loop.get("e2e_p50_ms", "nan")),
+                     "e2e_p99_ms": float(loop.get("e2e_p99_ms", "nan"))})
+    return rows
+
+
+def run(experiment: str, duration: float, lockstep_duration: float,
+        layouts=("processes", "single-process"), loads=("idle", "loaded")) -> list[dict]:
+    out = Path(tempfile.mkdtemp(prefix="bench_graph_"))
+    rows = _lockstep_rows(experiment, lockstep_duration, out)
+    for r in rows:
+        print(f"lockstep  {r['layout']:>15}: {r['x_real_time']:.2f}x real time", flush=True)
+    for layout in layouts:
+        for load in loads:
+            r = _realtime_row(experiment, layout, load, duration, out / f"rt-{layout}-{load}")
+            r["mode"] = "realtime"
+            rows.append(r)
+            print(f"realtime  {layout:>15} {load:>6}: skin {r['skin_rate_hz']:.1f} Hz, control "
+                  f"{r['control_rate_hz']:.1f} Hz, e2e p50 {r['e2e_p50_ms']:.2f} / p99 "
+                  f"{r['e2e_p99_ms']:.2f} / max {r['e2e_max_ms']:.1f} ms, missed "
+                  f"{r['missed_deadlines']}, late {r['late_frames']}, fell {r['bottle_fell']}",
+                  flush=True)
+    return rows
+
+
+def main(args) -> int:
+    from tactile_servo.graph import isolate_ros_environment
+
+    isolate_ros_environment()
+    rows = run(args.experiment, args.duration, args.lockstep_duration)
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2))
+        print(f"wrote {args.json}")
+    return 0
