@@ -75,7 +75,8 @@ def _realtime_row(experiment: str, layout: str, load: str, duration: float, out:
         m = run_experiment(experiment, out, duration_s=duration, realtime=True, progress=False,
                            overwrite=True, layout=layout)
     loop = sim_loop_status(out / "bag")
-    wall = duration / m["realtime_factor"]
+    # the simulator's own first-to-last frame wall time (the runner's includes the start-up)
+    wall = float(loop.get("loop_wall_s", 0.0)) or duration / m["realtime_factor"]
     counts = m["message_counts"]
     control = counts.get("/controller/ddmpc_status") or counts.get("/controller/forearm_tilt", 0)
     return {"layout": layout, "executor": "events", "load": load, "duration_s": duration,
