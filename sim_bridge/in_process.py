@@ -1,6 +1,6 @@
 """An experiment file run in one process, frame by frame, without ROS: the graph's own objects.
 
-``tactile-servo experiment FILE --layout in-process`` and the tuning and sweep tools use it. It
+``tactile-servo experiment FILE --driver in-process`` and ``tactile-servo tune pid`` use it. It
 builds, from the same experiment file and overrides as the graph runner
 (:func:`tactile_servo.experiment.run_overrides`), the same core objects the nodes wrap
 (:mod:`tactile_servo.pipeline`), and passes between them what the messages would carry, with
