@@ -49,8 +49,10 @@ class GraphWatch:
                 continue
             values = {kv.key: kv.value for kv in status.values}
             t = float(values.get("sim_time_s", self.sim_time))
-            if self.bar is not None and t > self.bar.n:
-                self.bar.update(round(t - self.bar.n, 3))
+            if self.bar is not None:
+                step = round(min(t, self.bar.total) - self.bar.n, 3)  # never past the end
+                if step > 0:
+                    self.bar.update(step)
             self.sim_time = t
 
     def close_progress(self) -> None:
