@@ -304,8 +304,6 @@ def run_sim_node(node: SimNode, executor) -> None:
                 wait_for_command(node, executor)
     finally:  # also on Ctrl-C / SIGINT
         wall = time.perf_counter() - start_wall
-        if rclpy.ok():
-            node.publish_diagnostics()  # the final, complete figures
         t = node.timing.summary()
         node.get_logger().info(
             f"stopped at sim time {node.world.time_s:.3f} s after {wall:.2f} s wall "
@@ -314,3 +312,9 @@ def run_sim_node(node: SimNode, executor) -> None:
             f"{node.command_timeouts} command timeouts; end-to-end latency p50 "
             f"{t['e2e_p50_ms']:.2f} ms, p99 {t['e2e_p99_ms']:.2f} ms, max {t['e2e_max_ms']:.2f} ms; "
             f"{t['missed_deadlines']} missed deadlines of {t['frames']} frames")
+        if rclpy.ok():  # the final, complete figures (after the log: SIGINT may race it)
+            try:
+                node.publish_diagnostics()
+            except Exception:
+                if rclpy.ok():  # not the shutdown race: a real error
+                    raise
