@@ -20,6 +20,15 @@ forearm_ik:
       reach_tolerance_m: 0.002
       # scale on the URDF velocity limits; allowed [0.01, 1]
       velocity_limit_scale: 1.0
+    stale:
+      # a tilt command whose stamp is older than this (node clock) is stale: the forearm is levelled
+      # at level_rate_rad_s until a fresh one comes; 0 = off (lockstep runs wait for every command)
+      # [s]; allowed [0, 60] s
+      timeout_s: 0.0
+      # rate of the tilt towards level while stale [rad/s]; allowed [0, 10] rad/s
+      level_rate_rad_s: 0.5
+      # how often staleness is checked (node clock) [s]; allowed [0.001, 1] s
+      check_period_s: 0.01
     # joint positions the arm starts from (the simulator's sim.world.arm.initial_positions_rad);
     # their forearm pose is the reference [rad]; allowed [-3.14159, 3.14159] rad
     initial_positions_rad: [-0.7, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0]

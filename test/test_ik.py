@@ -98,3 +98,35 @@ def test_the_same_question_gets_the_same_answer_without_sharing_it(ik):
     q2[0] += 1.0
     assert np.array_equal(ik.solve(0.05, Q0, 1 / 300), q1)
     assert not np.array_equal(ik.solve(0.06, Q0, 1 / 300), q1)  # another question
+
+
+def test_a_stale_command_levels_the_forearm_at_its_rate_and_a_fresh_one_resumes():
+    from tactile_servo.core.ik import (ForearmCommander, ForearmCommanderConfig,
+                                       StaleCommandConfig)
+
+    cfg = ForearmCommanderConfig(stale=StaleCommandConfig(timeout_s=0.05, level_rate_rad_s=0.5))
+    c = ForearmCommander(cfg)
+    assert not c.is_stale(100.0)  # nothing to be stale before the first command
+    for k in range(4):  # the forearm reaches 0.05 rad (velocity-limited per command)
+        c.command(0.05, 1.0 + k / 300)
+    start = c.ik.tilt(c.q)
+    assert start == pytest.approx(0.05, abs=1e-6)
+    assert not c.is_stale(1.04) and c.is_stale(1.07)
+    stale_from = 1.0 + 3 / 300 + 0.05
+    times = [stale_from + 0.01 * (k + 1) for k in range(14)]
+    tilts = [c.ik.tilt(c.level(t)) for t in times]
+    expected = [max(start - 0.5 * (t - stale_from), 0.0) for t in times]  # 0.5 rad/s, then level
+    assert tilts == pytest.approx(expected, abs=1e-6)
+    # the same instants asked for in another order of calls: the same tilts (time, not count)
+    c2 = ForearmCommander(cfg)
+    for k in range(4):
+        c2.command(0.05, 1.0 + k / 300)
+    c2.level(times[2])
+    assert c2.ik.tilt(c2.level(times[5])) == pytest.approx(expected[5], abs=1e-6)
+    assert np.all(c.q >= c.ik.lower) and np.all(c.q <= c.ik.upper)
+    for k in range(3):  # fresh commands: back to the controller (velocity-limited)
+        c.command(0.02, 1.3 + k / 300)
+    assert not c.is_stale(1.32) and c.ik.tilt(c.q) == pytest.approx(0.02, abs=1e-6)
+    off = ForearmCommander(ForearmCommanderConfig())  # timeout 0: never stale
+    off.command(0.05, 1.0)
+    assert not off.is_stale(1e6)

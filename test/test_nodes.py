@@ -224,3 +224,50 @@ def test_ddmpc_node_refuses_a_missing_dataset_naming_the_parameter(tmp_path):
     proc.stop()
     assert code == 2, out
     assert "'dataset_file'" in out and "no.npz" in out, out
+
+
+def test_ik_node_levels_the_forearm_on_a_stale_command_and_resumes(tmp_path):
+    """Sim time from this test's /clock: a tilt at 1.0 s, then the clock jumps past the timeout
+    without a new tilt: the node levels the forearm on its own, stamped with its clock, until a
+    fresh tilt comes."""
+    from rosgraph_msgs.msg import Clock
+
+    from tactile_servo.core.ik import ForearmIk, IkConfig
+    from tactile_servo.core.robot import ARM_JOINT_NAMES, arm_urdf_path
+
+    ik = ForearmIk(arm_urdf_path(), IkConfig(), ARM_JOINT_NAMES, np.zeros(7))
+    with SkinListener() as listener:
+        h = Harness(listener, "controller/forearm_tilt", JointState, "joint_commands", JointState)
+        clock = listener.node.create_publisher(Clock, "/clock", QOS)
+        with NodeProcess("forearm_ik", overrides={"use_sim_time": True,
+                                                  "stale.timeout_s": 0.05},
+                         log_path=tmp_path / "ik.log") as proc:
+            h.wait_connected()
+            assert wait_until(lambda: listener.spin_once(0.01) or clock.get_subscription_count()
+                              > 0, 30, poll_s=0.0)
+            clock.publish(Clock(clock=to_time(1.0)))
+            for k in range(4):  # the forearm reaches 0.05 rad (velocity-limited per command)
+                first = h.send(tilt(1.0 + k / 300, 0.05))
+            before = len(h.received)
+            for k in range(1, 30):  # the clock runs on, no tilt comes
+                clock.publish(Clock(clock=to_time(1.0 + 0.01 * k)))
+            assert wait_until(lambda: listener.spin_once(0.01) or any(
+                from_time(m.header.stamp) >= 1.2 for m in h.received[before:]), 30, poll_s=0.0)
+            # the stale commands still queued for clock steps up to 1.29 may come after this
+            h.pub.publish(tilt(1.3, 0.0))
+            assert wait_until(lambda: listener.spin_once(0.01) or any(
+                from_time(m.header.stamp) == pytest.approx(1.3) for m in h.received[before:]),
+                30, poll_s=0.0)
+            proc.stop()
+    own = [m for m in h.received[before:] if from_time(m.header.stamp) < 1.3 - 1e-9]
+    fresh = h.received[-1] if from_time(h.received[-1].header.stamp) > 1.3 - 1e-9 else None
+    stamps = [from_time(m.header.stamp) for m in own]
+    assert min(stamps) > 1.01 + 0.05 - 1e-9  # none before the last command was stale
+    tilts = [ik.tilt(np.array(m.position)) for m in own]
+    start, stale_from = ik.tilt(np.array(first.position)), 1.0 + 3 / 300 + 0.05
+    expected = [max(start - 0.5 * (t - stale_from), 0.0) for t in stamps]  # 0.5 rad/s
+    assert tilts == pytest.approx(expected, abs=1e-4)
+    assert abs(tilts[-1]) < 1e-6  # level by 1.2 s (0.05 rad at 0.5 rad/s)
+    assert fresh is not None  # the fresh tilt was answered (and nothing stale after it)
+    out = proc.output()
+    assert "stale" in out and "resumed" in out, out

@@ -32,7 +32,8 @@ from tactile_servo.core.errors import InputError
 from tactile_servo.core.robot import ARM_JOINT_NAMES, arm_urdf_path
 from tactile_servo.core.trajectory import ReferenceTrajectoryConfig, reference_offset
 
-__all__ = ["IkConfig", "IkError", "ForearmIk", "ForearmCommanderConfig", "ForearmCommander",
+__all__ = ["IkConfig", "IkError", "ForearmIk", "StaleCommandConfig", "ForearmCommanderConfig",
+           "ForearmCommander",
            "ACTIVE_JOINTS", "TASK_FRAME"]
 
 ACTIVE_JOINTS = ("shoulder_pitch", "shoulder_roll", "upper_arm_yaw", "elbow", "forearm_roll")
@@ -166,10 +167,25 @@ class ForearmIk:
 
 
 @dataclass
+class StaleCommandConfig:
+    """What the IK does when its tilt commands stop (as MoveIt Servo halts on a stale command)."""
+
+    timeout_s: float = param(0.0, "a tilt command whose stamp is older than this (node clock) "
+                             "is stale: the forearm is levelled at level_rate_rad_s until a "
+                             "fresh one comes; 0 = off (lockstep runs wait for every command)",
+                             unit="s", low=0.0, high=60.0)
+    level_rate_rad_s: float = param(0.5, "rate of the tilt towards level while stale",
+                                    unit="rad/s", low=0.0, high=10.0)
+    check_period_s: float = param(0.01, "how often staleness is checked (node clock)", unit="s",
+                                  low=1e-3, high=1.0)
+
+
+@dataclass
 class ForearmCommanderConfig:
     """The ``forearm_ik`` node's parameters."""
 
     ik: IkConfig = field(default_factory=IkConfig)
+    stale: StaleCommandConfig = field(default_factory=StaleCommandConfig)
     initial_positions_rad: list[float] = param(
         [-0.7, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0], "joint positions the arm starts from (the "
         "simulator's sim.world.arm.initial_positions_rad); their forearm pose is the reference",
@@ -209,6 +225,32 @@ class ForearmCommander:
     def reset(self) -> None:
         self.q = np.array(self.config.initial_positions_rad, dtype=float)
         self.reference: np.ndarray | None = None
+        self.last_stamp_s: float | None = None  # of the last valid tilt command
+        self._stale_from: tuple[float, float] | None = None  # (tilt, time) when it went stale
+        self._last_level_s: float | None = None
+
+    def is_stale(self, now_s: float) -> bool:
+        """No valid tilt command for longer than ``stale.timeout_s`` (never before the first)."""
+        timeout = self.config.stale.timeout_s
+        return timeout > 0.0 and self.last_stamp_s is not None and \
+            now_s - self.last_stamp_s > timeout
+
+    def level(self, now_s: float) -> np.ndarray:
+        """The safe behaviour on a stale command at ``now_s``: the tilt goes to level at
+        ``stale.level_rate_rad_s`` from where the last command left the forearm, counted from
+        when the command went stale, ``alpha(t) = alpha_0 - sign(alpha_0) min(|alpha_0|,
+        rate (t - t_stale))`` (so the result depends on the time, not on how often it is asked),
+        within the joint velocity limits since the previous call."""
+        cfg = self.config.stale
+        start = self.last_stamp_s + cfg.timeout_s
+        if self._stale_from is None:  # the first step of this stale spell
+            self._stale_from = (self.ik.tilt(self.q), start)
+        tilt0, _ = self._stale_from
+        done = min(abs(tilt0), cfg.level_rate_rad_s * max(now_s - start, 0.0))
+        dt = max(now_s - (self._last_level_s or start), 1e-6)
+        self._last_level_s = now_s
+        self.q = self.ik.solve(tilt0 - math.copysign(done, tilt0), self.q, dt, self.reference)
+        return self.q
 
     def set_reference(self, position: np.ndarray) -> None:
         """A new elbow-point target [m] (base frame); IkError if not finite or not reachable
@@ -227,4 +269,6 @@ class ForearmCommander:
             reference = self.ik.reference_position + reference_offset(self.config.trajectory,
                                                                       stamp_s)
         self.q = self.ik.solve(alpha_rad, self.q, self.config.command_period_s, reference)
+        self.last_stamp_s = float(stamp_s)
+        self._stale_from = self._last_level_s = None  # a fresh command ends a stale spell
         return self.q

@@ -11,6 +11,14 @@ wrist held at its initial position) once per tilt message, stamped with that mes
 A tilt that is NaN/inf or beyond ``ik.alpha_limit_rad``, a malformed message or a reference out of
 reach is rejected with an error naming the field; the last valid command is published again.
 Commands are always within the URDF's position and velocity limits (tactile_servo.core.ik).
+
+Stale commands (``stale.timeout_s`` > 0, judged on the node's clock, sim time with
+``use_sim_time``): when the newest valid tilt is older than the timeout, the node levels the
+forearm at ``stale.level_rate_rad_s`` on its own, publishing every ``stale.check_period_s``
+(stamped with the node's clock), until a fresh tilt arrives. Why levelling and not holding: a
+held tilt keeps rolling the bottle one way; level, it only rolls on what it had. Off by default
+(lockstep runs wait for every command anyway); for a real-time run:
+``--set forearm_ik.stale.timeout_s=0.05 --set forearm_ik.use_sim_time=true``.
 """
 from __future__ import annotations
 
@@ -46,6 +54,25 @@ class ForearmIkNode(Node):
         self.pub = self.create_publisher(JointState, "joint_commands", qos)
         self.create_subscription(JointState, "controller/forearm_tilt", self.on_tilt, qos)
         self.create_subscription(PoseStamped, "forearm/reference", self.on_reference, qos)
+        self.halted = False
+        if self.params.stale.timeout_s > 0.0:
+            self.create_timer(self.params.stale.check_period_s, self.check_stale)
+
+    def check_stale(self) -> None:
+        now = self.get_clock().now()
+        if not self.commander.is_stale(now.nanoseconds * 1e-9):
+            return
+        if not self.halted:
+            self.halted = True
+            self.get_logger().warning(
+                f"tilt command stale (older than {self.params.stale.timeout_s:g} s): "
+                f"levelling the forearm until a fresh one comes")
+        try:
+            q = self.commander.level(now.nanoseconds * 1e-9)
+        except InputError as exc:  # a reference out of reach with the forearm level: hold
+            self.rejects.reject("forearm_ik", exc.field, str(exc), "holding")
+            q = self.commander.q
+        self.publish_command(now.to_msg(), q)
 
     def on_reference(self, msg: PoseStamped) -> None:
         p = msg.pose.position
@@ -61,13 +88,19 @@ class ForearmIkNode(Node):
                 raise InputError("name", f"expected exactly ['{TILT_JOINT}'] with one position, "
                                          f"got {list(msg.name)} / {len(msg.position)} positions")
             self.commander.command(msg.position[0], from_time(msg.header.stamp))
+            if self.halted:
+                self.halted = False
+                self.get_logger().info("fresh tilt command: resumed")
         except InputError as exc:
             self.rejects.reject("controller/forearm_tilt", exc.field, str(exc),
                                 "last valid command repeated")
+        self.publish_command(msg.header.stamp, self.commander.q)
+
+    def publish_command(self, stamp, q) -> None:
         out = JointState()
-        out.header.stamp = msg.header.stamp
+        out.header.stamp = stamp
         out.name = list(ARM_JOINT_NAMES)
-        out.position = self.commander.q.tolist()
+        out.position = q.tolist()
         self.pub.publish(out)
 
 
