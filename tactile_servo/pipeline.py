@@ -30,8 +30,8 @@ from tactile_servo.core.skin_layout import LayoutError, LayoutPoints, SkinCalibr
 from tactile_servo.paths import resolve_config_path
 
 __all__ = ["TactileFeaturesParams", "PidControllerParams", "DdmpcControllerParams",
-           "ForearmIkParams", "load_skin_layout", "calibration_from_points", "feature_pipeline", "pid_servo",
-           "ddmpc_servo", "load_dataset", "ddmpc_status_values", "TILT_CONTROLLERS", "tilt_servo"]
+           "ForearmIkParams", "load_skin_layout", "calibration_from_points", "feature_pipeline",
+           "pid_servo", "ddmpc_servo", "load_dataset", "ddmpc_status_values", "TILT_CONTROLLERS"]
 
 
 @dataclass
@@ -135,7 +135,3 @@ TILT_CONTROLLERS: dict[str, tuple[type, Callable[..., TiltServo]]] = {
     "pid_controller": (PidControllerParams, pid_servo),
     "ddmpc_controller": (DdmpcControllerParams, ddmpc_servo),
 }
-
-
-def tilt_servo(node: str, params) -> TiltServo:
-    return TILT_CONTROLLERS[node][1](params)

@@ -3,7 +3,7 @@
 A scenario module (``tactile_servo.analysis.<module>``) provides
 
 * ``series_from_bag(bag)``: the run's time series, read from a recorded bag with the project's
-  message codecs (:mod:`tactile_servo.ros.messages`);
+  message codecs (:mod:`tactile_servo.ros.messages`; the graph runner calls it);
 * ``score(series, exp, seed=, duration_s=, wall_time_s=)``: ``metrics.json``'s dict;
 * ``plot(series, exp, seed, out_dir)``: the run's figures.
 
@@ -18,7 +18,7 @@ from types import ModuleType
 
 from tactile_servo.experiment_file import Experiment
 
-__all__ = ["scenario_module", "analyse_bag", "analyse_series"]
+__all__ = ["scenario_module", "analyse_series"]
 
 
 def scenario_module(exp: Experiment) -> ModuleType:
@@ -34,11 +34,3 @@ def analyse_series(series, exp: Experiment, out: Path | None, *, seed: int, dura
     if out is not None:
         module.plot(series, exp, seed, Path(out))
     return metrics
-
-
-def analyse_bag(bag: Path, out: Path, exp: Experiment, *, seed: int, duration_s: float,
-                wall_time_s: float) -> dict:
-    """Read a recorded run's bag, score and plot it."""
-    series = scenario_module(exp).series_from_bag(bag)
-    return analyse_series(series, exp, out, seed=seed, duration_s=duration_s,
-                          wall_time_s=wall_time_s)
