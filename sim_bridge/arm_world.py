@@ -179,6 +179,7 @@ class BottleWorld:
         self._schedule = sorted(zip(config.disturbance.times_s, config.disturbance.impulses_n_s))
         self._next_push = 0
         self._pending_impulse: np.ndarray | None = None
+        self._lifted: tuple[float, float, float] | None = None  # (c, lateral, height) of a lift
 
     # -- construction -----------------------------------------------------------------------------
     def _foam_bounds(self) -> tuple[float, float, float, float]:
@@ -248,6 +249,33 @@ class BottleWorld:
         self._pending_impulse = impulse if self._pending_impulse is None \
             else self._pending_impulse + impulse
 
+    def lift_bottle(self, height_m: float) -> None:
+        """Take the bottle off the skin (a fault): from now until :meth:`put_bottle_back` it is
+        held ``height_m`` above where it lay, following the arm, at rest relative to the skin."""
+        truth = self.ground_truth()
+        self._lifted = (truth.position_m, truth.lateral_m, float(height_m))
+        self.hold_bottle()
+
+    def hold_bottle(self, height_m: float | None = None) -> None:
+        """Place the lifted bottle at its hold point (call before each physics step)."""
+        c, lateral, height = self._lifted
+        height = height if height_m is None else height_m
+        pos_s, orn_s = self.skin_pose()
+        p = self.sim
+        rot = np.array(p.getMatrixFromQuaternion(orn_s)).reshape(3, 3)
+        centre = np.asarray(pos_s) + rot @ np.array([c, lateral,
+                                                     self.config.bottle.radius_m + height])
+        across = p.getQuaternionFromEuler([math.pi / 2, 0, 0])
+        _, orn = p.multiplyTransforms([0, 0, 0], orn_s, [0, 0, 0], across)
+        p.resetBasePositionAndOrientation(self.bottle, centre.tolist(), orn)
+        p.resetBaseVelocity(self.bottle, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+
+    def put_bottle_back(self) -> None:
+        """End of a lift: the bottle is set down where it was lifted, 1 mm above the skin, at
+        rest, and falls onto it."""
+        self.hold_bottle(0.001)
+        self._lifted = None
+
     def skin_axis_world(self, axis: int = 0) -> np.ndarray:
         _, orn = self.skin_pose()
         return np.array(self.sim.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, axis]
@@ -256,6 +284,8 @@ class BottleWorld:
     def step(self) -> None:
         """Advance one fixed physics step."""
         p = self.sim
+        if self._lifted is not None:
+            self.hold_bottle()
         while (self._next_push < len(self._schedule)
                and self._schedule[self._next_push][0] <= self.time_s + 1e-12):
             self.apply_impulse(self._schedule[self._next_push][1] * self.skin_axis_world(0))

@@ -96,12 +96,13 @@ class BottleSimNode(SimNode):
         self.get_logger().info(f"push of {np.round(v, 6).tolist()} N s (world) received at sim "
                                f"time {self.sim.time_s:.4f} s: applied in the next step")
 
-    def publish_frame(self, result: FrameResult) -> float:
+    def publish_frame(self, result: FrameResult) -> float | None:
         now = to_time(self.sim.time_s)
-        msg = image_32fc1(self.sim.calibration.layout.to_image(result.frame.forces_n),
-                          self._frame_msg)
-        msg.header.stamp = to_time(result.frame.stamp_s)
-        self.pub_frame.publish(msg)
+        if result.delivered:
+            msg = image_32fc1(self.sim.calibration.layout.to_image(result.frame.forces_n),
+                              self._frame_msg)
+            msg.header.stamp = to_time(result.frame.stamp_s)
+            self.pub_frame.publish(msg)
 
         joints = JointState()
         joints.header.stamp = now
@@ -120,7 +121,7 @@ class BottleSimNode(SimNode):
         truth.pose.pose.orientation.w = 1.0
         truth.twist.twist.linear.x = result.truth.velocity_m_s
         self.pub_truth.publish(truth)
-        return result.frame.stamp_s
+        return result.frame.stamp_s if result.delivered else None
 
 
 def main(args=None) -> int:

@@ -27,14 +27,14 @@ from tactile_servo.core.commands import JointLimits, merge_joint_command
 from tactile_servo.core.ddmpc_servo import DdmpcServo
 from tactile_servo.core.errors import InputError
 from tactile_servo.core.ik import ForearmCommander
-from tactile_servo.core.servo import FeatureGate
+from tactile_servo.core.servo import update_servo
 from tactile_servo.core.skin_layout import pack_layout_points, unpack_layout_points
 from tactile_servo.core.stamps import wire_stamp
 from tactile_servo.experiment_file import Experiment, load_experiment
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.pipeline import (TILT_CONTROLLERS, ForearmIkParams, TactileFeaturesParams,
                                     calibration_from_points, ddmpc_status_values,
-                                    feature_pipeline)
+                                    feature_gate, feature_pipeline)
 
 __all__ = ["run_in_process", "run_bottle_loop"]
 
@@ -56,7 +56,8 @@ def run_bottle_loop(exp: Experiment, overrides: dict[str, dict], duration_s: flo
     features_params = exp.config(FEATURES, TactileFeaturesParams, sets=overrides)
     controller = _controller_node(exp)
     params_type, build = TILT_CONTROLLERS[controller]
-    servo = build(exp.config(controller, params_type, sets=overrides))
+    controller_params = exp.config(controller, params_type, sets=overrides)
+    servo = build(controller_params)
     commander = ForearmCommander(exp.config(IK, ForearmIkParams, sets=overrides))
     world = SkinSimulation(sim_cfg)
     try:
@@ -67,7 +68,7 @@ def run_bottle_loop(exp: Experiment, overrides: dict[str, dict], duration_s: flo
             cal.positions_m, rows, cols, world.skin.sample_offsets_s, cal.dead))
         calibration, offsets = calibration_from_points(cal.layout, points)
         features = feature_pipeline(features_params, calibration, offsets)
-        gate = FeatureGate()
+        gate = feature_gate(controller_params)
         limits = JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper)
         command = np.array(sim_cfg.world.arm.initial_positions_rad, dtype=float)
         rec = SeriesRecorder()
@@ -78,6 +79,9 @@ def run_bottle_loop(exp: Experiment, overrides: dict[str, dict], duration_s: flo
             r = world.step_frame()
             now = wire_stamp(world.time_s)
             rec.truth.append((now, r.truth.position_m, r.truth.velocity_m_s, r.truth.gap_m))
+            rec.fault_events.extend((e.time_s, e.kind, e.edge) for e in r.events)
+            if not r.delivered:
+                continue  # a skin pause (fault): no frame, so nothing downstream runs
             image = cal.layout.to_image(r.frame.forces_n).astype(np.float32)
             try:
                 f = features.update(wire_stamp(r.frame.stamp_s), image)
@@ -88,7 +92,7 @@ def run_bottle_loop(exp: Experiment, overrides: dict[str, dict], duration_s: flo
             alpha = servo.alpha
             try:
                 sample = gate.admit(stamp, f.in_contact, f.position_m, f.velocity_m_s)
-                out = servo.update(sample)
+                out = update_servo(servo, sample)
                 alpha = out.alpha
                 if out.step is not None and isinstance(servo, DdmpcServo):
                     values = ddmpc_status_values(out.step, out.alpha, servo.swaps)
@@ -144,6 +148,9 @@ def run_in_process(path: str | Path, out: str | Path | None = None, seed: int | 
     runner = (lambda p, o, **kw: run_in_process(p, o, **kw))
     sets = list(sets) + collected_data_sets(exp, out_dir or Path("."), list(sets), progress,
                                             overwrite, runner=runner)
+    if run.process_faults:
+        raise ValueError(f"{path}: experiment.process_faults kill node processes; in process "
+                         f"there are none (--driver graph)")
     if run.simulator not in LOOPS:
         raise ValueError(f"{path}: no in-process loop for simulator '{run.simulator}' "
                          f"(have {sorted(LOOPS)})")

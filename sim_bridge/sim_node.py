@@ -148,6 +148,7 @@ class SimNode(Node):
         self.last_command_stamp = -math.inf  # of any message on joint_commands, valid or not
         self.last_frame_stamp = -math.inf
         self.command_timeouts = 0
+        self.fault_events = 0
         self.timing = LoopTiming()
         self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
@@ -178,9 +179,9 @@ class SimNode(Node):
         self.world.set_joint_command(self.command)
 
     # -- one frame --------------------------------------------------------------------------------
-    def publish_frame(self, result) -> float:
+    def publish_frame(self, result) -> float | None:
         """Publish one frame's result; returns the stamp a joint command must reach to answer it
-        (the sensor frame's stamp)."""
+        (the sensor frame's stamp), None when no sensor frame went out (a skin pause)."""
         raise NotImplementedError
 
     def step_and_publish(self, before_step=None, before_publish=None) -> None:
@@ -191,14 +192,39 @@ class SimNode(Node):
             before_publish()
         self.timing.next_frame()
         self.pub_clock.publish(Clock(clock=to_time(self.world.time_s)))
-        self.last_frame_stamp = self.publish_frame(result)
-        self.timing.published(self.last_frame_stamp, self.world.time_s)
+        stamp = self.publish_frame(result)
+        if stamp is not None:  # else nothing to answer: the handshake does not wait
+            self.last_frame_stamp = stamp
+            self.timing.published(stamp, self.world.time_s)
+        for event in getattr(result, "events", ()):
+            self.publish_fault(event)
+
+    def publish_fault(self, event) -> None:
+        """An injected fault started or ended (sim_bridge.faults): on /diagnostics at once, so
+        the bag shows it at its sim time, and in the log."""
+        self.fault_events += 1
+        active = sorted(self.world.faults.active)
+        self.get_logger().warning(f"fault injected: {event.describe()}"
+                                  + (f" (active: {', '.join(active)})" if active else ""))
+        status = DiagnosticStatus(name=f"{self.get_name()}: faults", hardware_id=self.get_name(),
+                                  message=event.describe())
+        status.level = DiagnosticStatus.WARN if active else DiagnosticStatus.OK
+        status.values = [KeyValue(key="kind", value=event.kind),
+                         KeyValue(key="edge", value=event.edge),
+                         KeyValue(key="time_s", value=f"{event.time_s:.6f}"),
+                         KeyValue(key="active", value=",".join(active)),
+                         KeyValue(key="events", value=str(self.fault_events))]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = to_time(event.time_s)
+        self.pub_diagnostics.publish(array)
 
     def publish_diagnostics(self) -> None:
         """The simulator's state and loop timing on /diagnostics (cumulative since start)."""
         values = {**self.timing.summary(), "sim_time_s": self.world.time_s,
                   "clock_mode": self.params.clock.mode, "rejected_messages": self.rejects.count,
-                  "command_timeouts": self.command_timeouts}
+                  "command_timeouts": self.command_timeouts, "fault_events": self.fault_events,
+                  **{f"rejected.{topic}.{field}": n
+                     for (topic, field), n in sorted(self.rejects.by_field.items())}}
         status = DiagnosticStatus(name=f"{self.get_name()}: loop", hardware_id=self.get_name())
         late = self.timing.missed_deadlines or self.timing.late_frames or self.command_timeouts
         status.level = DiagnosticStatus.WARN if late else DiagnosticStatus.OK

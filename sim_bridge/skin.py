@@ -264,8 +264,11 @@ class SkinEmulator:
             bad = [i for i in ids if not 0 <= i < self.n]
             if bad:
                 raise ConfigError(f"readout.{name}", ids, f"tactel ids in [0, {self.n - 1}]")
-        gain_rng, self._noise_rng = (np.random.default_rng(s)
-                                     for s in np.random.SeedSequence(seed).spawn(2))
+        # the burst noise (fault injection) has its own stream: the read-out noise after a
+        # burst is the same as without one
+        gain_rng, self._noise_rng, self._burst_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
+        self.burst_noise_counts = 0.0  # extra white noise while a noise burst is on [counts]
         self.gains = np.clip(1.0 + gain_rng.normal(0.0, rc.gain_mismatch_std, self.n), 0.2, None)
         self.dead = np.zeros(self.n, dtype=bool)
         if rc.dead_from_calibration:
@@ -366,6 +369,8 @@ class SkinEmulator:
             self._drift *= self._drift_decay
             self._drift += self._drift_innovation * self._noise
             counts += self._drift
+        if self.burst_noise_counts > 0.0:
+            counts += self._burst_rng.normal(0.0, self.burst_noise_counts, self.n)
         if rc.quantize:
             np.rint(counts, out=counts)
         np.clip(counts, 0.0, full, out=counts)
@@ -377,6 +382,12 @@ class SkinEmulator:
             # whole counts 0..full: the inverse response from a table of the same formula
             return self._force_of_count[counts.astype(np.intp)]
         return self.counts_to_force(counts)
+
+    def kill_tactels(self, ids) -> None:
+        """These tactels read 0 from the next frame on (a fault: broken traces, not in the
+        calibration, so the features must find out for themselves)."""
+        self.dead[np.asarray(ids, dtype=int)] = True
+        self._dead_ids = np.flatnonzero(self.dead & ~self.stuck)
 
     def counts_to_force(self, counts: np.ndarray) -> np.ndarray:
         """The driver's inverse of the nominal response (gain 1); saturates just below full scale."""

@@ -8,6 +8,7 @@ from typing import Callable
 
 import numpy as np
 
+from sim_bridge.faults import FaultConfig, FaultEvent, FaultSchedule
 from sim_bridge.arm_world import JOINT_NAMES, BottleWorld, ContactTruth, WorldConfig
 from sim_bridge.skin import SkinConfig, SkinEmulator, SkinFrame
 from sim_bridge.world import SimWorld
@@ -33,6 +34,7 @@ class SimulationConfig:
     world: WorldConfig = field(default_factory=WorldConfig)
     skin: SkinConfig = field(default_factory=SkinConfig)
     skin_files: SkinFilesConfig = field(default_factory=SkinFilesConfig)
+    faults: FaultConfig = field(default_factory=FaultConfig)
 
 
 @dataclass(frozen=True)
@@ -41,6 +43,8 @@ class FrameResult:
     truth: ContactTruth  # at the end of the scan (the frame's publication time)
     joint_positions: np.ndarray
     joint_velocities: np.ndarray
+    delivered: bool = True  # False: a skin pause (fault) swallowed this frame
+    events: tuple[FaultEvent, ...] = ()  # faults that started or ended during the frame
 
 
 class SkinSimulation(SimWorld):
@@ -68,6 +72,11 @@ class SkinSimulation(SimWorld):
             self.world.close()
             raise exc.with_prefix("skin.") from exc
         self._check_layout_fits()
+        try:
+            self.faults = FaultSchedule(config.faults)
+        except ConfigError as exc:
+            self.world.close()
+            raise exc.with_prefix("faults.") from exc
         self.joint_names = JOINT_NAMES
         self.joint_lower, self.joint_upper = self.world.lower, self.world.upper
         self.physics_time_s = 0.0
@@ -101,10 +110,15 @@ class SkinSimulation(SimWorld):
         states = np.empty((samples + 1, self.skin.n))
         states[0] = self._last_state
         stamp = self.world.time_s
+        events: list[FaultEvent] = []
+        delivered = True
         for m in range(1, samples + 1):
             for _ in range(steps_per_sample):
                 if before_step is not None:
                     before_step(self.world.time_s)
+                if not self.faults.empty:
+                    events += self._apply_faults(self.world.time_s)
+                    delivered = delivered and "skin_pause" not in self.faults.active
                 t0 = time.perf_counter()
                 self.world.step()
                 self.physics_time_s += time.perf_counter() - t0
@@ -112,6 +126,8 @@ class SkinSimulation(SimWorld):
             patches = self.world.contact_patches()
             t1 = time.perf_counter()
             states[m] = self.skin.contact_forces(patches)
+            if self.faults.deaths_due:
+                self._kill_most_loaded(states[m])
             self.skin_time_s += time.perf_counter() - t1
             self.physics_time_s += t1 - t0
         t1 = time.perf_counter()
@@ -119,7 +135,29 @@ class SkinSimulation(SimWorld):
         self.skin_time_s += time.perf_counter() - t1
         self._last_state = states[-1]
         q, qd = self.world.joint_state()
-        return FrameResult(frame, self.world.ground_truth(), q, qd)
+        return FrameResult(frame, self.world.ground_truth(), q, qd, delivered, tuple(events))
+
+    def _apply_faults(self, t: float) -> list[FaultEvent]:
+        """Start and end the scheduled faults due before the physics step at ``t``."""
+        cfg = self.config.faults
+        events = self.faults.advance(t)
+        for event in events:
+            if event.kind == "lift":
+                if event.edge == "start":
+                    self.world.lift_bottle(cfg.lift_height_m)
+                else:
+                    self.world.put_bottle_back()
+        self.skin.burst_noise_counts = (cfg.noise_burst_counts
+                                        if "noise_burst" in self.faults.active else 0.0)
+        return events
+
+    def _kill_most_loaded(self, forces: np.ndarray) -> None:
+        """A tactel death is due: the most loaded live tactels die (none loaded: any live)."""
+        count = self.config.faults.tactels_die_count
+        alive = np.flatnonzero(~self.skin.dead)
+        order = alive[np.argsort(-forces[alive], kind="stable")]
+        self.skin.kill_tactels(order[:count])
+        self.faults.deaths_due -= 1
 
     def set_joint_command(self, positions: np.ndarray) -> None:
         self.world.set_joint_command(positions)

@@ -14,10 +14,13 @@ from typing import Any, Callable
 
 import numpy as np
 
+from sim_bridge.faults import FaultSchedule
+
 __all__ = ["SimWorld"]
 
 
 class SimWorld(ABC):
+    faults: FaultSchedule  # injected faults (sim_bridge.faults); an empty schedule for none
     joint_names: tuple[str, ...]
     joint_lower: np.ndarray  # rad
     joint_upper: np.ndarray  # rad

@@ -83,6 +83,9 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
     seed = run.seed if seed is None else int(seed)
     duration = run.duration_s if duration_s is None else float(duration_s)
     out = Path(out)
+    if run.process_faults and layout != "processes":
+        raise ValueError(f"{path}: experiment.process_faults kill node processes: they need "
+                         f"--layout processes")
     sets = list(sets) + collected_data_sets(exp, out, sets, progress, overwrite)
     (out / "logs").mkdir(parents=True, exist_ok=True)
     bag = out / "bag"
@@ -104,24 +107,27 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
                 # one process: the simulator's start-up gate waits for the others
                 extra = overrides_file(overrides, out / "logs" / "overrides.yaml")
                 procs[sim] = NodeProcess(
-                    "graph_container", [path, extra],
+                    "graph_container", [*exp.files, extra],
                     extra_args=["--nodes", ",".join(exp.nodes), "--simulator", sim],
                     log_path=out / "logs" / "graph_container.log")
             else:
                 for node in [n for n in exp.nodes if n != sim]:
-                    procs[node] = NodeProcess(node, [path], overrides[node],
+                    procs[node] = NodeProcess(node, exp.files, overrides[node],
                                               log_path=out / "logs" / f"{node}.log")
                 if not wait_until(lambda: watch.spin() or all(
                         watch.connected(t, *need) for t, need in edges.items()), 60.0,
                         poll_s=0.0):
                     _fail(procs, f"controller graph did not connect: {watch.describe(edges)}")
-                procs[sim] = NodeProcess(sim, [path], overrides[sim],
+                procs[sim] = NodeProcess(sim, exp.files, overrides[sim],
                                          log_path=out / "logs" / f"{sim}.log")
             wall_start = time.monotonic()
             watch.follow_clock(duration, progress)
+            faults = ProcessFaults(exp, watch, procs, overrides, out / "logs")
             while procs[sim].poll() is None:
-                watch.spin(0.05)
-                dead = [n for n, p in procs.items() if p.poll() is not None and n != sim]
+                watch.spin(0.05 if faults.idle else 0.002)
+                faults.inject()
+                dead = [n for n, p in procs.items()
+                        if p.poll() is not None and n != sim and n not in faults.down]
                 if dead:
                     _fail(procs, f"node(s) {dead} exited during the run")
             wall = time.monotonic() - wall_start
@@ -129,16 +135,65 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
         finally:
             watch.close_progress()
             codes = {n: procs[n].stop() for n in reversed(list(procs))}
-    if sim_code != 0 or any(c != 0 for c in codes.values()):
+    if sim_code != 0 or any(c != 0 for n, c in codes.items() if n not in faults.down):
         raise RuntimeError(f"nodes exited with {codes}; logs in {out / 'logs'}:\n"
                            + procs[sim].output()[-2000:])
     from tactile_servo.analysis import analyse_series, scenario_module
 
+    if run.recorder in faults.down:  # killed: the bag has no summary, its end is where it died
+        from tactile_servo.bag import repair_bag
+
+        repair_bag(bag)
     series = scenario_module(exp).series_from_bag(bag)
     metrics = analyse_series(series, exp, out, seed=seed, duration_s=duration, wall_time_s=wall)
     metrics["layout"] = layout
+    if faults.events:
+        metrics["process_faults"] = faults.events
     finish_run(exp, metrics, series, bag.as_posix(), out)
     return metrics
+
+
+class ProcessFaults:
+    """The runner's fault injection (``experiment.process_faults``): kills nodes at their sim
+    time (followed on /clock) and restarts them after their delay (wall clock)."""
+
+    def __init__(self, exp: Experiment, watch, procs: dict, overrides: dict, logs: Path):
+        self.pending = exp.run.kills()
+        self.files = exp.files
+        self.watch, self.procs, self.overrides, self.logs = watch, procs, overrides, logs
+        self.down: set[str] = set()  # killed, not (yet) restarted
+        self.restarts: list[tuple[float, str]] = []  # (wall time due, node)
+        self.events: list[dict] = []
+        if self.pending:
+            watch.watch_clock()
+
+    @property
+    def idle(self) -> bool:
+        return not self.pending and not self.restarts
+
+    def inject(self) -> None:
+        now = time.monotonic()
+        while self.pending and self.watch.sim_time >= self.pending[0].at_s:
+            fault = self.pending.pop(0)
+            self.procs[fault.node].kill()
+            self.down.add(fault.node)
+            self._event("killed", fault.node)
+            if fault.restart_after_s is not None:
+                self.restarts.append((now + fault.restart_after_s, fault.node))
+        for due, node in [r for r in self.restarts if r[0] <= now]:
+            self.restarts.remove((due, node))
+            n = sum(e["node"] == node and e["event"] == "restarted" for e in self.events) + 1
+            self.procs[node] = NodeProcess(node, self.files, self.overrides[node],
+                                           log_path=self.logs / f"{node}.restart{n}.log")
+            self.down.discard(node)
+            self._event("restarted", node)
+
+    def _event(self, what: str, node: str) -> None:
+        event = {"event": what, "node": node, "sim_time_s": round(self.watch.sim_time, 4)}
+        self.events.append(event)
+        self.watch.report_fault(f"{node} {what} at sim time {event['sim_time_s']:.3f} s", event)
+        print(f"fault injected: {node} {what} at sim time {event['sim_time_s']:.3f} s",
+              file=sys.stderr)
 
 
 def finish_run(exp: Experiment, metrics: dict, series, source: str, out: Path) -> None:

@@ -18,8 +18,9 @@ from typing import Any
 import yaml
 
 from tactile_servo.core.config import ConfigError, flatten, from_flat, param
+from tactile_servo.paths import resolve_config_path
 
-__all__ = ["ExperimentConfig", "AnalysisConfig", "DatasetCutConfig", "Experiment",
+__all__ = ["ExperimentConfig", "ProcessFault", "AnalysisConfig", "DatasetCutConfig", "Experiment",
            "load_experiment", "flatten_params", "parse_sets"]
 
 
@@ -51,6 +52,31 @@ class DatasetCutConfig:
                          integer=True)
 
 
+@dataclass(frozen=True)
+class ProcessFault:
+    """A node killed at sim time ``at_s``; restarted ``restart_after_s`` wall seconds later
+    (None: not restarted)."""
+
+    node: str
+    at_s: float
+    restart_after_s: float | None
+
+    @classmethod
+    def parse(cls, entry: str, nodes: list[str], simulator: str) -> "ProcessFault":
+        node, _, when = entry.partition("@")
+        at, _, restart = when.partition("+")
+        try:
+            fault = cls(node, float(at), float(restart) if restart else None)
+        except ValueError:
+            fault = None
+        if (fault is None or node not in nodes or node == simulator or fault.at_s < 0
+                or (fault.restart_after_s is not None and fault.restart_after_s < 0)):
+            raise ConfigError("process_faults", entry, f"'node@T' or 'node@T+R' (T, R >= 0 s) "
+                                                       f"with a node of {nodes} other than the "
+                                                       f"simulator")
+        return fault
+
+
 @dataclass
 class ExperimentConfig:
     name: str = param("", "the experiment's name (output folders, tables)")
@@ -78,10 +104,19 @@ class ExperimentConfig:
     collect: str = param("", "collection experiment to run first when the file named by "
                          "collect_param is missing")
     collect_param: str = param("", "node.param naming the file the collection makes")
+    process_faults: list[str] = param(
+        [], "fault injection by the runner: 'node@T' kills the node (SIGKILL) at sim time T, "
+        "'node@T+R' restarts it R wall seconds later (every node its own process only)")
     analysis: AnalysisConfig = field(default_factory=AnalysisConfig)
     dataset: DatasetCutConfig = field(default_factory=DatasetCutConfig)
 
+    def kills(self) -> list["ProcessFault"]:
+        """``process_faults`` parsed, in time order."""
+        return sorted((ProcessFault.parse(e, self.nodes, self.simulator)
+                       for e in self.process_faults), key=lambda f: f.at_s)
+
     def check(self):
+        self.kills()
         for key in ("name", "controller"):
             if not getattr(self, key):
                 raise ConfigError(key, getattr(self, key), "a non-empty string")
@@ -113,6 +148,7 @@ class Experiment:
     path: Path
     run: ExperimentConfig
     params: dict[str, dict[str, Any]] = field(default_factory=dict)  # node -> dotted -> value
+    files: list[Path] = field(default_factory=list)  # params files, base first (``extends``)
 
     @property
     def name(self) -> str:
@@ -161,12 +197,37 @@ def parse_sets(sets: list[str], exp: Experiment) -> dict[str, dict]:
     return out
 
 
-def load_experiment(path: str | Path) -> Experiment:
-    path = Path(path)
+def _read_file(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict, list[Path]]:
+    """(experiment section, node params, params files in order) of an experiment file, with
+    the file it ``extends`` (if any) underneath: its values first, this file's over them."""
+    if path in seen:
+        raise ConfigError(f"{path}: experiment.extends", str(path), "a file that does not "
+                                                                    "extend itself")
     doc = yaml.safe_load(path.read_text())
     if not isinstance(doc, dict) or "experiment" not in doc:
         raise ConfigError(f"{path}: experiment", None, "an 'experiment:' section")
     section = flatten_params((doc["experiment"] or {}).get("ros__parameters", {}))
+    params = {node: flatten_params((sec or {}).get("ros__parameters", {}))
+              for node, sec in doc.items() if node != "experiment"}
+    base = section.pop("extends", "")
+    if not base:
+        return section, params, [path]
+    base_path = resolve_config_path(base)
+    if not base_path.is_file():
+        raise ConfigError(f"{path}: experiment.extends", base, "an experiment file (relative: "
+                                                               "config/)")
+    base_section, base_params, files = _read_file(base_path, seen + (path,))
+    for node, values in params.items():
+        base_params.setdefault(node, {}).update(values)
+    return {**base_section, **section}, base_params, files + [path]
+
+
+def load_experiment(path: str | Path) -> Experiment:
+    """An experiment file. ``experiment.extends: experiments/OTHER.yaml`` makes it a variant:
+    the other file's sections underneath, this file's values over them (the nodes get both as
+    ``--params-file``, in that order, which ROS merges the same way)."""
+    path = Path(path)
+    section, params, files = _read_file(path)
     known = {i.name for i in flatten(ExperimentConfig)}
     unknown = sorted(set(section) - known)
     if unknown:  # a typo would silently keep a default
@@ -176,10 +237,8 @@ def load_experiment(path: str | Path) -> Experiment:
         run = from_flat(ExperimentConfig, section)
     except ConfigError as exc:
         raise ConfigError(f"{path}: experiment.{exc.name}", exc.value, exc.allowed) from exc
-    params = {node: flatten_params((sec or {}).get("ros__parameters", {}))
-              for node, sec in doc.items() if node != "experiment"}
     unknown_nodes = [n for n in params if n not in run.nodes]
     if unknown_nodes:
         raise ConfigError(f"{path}: {unknown_nodes[0]}", None,
                           f"a node listed in experiment.nodes {run.nodes}")
-    return Experiment(path, run, params)
+    return Experiment(path, run, params, files)

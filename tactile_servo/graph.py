@@ -132,6 +132,14 @@ class NodeProcess:
             self._log = None
         return code
 
+    def kill(self) -> int:
+        """SIGKILL the child and its group at once (fault injection: no clean shutdown)."""
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        return self.stop()
+
     def output(self) -> str:
         return self.log_path.read_text(errors="replace") if self.log_path else ""
 

@@ -24,14 +24,14 @@ from tactile_servo.core.features import (ContactExtractor, FeatureConfig, Featur
                                          VelocityFilterConfig)
 from tactile_servo.core.ik import ForearmCommanderConfig
 from tactile_servo.core.pid import PidConfig, PidServo, PidServoConfig
-from tactile_servo.core.servo import TiltServo
+from tactile_servo.core.servo import FeatureGate, FeatureInputConfig, TiltServo
 from tactile_servo.core.errors import InputError
 from tactile_servo.core.skin_layout import LayoutError, LayoutPoints, SkinCalibration, SkinLayout
 from tactile_servo.paths import resolve_config_path
 
 __all__ = ["TactileFeaturesParams", "PidControllerParams", "DdmpcControllerParams",
            "ForearmIkParams", "load_skin_layout", "calibration_from_points", "feature_pipeline",
-           "pid_servo", "ddmpc_servo", "load_dataset", "ddmpc_status_values", "TILT_CONTROLLERS"]
+           "feature_gate", "pid_servo", "ddmpc_servo", "load_dataset", "ddmpc_status_values", "TILT_CONTROLLERS"]
 
 
 @dataclass
@@ -48,6 +48,7 @@ class TactileFeaturesParams:
 
 @dataclass
 class PidControllerParams:
+    input: FeatureInputConfig = field(default_factory=FeatureInputConfig)
     pid: PidConfig = field(default_factory=PidConfig)
     servo: PidServoConfig = field(default_factory=PidServoConfig)
     # PRBS added to the command: the DDMPC's data collection (bottle_ddmpc_collect.yaml)
@@ -63,6 +64,7 @@ class DdmpcControllerParams:
     prediction_every: int = param(10, "publish them at every k-th solve (10: 15 Hz at 150 Hz "
                                   "control; they are for looking at, and 50 poses per solve "
                                   "cost more than the solve)", low=1, high=100000, integer=True)
+    input: FeatureInputConfig = field(default_factory=FeatureInputConfig)
     controller: DdmpcServoConfig = field(default_factory=DdmpcServoConfig)
 
 
@@ -95,6 +97,11 @@ def feature_pipeline(params: TactileFeaturesParams, calibration: SkinCalibration
     ``skin/layout`` message in the node, from the simulator in process)."""
     return FeaturePipeline(ContactExtractor(calibration, params.features, sample_offsets_s),
                            params.velocity)
+
+
+def feature_gate(params: PidControllerParams | DdmpcControllerParams) -> FeatureGate:
+    """The gate a tilt controller admits its feature samples through."""
+    return FeatureGate(params.input.max_gap_s)
 
 
 def pid_servo(params: PidControllerParams) -> PidServo:

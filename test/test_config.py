@@ -63,3 +63,31 @@ def test_ros_yaml_lists_every_parameter():
             else:
                 yield prefix + k
     assert set(leaves(doc)) == {i.name for i in flatten(SimulationConfig)}
+
+
+def test_an_experiment_that_extends_another_gets_its_sections_under_its_own(tmp_path):
+    from tactile_servo.experiment_file import load_experiment
+    from tactile_servo.paths import resolve_config_path
+
+    base = load_experiment(resolve_config_path("experiments/bottle_ddmpc.yaml"))
+    variant = load_experiment(resolve_config_path(
+        "experiments/faults/bottle_ddmpc_sensor_faults.yaml"))
+    assert variant.files == [base.path, variant.path]  # the nodes' --params-file order
+    assert variant.name == "bottle_ddmpc_sensor_faults" and variant.nodes == base.nodes
+    assert variant.run.lockstep_sets == base.run.lockstep_sets
+    assert variant.param("bottle_sim.sim.world.disturbance.times_s") == [5.0, 10.0, 15.0]
+    assert variant.param("bottle_sim.sim.faults.skin_pause_at_s") == [6.0]
+    assert variant.params["ddmpc_controller"] == base.params["ddmpc_controller"]
+
+
+def test_an_experiment_extending_a_missing_file_or_itself_is_refused(tmp_path):
+    from tactile_servo.experiment_file import load_experiment
+
+    missing = tmp_path / "a.yaml"
+    missing.write_text("experiment:\n  ros__parameters:\n    extends: nowhere.yaml\n")
+    with pytest.raises(ConfigError, match="extends"):
+        load_experiment(missing)
+    loop = tmp_path / "b.yaml"
+    loop.write_text(f"experiment:\n  ros__parameters:\n    extends: {loop}\n")
+    with pytest.raises(ConfigError, match="extends"):
+        load_experiment(loop)

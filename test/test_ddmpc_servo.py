@@ -254,3 +254,66 @@ def test_the_shipped_dataset_fits_the_shipped_controller():
     assert data.y.shape[1] == 2 and data.order == 4
     assert np.all(data.eps_bar > 0) and "bag" in data.source
     assert servo.mpc.cols == cfg.ddmpc.data_length - (cfg.ddmpc.horizon + data.order) + 1
+
+
+def run_with_solver_faults(**faults):
+    """The linear stand-in under the servo for 0.5 s, with solver faults forced; per control
+    instant (stamp, step, alpha, fallback)."""
+    from tactile_servo.core.ddmpc_servo import SolverFaultConfig
+
+    rng = np.random.default_rng(3)
+    config = servo_config()
+    config.solver_faults = SolverFaultConfig(**faults)
+    servo = DdmpcServo(collect(rng), config)
+    plant = LinearBottle(x0=(0.005, 0.0, 0.0))
+    rows = []
+    for k in range(75):
+        t = k / RATE
+        y = plant.output()
+        out = servo.update(FeatureSample(t, True, y[0] + REF, y[1], 1.0 / RATE))
+        plant.step(out.alpha)
+        if out.step is not None:
+            rows.append((t, out.step, out.alpha, out.fallback))
+    return servo, rows
+
+
+def test_a_forced_solver_failure_falls_back_within_the_limits_and_recovers():
+    from tactile_servo.core.ddmpc import StepStatus
+
+    servo, rows = run_with_solver_faults(at_s=[0.203], duration_s=0.1)  # stamps off the edges
+    inside = [r for r in rows if 0.203 <= r[0] < 0.303]
+    outside = [r for r in rows if not 0.203 <= r[0] < 0.303]
+    assert len(inside) == 15
+    assert all(r[1].status is StepStatus.FALLBACK_SOLVER_FAILED and r[1].solver_status == "forced"
+               and r[3] == "FALLBACK_SOLVER_FAILED" for r in inside)
+    assert all(r[1].status is StepStatus.SOLVED and r[3] == "" for r in outside)
+    cfg = servo.config.ddmpc
+    alphas = np.array([r[2] for r in rows])
+    assert np.all(np.isfinite(alphas)) and np.all(np.abs(alphas) <= cfg.u_max_rad)
+    assert np.all(np.abs(np.diff(alphas)) <= cfg.du_max_rad + 1e-12)
+
+
+def test_a_forced_timeout_solves_then_falls_back_even_with_the_budget_not_enforced():
+    from tactile_servo.core.ddmpc import StepStatus
+
+    _, rows = run_with_solver_faults(at_s=[0.2], duration_s=0.05, kind="timeout")
+    inside = [r[1] for r in rows if 0.2 <= r[0] < 0.25]
+    assert len(inside) > 0 and all(
+        s.status is StepStatus.FALLBACK_OVER_TIME_BUDGET and s.solver_status.startswith("forced")
+        and s.iterations > 0 for s in inside)
+
+
+def test_interrupt_drops_the_past_window_and_holds_the_command_until_it_is_full_again():
+    rng = np.random.default_rng(4)
+    servo = DdmpcServo(collect(rng), servo_config())
+    plant = LinearBottle(x0=(0.005, 0.0, 0.0))
+    for _ in range(30):
+        y = plant.output()
+        out = servo.update(sample(True, y[0] + REF, y[1]))
+        plant.step(out.alpha)
+    held = servo.alpha
+    servo.interrupt()
+    outs = [servo.update(sample(True, REF + 0.005, 0.0)) for _ in range(servo.n)]
+    assert [o.step is None for o in outs] == [True] * (servo.n - 1) + [False]
+    assert all(o.alpha == held for o in outs[:-1])
+    assert abs(outs[-1].alpha - held) <= servo.config.ddmpc.du_max_rad + 1e-12

@@ -130,3 +130,12 @@ def test_a_stale_command_levels_the_forearm_at_its_rate_and_a_fresh_one_resumes(
     off = ForearmCommander(ForearmCommanderConfig())  # timeout 0: never stale
     off.command(0.05, 1.0)
     assert not off.is_stale(1e6)
+
+
+@pytest.mark.parametrize("target", [1e308, -1e308, 3.0e9, 1e20])
+def test_a_huge_target_is_rejected_not_answered_with_nan(ik, target):
+    """Found by test_fuzz: the damped least squares overflowed to NaN, and NaN compared as
+    within tolerance."""
+    q0 = np.zeros(7)
+    with pytest.raises(IkError, match="pose.position"):
+        ik.solve(0.0, q0, 0.01, np.array([target, 0.0, 0.5]))

@@ -6,6 +6,7 @@ in-process loop (:class:`SeriesRecorder`); :func:`score` and :func:`plot` take e
 from __future__ import annotations
 
 import importlib
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,6 +25,8 @@ FEATURES_TOPIC = "/tactile/features"
 TILT_TOPIC = "/controller/forearm_tilt"
 COMMAND_TOPIC = "/joint_commands"
 DDMPC_STATUS_TOPIC = "/controller/ddmpc_status"
+DIAGNOSTICS_TOPIC = "/diagnostics"
+FAULTS_SUFFIX = ": faults"  # the simulator's status for injected faults (sim_bridge.sim_node)
 
 
 @dataclass
@@ -44,6 +47,7 @@ class BottleSeries:
     q_command: np.ndarray  # (k, joints) joint position commands [rad]
     ddmpc_status: list[dict] = field(default_factory=list)  # per control instant, with "t"
     message_counts: dict[str, int] = field(default_factory=dict)
+    fault_events: list[tuple[float, str, str]] = field(default_factory=list)  # (t, kind, edge)
 
 
 class SeriesRecorder:
@@ -55,6 +59,7 @@ class SeriesRecorder:
         self.tilt: list[tuple] = []
         self.command: list[tuple] = []
         self.ddmpc_status: list[dict] = []
+        self.fault_events: list[tuple[float, str, str]] = []
         self.counts: dict[str, int] = {}
 
     def series(self) -> BottleSeries:
@@ -70,7 +75,7 @@ class SeriesRecorder:
         q = np.array([r[1] for r in rows]) if rows else np.zeros((0, 0))
         return BottleSeries(t_truth, c, v, gap, t_feat, c_m, v_m, contact.astype(bool), t_tilt,
                             alpha, t_cmd, q, sorted(self.ddmpc_status, key=lambda r: r["t"]),
-                            dict(self.counts))
+                            dict(self.counts), sorted(self.fault_events))
 
 
 def series_from_bag(bag: str | Path) -> BottleSeries:
@@ -81,7 +86,8 @@ def series_from_bag(bag: str | Path) -> BottleSeries:
 
     classes = {}
     rec = SeriesRecorder()
-    wanted = {TRUTH_TOPIC, FEATURES_TOPIC, TILT_TOPIC, COMMAND_TOPIC, DDMPC_STATUS_TOPIC}
+    wanted = {TRUTH_TOPIC, FEATURES_TOPIC, TILT_TOPIC, COMMAND_TOPIC, DDMPC_STATUS_TOPIC,
+              DIAGNOSTICS_TOPIC}
     for m in read_messages(bag):
         rec.counts[m.topic] = rec.counts.get(m.topic, 0) + 1
         if m.topic not in wanted:
@@ -101,6 +107,11 @@ def series_from_bag(bag: str | Path) -> BottleSeries:
             rec.tilt.append((t, msg.position[0]))
         elif m.topic == COMMAND_TOPIC:
             rec.command.append((t, list(msg.position)))
+        elif m.topic == DIAGNOSTICS_TOPIC:
+            for status in msg.status:
+                if status.name.endswith(FAULTS_SUFFIX):
+                    v = {kv.key: kv.value for kv in status.values}
+                    rec.fault_events.append((float(v["time_s"]), v["kind"], v["edge"]))
         else:
             values = {kv.key: kv.value for kv in msg.status[0].values}
             values["t"] = t
@@ -147,6 +158,33 @@ def disturbance_times(exp: Experiment) -> list[float]:
                                         [])]
 
 
+LANDING_S = 0.3  # after a lift: the bottle drops 1 mm and comes to rest on the skin
+
+
+def fault_spans(s: BottleSeries) -> list[tuple[float, float, str]]:
+    """(start, end, kind) of each injected fault (end = start for instantaneous ones)."""
+    spans, open_ = [], {}
+    for t, kind, edge in s.fault_events:
+        if edge == "start":
+            open_[kind] = t
+            if kind == "tactels_die":
+                spans.append((t, t, kind))
+                open_.pop(kind)
+        elif kind in open_:
+            spans.append((open_.pop(kind), t, kind))
+    end = float(s.t_truth[-1]) if len(s.t_truth) else 0.0
+    spans += [(t, end, kind) for kind, t in open_.items()]
+    return sorted(spans)
+
+
+def excused_windows(s: BottleSeries) -> list[tuple[float, float]]:
+    """Lift faults (from the run's fault events) and their landings: not falls, not errors."""
+    starts = [t for t, kind, edge in s.fault_events if kind == "lift" and edge == "start"]
+    ends = [t for t, kind, edge in s.fault_events if kind == "lift" and edge == "end"]
+    return [(a, (ends[i] if i < len(ends) else math.inf) + LANDING_S)
+            for i, a in enumerate(starts)]
+
+
 def score(s: BottleSeries, exp: Experiment, *, seed: int, duration_s: float,
           wall_time_s: float) -> dict:
     ref = reference(exp)
@@ -154,10 +192,13 @@ def score(s: BottleSeries, exp: Experiment, *, seed: int, duration_s: float,
                         gap=s.gap, t_cmd=s.t_tilt, alpha=s.alpha, reference_m=ref,
                         disturbance_times_s=disturbance_times(exp), duration_s=duration_s,
                         wall_time_s=wall_time_s,
-                        settling_band_m=exp.run.analysis.settling_band_m).to_dict()
+                        settling_band_m=exp.run.analysis.settling_band_m,
+                        excused_windows_s=excused_windows(s)).to_dict()
     m["experiment"] = exp.name
     m["reference_m"] = ref
     m["message_counts"] = s.message_counts
+    if s.fault_events:
+        m["fault_events"] = [{"time_s": t, "kind": k, "edge": e} for t, k, e in s.fault_events]
     if s.ddmpc_status or DDMPC_STATUS_TOPIC in s.message_counts:
         m["ddmpc"] = ddmpc_solver_stats(s.ddmpc_status)
     return m
@@ -195,12 +236,19 @@ def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path) -> None:
             ax.plot(s.t_command, s.q_command[:, i], lw=0.8, label=name)
     ax.set_ylabel("joint command [rad]")
     ax.set_xlabel("sim time [s]")
+    spans = fault_spans(s)
     for ax in axes:
         for t in pushes:
             ax.axvline(t, color="0.6", ls="--", lw=0.8)
+        for start, end, _ in spans:
+            ax.axvspan(start, max(end, start + 0.02), color="C3", alpha=0.15, lw=0)
         ax.grid(alpha=0.3)
         ax.legend(loc="upper right", fontsize=8)
-    axes[0].set_title(f"{exp.name}, seed {seed} (dashed: pushes)")
+    for start, _, kind in spans:
+        axes[0].annotate(kind, (start, 1.0), xycoords=("data", "axes fraction"), fontsize=7,
+                         color="C3", va="top", rotation=90)
+    faults = ", shaded: injected faults" if spans else ""
+    axes[0].set_title(f"{exp.name}, seed {seed} (dashed: pushes{faults})")
     out.mkdir(parents=True, exist_ok=True)
     fig.savefig(out / "run.png", dpi=100)
     plt.close(fig)

@@ -403,12 +403,16 @@ class Ddmpc:
         sigma[n + L - n:] = yh[n + L - n:] - self.y_s
         return self.Hu[n:n + L] @ h, (yh - sigma)[n:] * self.y_scale, sigma
 
-    def step(self, u_past: np.ndarray, y_past: np.ndarray) -> DdmpcStep:
+    def step(self, u_past: np.ndarray, y_past: np.ndarray,
+             forced_fault: StepStatus | None = None) -> DdmpcStep:
         """The input to apply now, from the last ``n`` applied inputs and measured outputs.
 
         Multi-step scheme: a solve every ``steps_per_solve`` samples, its first inputs applied in
         turn. Fallback (solver failure, time budget): the rest of the last safe plan, then u^s
         approached at the rate limit. The result is always finite and within the input limits.
+        ``forced_fault`` (fault injection) makes this solve fail as if the solver had failed
+        (``FALLBACK_SOLVER_FAILED``, no solve) or run out of time (``FALLBACK_OVER_TIME_BUDGET``:
+        solved, then treated as too late whatever ``enforce_time_budget`` says).
         """
         cfg = self.config
         u_past = np.asarray(u_past, dtype=float).ravel()
@@ -420,7 +424,11 @@ class Ddmpc:
             u = self._plan.pop(0)
             return self._result(u, True, StepStatus.PLAN, "", 0, 0.0, np.zeros((0, self.p)),
                                 np.zeros(0), math.nan, math.nan)
+        if forced_fault is StepStatus.FALLBACK_SOLVER_FAILED:
+            return self._fallback(forced_fault, "forced", 0, 0.0)
         h, solver_status, iters, seconds = self.solve(u_past, y_past)
+        if forced_fault is StepStatus.FALLBACK_OVER_TIME_BUDGET:
+            return self._fallback(forced_fault, f"forced ({solver_status})", iters, seconds)
         over_budget = seconds > cfg.time_budget_s
         if h is None:
             return self._fallback(StepStatus.FALLBACK_SOLVER_FAILED, solver_status, iters,

@@ -25,11 +25,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tactile_servo.core.config import param
-from tactile_servo.core.ddmpc import Dataset, Ddmpc, DdmpcConfig, hankel
+from tactile_servo.core.ddmpc import Dataset, Ddmpc, DdmpcConfig, StepStatus, hankel
 from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
 from tactile_servo.core.servo import FeatureSample, ServoOutput, TiltServo
 
-__all__ = ["OnlineDataConfig", "DdmpcServoConfig", "DdmpcServo", "input_excitation"]
+__all__ = ["OnlineDataConfig", "SolverFaultConfig", "DdmpcServoConfig", "DdmpcServo", "input_excitation"]
 
 
 @dataclass
@@ -41,6 +41,22 @@ class OnlineDataConfig:
                                   "singular value >= this times the offline dataset's",
                                   low=0.0, high=100.0)
     dither: ExcitationConfig = field(default_factory=ExcitationConfig)
+
+
+@dataclass
+class SolverFaultConfig:
+    at_s: list[float] = param([], "fault injection: the solver fails from these feature stamps "
+                              "on", unit="s", low=0.0)
+    duration_s: float = param(0.1, "for this long each time", unit="s", low=0.0, high=3600.0)
+    kind: str = param("failure", "failure: no solution; timeout: solved too late (either way "
+                      "the fallback applies)", choices=("failure", "timeout"))
+
+    def forced(self, stamp_s: float) -> StepStatus | None:
+        """The fault to force at a solve stamped ``stamp_s``, if any."""
+        if any(t <= stamp_s < t + self.duration_s for t in self.at_s):
+            return (StepStatus.FALLBACK_SOLVER_FAILED if self.kind == "failure"
+                    else StepStatus.FALLBACK_OVER_TIME_BUDGET)
+        return None
 
 
 @dataclass
@@ -57,6 +73,7 @@ class DdmpcServoConfig:
                                   unit="rad", low=-1.5, high=1.5)
     ddmpc: DdmpcConfig = field(default_factory=DdmpcConfig)
     online: OnlineDataConfig = field(default_factory=OnlineDataConfig)
+    solver_faults: SolverFaultConfig = field(default_factory=SolverFaultConfig)
 
 
 def input_excitation(u: np.ndarray, depth: int) -> float:
@@ -99,6 +116,14 @@ class DdmpcServo(TiltServo):
         self._instants = 0
         self.swaps = 0
 
+    def interrupt(self) -> None:
+        """After a gap: the past window (the initial condition) and the plans made from it are
+        dropped; the command holds until ``n`` new samples are in, then the QP starts from it."""
+        self._history.clear()
+        self.mpc.clear_plan()
+        self.mpc.set_last_input(self.alpha)
+        self._applied = self.alpha
+
     def _controller(self, dataset: Dataset) -> Ddmpc:
         return Ddmpc(dataset, self.config.ddmpc, self.u_s, np.zeros(self.p), self.y_scale)
 
@@ -131,12 +156,12 @@ class DdmpcServo(TiltServo):
             return ServoOutput(self.alpha, True, None, swapped)
         u_past = np.array([h[0] for h in self._history])
         y_past = np.array([h[1] for h in self._history])
-        step = self.mpc.step(u_past, y_past)
+        step = self.mpc.step(u_past, y_past, cfg.solver_faults.forced(sample.stamp_s))
         alpha = step.u
         if cfg.online.enabled and cfg.online.dither.amplitude_rad > 0:
             alpha = self._dithered(alpha)
         self.alpha = self._applied = alpha
-        return ServoOutput(alpha, True, step, swapped)
+        return ServoOutput(alpha, True, step, swapped, "" if step.ok else step.status.value)
 
     def _dithered(self, alpha: float) -> float:
         d = self._dither.value(self._instants / self.rate_hz)

@@ -36,7 +36,8 @@ from tactile_servo.core.errors import InputError
 from tactile_servo.core.skin_layout import SkinCalibration
 
 __all__ = ["FeatureConfig", "VelocityFilterConfig", "ContactFeatures", "ContactExtractor",
-           "VelocityEstimator", "TactileFeatures", "FeaturePipeline", "FrameError", "centre_of_pressure", "fir_lowpass",
+           "DeadTactelMonitor", "VelocityEstimator", "TactileFeatures", "FeatureHealth",
+           "FeaturePipeline", "FrameError", "centre_of_pressure", "fir_lowpass",
            "normalized_cross_correlation"]
 
 
@@ -66,6 +67,20 @@ class FeatureConfig:
                                     high=100000, integer=True)
     min_force_n: float = param(0.3, "least total force of a contact", unit="N", low=0.0,
                                high=1000.0)
+    max_stray_tactels: int = param(10, "a frame with more tactels above threshold outside the "
+                                   "contact region than this is counted noisy (health only)",
+                                   low=0, high=100000, integer=True)
+    dead_detect_checks: int = param(
+        3, "a tactel reading 0 between two loaded neighbours (above and below, or left and "
+        "right, above dead_detect_neighbour_n) at this many checks in a row is declared dead and "
+        "read from its neighbours (0 = no detection)", low=0, high=100000, integer=True)
+    dead_detect_every: int = param(6, "check every k-th frame (6: 50 Hz at 300 Hz)", low=1,
+                                   high=100000, integer=True)
+    inpaint_found_dead: bool = param(True, "read a tactel found dead as the mean of its live "
+                                     "4-neighbours (off: just leave it out, as the calibrated "
+                                     "dead ones are)")
+    dead_detect_neighbour_n: float = param(0.03, "neighbour force for that rule (7 noise std)", unit="N",
+                                           low=0.0, high=100.0)
 
 
 @dataclass
@@ -93,6 +108,7 @@ class ContactFeatures:
     force_n: float
     area_m2: float
     region_tactels: int
+    stray_tactels: int = 0  # above threshold, usable, outside the contact region
 
 
 class ContactExtractor:
@@ -111,6 +127,8 @@ class ContactExtractor:
         self.offsets_img = layout.to_image(np.asarray(sample_offsets_s, dtype=float))
         self.cell_area_m2 = layout.pitch_m ** 2
         self.structure = ndimage.generate_binary_structure(2, 1 if config.connectivity == 4 else 2)
+        self._inpaint: list[tuple[int, int]] = []  # cells found dead at run time
+        self._inpaint_neighbours: list[tuple] = []
 
     def extract(self, stamp_s: float, image: np.ndarray) -> ContactFeatures:
         """Features of one frame (rows x cols, N per tactel). Raises FrameError on bad input."""
@@ -122,7 +140,14 @@ class ContactExtractor:
             r, k = np.argwhere(bad)[0]
             raise FrameError("data", f"{int(bad.sum())} non-finite tactels (first at row {r}, "
                                      f"col {k})")
-        active = (image > self.config.threshold_n) & self.usable
+        if self._inpaint_neighbours:
+            image = self._inpainted(image)
+            usable = self.usable.copy()
+            for r, c, _, _ in self._inpaint_neighbours:
+                usable[r, c] = True  # read from its neighbours
+        else:
+            usable = self.usable
+        active = (image > self.config.threshold_n) & usable
         none = ContactFeatures(stamp_s, False, math.nan, math.nan, 0.0, 0.0, 0)
         loaded = np.flatnonzero(active.any(axis=1))
         if loaded.size == 0:
@@ -143,7 +168,71 @@ class ContactExtractor:
         lateral = float(f @ self.y_img[rows][region]) / total
         t = stamp_s + float(f @ self.offsets_img[rows][region]) / total
         contact = n >= self.config.min_region_tactels and total >= self.config.min_force_n
-        return ContactFeatures(t, contact, c, lateral, total, n * self.cell_area_m2, n)
+        stray = int(np.count_nonzero(labels)) - n
+        return ContactFeatures(t, contact, c, lateral, total, n * self.cell_area_m2, n, stray)
+
+    def set_aside(self, cells: np.ndarray) -> None:
+        """Treat these (row, col) cells as dead from now on (found dead at run time) and read
+        them as the mean of their usable 4-neighbours: a hole in the contact would otherwise
+        pull the centre of pressure towards one side as the load rolls over it."""
+        self.usable[cells[:, 0], cells[:, 1]] = False
+        if not self.config.inpaint_found_dead:
+            return
+        self._inpaint.extend((int(r), int(c)) for r, c in cells)
+        self._inpaint_neighbours = []
+        rows, cols = self.shape
+        for r, c in self._inpaint:
+            near = [(r + dr, c + dc) for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1))
+                    if 0 <= r + dr < rows and 0 <= c + dc < cols]
+            near = [(a, b) for a, b in near if self.usable[a, b]]
+            self._inpaint_neighbours.append((r, c, tuple(a for a, _ in near),
+                                             tuple(b for _, b in near)))
+
+    def _inpainted(self, image: np.ndarray) -> np.ndarray:
+        image = np.array(image, dtype=float)
+        for r, c, nr, nc in self._inpaint_neighbours:
+            image[r, c] = image[nr, nc].mean() if nr else 0.0
+        return image
+
+
+class DeadTactelMonitor:
+    """Finds tactels that died during a run (read 0 under load) from the frames alone.
+
+    A live tactel between two loaded neighbours is loaded too (the foam spreads a load over more
+    than a pitch, and a contact's profile has one peak), so one that reads 0 while both
+    neighbours above and below, or both left and right, read above ``dead_detect_neighbour_n``
+    at ``dead_detect_checks`` checks in a row is declared dead (a whole dead row segment under
+    a contact line is found by its loaded rows on either side).
+    """
+
+    def __init__(self, extractor: ContactExtractor, config: FeatureConfig):
+        self.extractor = extractor
+        self.config = config
+        self._run = np.zeros(extractor.shape, dtype=np.int32)
+        self._pad = np.zeros((extractor.shape[0] + 2, extractor.shape[1] + 2), dtype=np.int8)
+        self._frames = 0
+        self.found: list[tuple[int, int]] = []
+
+    def observe(self, image: np.ndarray) -> np.ndarray:
+        """Look at one frame; the (row, col) cells newly declared dead (also set aside). Only
+        every ``dead_detect_every``-th frame is checked (the check costs a third of an
+        extraction; a tactel dies once)."""
+        self._frames += 1
+        if (self._frames - 1) % self.config.dead_detect_every:
+            return np.zeros((0, 2), dtype=np.intp)
+        ex = self.extractor
+        loaded = self._pad
+        loaded[1:-1, 1:-1] = (image > self.config.dead_detect_neighbour_n) & ex.usable
+        between = ((loaded[:-2, 1:-1] & loaded[2:, 1:-1])  # loaded above and below
+                   | (loaded[1:-1, :-2] & loaded[1:-1, 2:]))  # or left and right
+        suspect = (image <= 0.0) & between.astype(bool) & ex.usable
+        self._run = np.where(suspect, self._run + 1, 0)
+        cells = np.argwhere(self._run >= self.config.dead_detect_checks)
+        if cells.size:
+            ex.set_aside(cells)
+            self._run[cells[:, 0], cells[:, 1]] = 0
+            self.found.extend((int(r), int(c)) for r, c in cells)
+        return cells
 
 
 def fir_lowpass(order: int, cutoff_hz: float, rate_hz: float) -> np.ndarray:
@@ -215,6 +304,37 @@ class TactileFeatures:
     region_tactels: int
 
 
+@dataclass
+class FeatureHealth:
+    """What the features saw so far (the node's /diagnostics values and state)."""
+
+    frames: int = 0
+    contact_frames: int = 0
+    noisy_frames: int = 0  # more stray tactels than max_stray_tactels
+    dead_tactels_found: int = 0  # by the DeadTactelMonitor
+    last_noisy: bool = False
+    last_contact: bool = False
+
+    def frame(self, f: ContactFeatures, max_stray: int) -> None:
+        self.frames += 1
+        self.contact_frames += f.in_contact
+        self.last_noisy = f.stray_tactels > max_stray
+        self.noisy_frames += self.last_noisy
+        self.last_contact = f.in_contact
+
+    def as_dict(self) -> dict[str, int]:
+        return {"frames": self.frames, "contact_frames": self.contact_frames,
+                "noisy_frames": self.noisy_frames, "dead_tactels_found": self.dead_tactels_found}
+
+    def state(self) -> tuple[bool, str]:
+        """(degraded, message) after the last frame."""
+        if self.last_noisy:
+            return True, "noisy frame: many tactels loaded outside the contact"
+        if self.dead_tactels_found:
+            return True, f"{self.dead_tactels_found} tactels found dead at run time"
+        return (False, "contact") if self.last_contact else (False, "no contact")
+
+
 class FeaturePipeline:
     """Frame -> :class:`TactileFeatures`: extraction, eq. (1), then the velocity, eq. (2), with
     the velocity reset on a lost contact. The features node and the in-process loop both run it.
@@ -223,6 +343,9 @@ class FeaturePipeline:
     def __init__(self, extractor: ContactExtractor, velocity: VelocityFilterConfig):
         self.extractor = extractor
         self.velocity = VelocityEstimator(velocity)
+        self.dead_monitor = (DeadTactelMonitor(extractor, extractor.config)
+                             if extractor.config.dead_detect_checks > 0 else None)
+        self.health = FeatureHealth()
         self.reset()
 
     def reset(self) -> None:
@@ -233,6 +356,9 @@ class FeaturePipeline:
         """Features of one frame (rows x cols, N per tactel); FrameError on a bad frame (nothing
         is published for it)."""
         f = self.extractor.extract(stamp_s, image)
+        if self.dead_monitor is not None:
+            self.health.dead_tactels_found += len(self.dead_monitor.observe(np.asarray(image)))
+        self.health.frame(f, self.extractor.config.max_stray_tactels)
         if f.in_contact:
             c_dot = self.velocity.update(f.stamp_s, f.position_m)
             self._held_position = f.position_m

@@ -135,17 +135,20 @@ class ForearmIk:
         R_des = self.target_rotation(alpha_rad)
         q = np.array(q_previous, dtype=float)
         err = self._task_error(q, p_ref, R_des)
-        for _ in range(cfg.iterations):
-            if float(err @ err) < cfg.tolerance**2:
-                break
-            J = self._jacobian(q)
-            H = J.T @ self.W @ J + cfg.damping * np.eye(len(self.active))
-            q[self.active] += np.linalg.solve(H, J.T @ self.W @ err)
-            q = np.clip(q, self.lower, self.upper)
-            err = self._task_error(q, p_ref, R_des)
+        with np.errstate(over="ignore", invalid="ignore"):  # a huge target: NaN, refused below
+            for _ in range(cfg.iterations):
+                if float(err @ err) < cfg.tolerance**2:
+                    break
+                J = self._jacobian(q)
+                H = J.T @ self.W @ J + cfg.damping * np.eye(len(self.active))
+                q[self.active] += np.linalg.solve(H, J.T @ self.W @ err)
+                q = np.clip(q, self.lower, self.upper)
+                err = self._task_error(q, p_ref, R_des)
         position_error = float(np.linalg.norm(err[:3]))
         rotation_error = float(np.linalg.norm(err[3:]))
-        if position_error > cfg.reach_tolerance_m or rotation_error * 0.1 > cfg.reach_tolerance_m:
+        # written so that NaN fails (a huge target overflows the iteration to NaN)
+        if not (np.all(np.isfinite(q)) and position_error <= cfg.reach_tolerance_m
+                and rotation_error * 0.1 <= cfg.reach_tolerance_m):
             raise IkError("pose.position" if position is not None else "position[0]",
                           f"target out of reach (position error {position_error:.4f} m, "
                           f"orientation error {rotation_error:.4f} rad)")

@@ -11,6 +11,8 @@ All errors use the ground truth (never the noisy features). Definitions (also in
 * ``settling_time_s`` per push: time from the push until ``|c - c_ref|`` enters and then stays
   within ``settling_band_m`` up to the next push (or the end); null if it never settles or is
   inside for less than ``settling_dwell_s`` (0.1 s) at the end of that window.
+* ``excused_windows_s``: (start, end) spans where the bottle was taken off the skin on purpose
+  (a lift fault, plus its landing): they do not count as a fall nor in the errors.
 """
 from __future__ import annotations
 
@@ -44,13 +46,18 @@ def compute_metrics(*, controller: str, seed: int, t: np.ndarray, c_true: np.nda
                     gap: np.ndarray, t_cmd: np.ndarray, alpha: np.ndarray, reference_m: float,
                     disturbance_times_s: list[float], duration_s: float, wall_time_s: float,
                     settling_band_m: float = 0.005, gap_tolerance_m: float = 0.005,
-                    forearm_length_m: float = 0.27, settling_dwell_s: float = 0.1) -> RunMetrics:
+                    forearm_length_m: float = 0.27, settling_dwell_s: float = 0.1,
+                    excused_windows_s: list[tuple[float, float]] = ()) -> RunMetrics:
     t, c_true, gap = (np.asarray(a, dtype=float) for a in (t, c_true, gap))
-    on = (np.abs(gap) < gap_tolerance_m) & (c_true >= 0.0) & (c_true <= forearm_length_m)
+    excused = np.zeros(len(t), dtype=bool)
+    for start, end in excused_windows_s:
+        excused |= (t >= start) & (t < end)
+    on = ((np.abs(gap) < gap_tolerance_m) & (c_true >= 0.0) & (c_true <= forearm_length_m)
+          | excused)
     fell = not bool(on.all())
     first_off = int(np.argmin(on)) if fell else len(t)
     time_on = float(t[first_off] - t[0]) if fell and len(t) else float(duration_s)
-    err = c_true[:first_off] - reference_m
+    err = c_true[:first_off][~excused[:first_off]] - reference_m
     rms = float(np.sqrt(np.mean(err**2))) if len(err) else float("nan")
     max_abs = float(np.max(np.abs(err))) if len(err) else float("nan")
     alpha = np.asarray(alpha, dtype=float)

@@ -51,6 +51,10 @@ class IncrementalPid:
         self.alpha = self._alpha0
         self._prev: tuple[float, float] | None = None  # (e, e_dot) of the last step
 
+    def restart_increments(self) -> None:
+        """The next step is a first sample (no previous error to take increments from)."""
+        self._prev = None
+
     def step(self, in_contact: bool, position_m: float, velocity_m_s: float, dt_s: float) -> float:
         """The new tilt command [rad], finite and within the limits whatever the input."""
         cfg = self.config
@@ -101,6 +105,11 @@ class PidServo(TiltServo):
         self._count = 0
         self._last_sample_s: float | None = None
         self._first_s: float | None = None
+
+    def interrupt(self) -> None:
+        """After a gap: the increments start afresh (the first-sample rule), the command stays."""
+        self.pid.restart_increments()
+        self._last_sample_s = None
 
     def update(self, sample: FeatureSample) -> ServoOutput:
         """The command for a feature sample; the PID's dt is the time since its last control

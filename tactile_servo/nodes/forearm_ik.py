@@ -36,6 +36,7 @@ from tactile_servo.core.robot import ARM_JOINT_NAMES
 from tactile_servo.pipeline import ForearmIkParams
 from tactile_servo.ros.messages import from_time
 from tactile_servo.ros.node_main import spin_node
+from tactile_servo.ros.node_status import OK, WARN, NodeStatus
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 from tactile_servo.ros.throttle import RejectLog
 from tactile_servo.ros.tilt_controller import TILT_JOINT
@@ -55,6 +56,9 @@ class ForearmIkNode(Node):
         self.create_subscription(JointState, "controller/forearm_tilt", self.on_tilt, qos)
         self.create_subscription(PoseStamped, "forearm/reference", self.on_reference, qos)
         self.halted = False
+        self.halts = 0
+        self.status = NodeStatus(self, self.rejects, lambda: {
+            "stale_halts": self.halts, "halted": self.halted})
         if self.params.stale.timeout_s > 0.0:
             self.create_timer(self.params.stale.check_period_s, self.check_stale)
 
@@ -64,6 +68,8 @@ class ForearmIkNode(Node):
             return
         if not self.halted:
             self.halted = True
+            self.halts += 1
+            self.status.set(WARN, "tilt command stale: levelling the forearm")
             self.get_logger().warning(
                 f"tilt command stale (older than {self.params.stale.timeout_s:g} s): "
                 f"levelling the forearm until a fresh one comes")
@@ -75,6 +81,7 @@ class ForearmIkNode(Node):
         self.publish_command(now.to_msg(), q)
 
     def on_reference(self, msg: PoseStamped) -> None:
+        self.status.count("forearm/reference")
         p = msg.pose.position
         try:
             self.commander.set_reference(np.array([p.x, p.y, p.z]))
@@ -83,6 +90,7 @@ class ForearmIkNode(Node):
                                 "previous reference kept")
 
     def on_tilt(self, msg: JointState) -> None:
+        self.status.count("controller/forearm_tilt")
         try:
             if list(msg.name) != [TILT_JOINT] or len(msg.position) != 1:
                 raise InputError("name", f"expected exactly ['{TILT_JOINT}'] with one position, "
@@ -91,9 +99,11 @@ class ForearmIkNode(Node):
             if self.halted:
                 self.halted = False
                 self.get_logger().info("fresh tilt command: resumed")
+            self.status.set(OK, "following the tilt command")
         except InputError as exc:
             self.rejects.reject("controller/forearm_tilt", exc.field, str(exc),
                                 "last valid command repeated")
+            self.status.set(WARN, f"rejected tilt ({exc.field}): last valid command repeated")
         self.publish_command(msg.header.stamp, self.commander.q)
 
     def publish_command(self, stamp, q) -> None:

@@ -35,6 +35,7 @@ from tactile_servo.pipeline import (TactileFeaturesParams, calibration_from_poin
 from tactile_servo.ros.messages import (contact_info_message, features_message, from_time,
                                         image_to_array, read_layout_cloud)
 from tactile_servo.ros.node_main import spin_node
+from tactile_servo.ros.node_status import OK, WARN, NodeStatus
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 from tactile_servo.ros.throttle import RejectLog
 
@@ -63,10 +64,19 @@ class TactileFeaturesNode(Node):
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.pub_features = self.create_publisher(Odometry, "tactile/features", qos)
         self.pub_info = self.create_publisher(JointState, "tactile/contact_info", qos)
+        self.status = NodeStatus(self, self.rejects, self.status_values)
+        self.status.set(WARN, "waiting for skin/layout")
         self.create_subscription(PointCloud2, "skin/layout", self.on_layout, latched)
         self.create_subscription(Image, "skin/frame", self.on_frame, qos)
 
+    def status_values(self) -> dict:
+        values = {"frames_dropped_before_layout": self.dropped_before_layout}
+        if self.pipeline is not None:
+            values.update(self.pipeline.health.as_dict())
+        return values
+
     def on_layout(self, msg: PointCloud2) -> None:
+        self.status.count("skin/layout")
         try:
             calibration, offsets = calibration_from_layout(self.layout, msg)
         except InputError as exc:
@@ -83,6 +93,7 @@ class TactileFeaturesNode(Node):
                 self.on_frame(self.waiting.popleft())
 
     def on_frame(self, msg: Image) -> None:
+        self.status.count("skin/frame")
         if self.pipeline is None:
             if len(self.waiting) == self.waiting.maxlen:
                 self.dropped_before_layout += 1
@@ -93,7 +104,10 @@ class TactileFeaturesNode(Node):
             f = self.pipeline.update(from_time(msg.header.stamp), image)
         except InputError as exc:  # ImageError, FrameError
             self.rejects.reject("skin/frame", exc.field, str(exc), "frame skipped")
+            self.status.set(WARN, f"rejected frame ({exc.field}): skipped")
             return
+        degraded, state = self.pipeline.health.state()
+        self.status.set(WARN if degraded else OK, state)
         out = features_message(f)
         self.pub_features.publish(out)
         self.pub_info.publish(contact_info_message(f, out.header))

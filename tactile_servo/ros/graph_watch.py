@@ -5,8 +5,11 @@ from __future__ import annotations
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rosgraph_msgs.msg import Clock
 from tqdm import tqdm
+
+from tactile_servo.ros.messages import from_time
 
 __all__ = ["GraphWatch"]
 
@@ -43,12 +46,31 @@ class GraphWatch:
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, qos)
 
+    def watch_clock(self) -> None:
+        """Follow /clock exactly (for faults timed in sim time), not only once a second."""
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.node.create_subscription(Clock, "/clock", self._on_clock, qos)
+        self._fault_pub = self.node.create_publisher(DiagnosticArray, "/diagnostics", qos)
+
+    def _on_clock(self, msg: Clock) -> None:
+        self.sim_time = max(self.sim_time, from_time(msg.clock))
+
+    def report_fault(self, message: str, values: dict[str, str]) -> None:
+        """A process fault the runner injected, on /diagnostics (so the bag shows it)."""
+        status = DiagnosticStatus(name="experiment_runner: process faults",
+                                  hardware_id="experiment_runner", level=DiagnosticStatus.WARN,
+                                  message=message)
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.node.get_clock().now().to_msg()
+        self._fault_pub.publish(array)
+
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
             if not status.name.endswith(": loop"):
                 continue
             values = {kv.key: kv.value for kv in status.values}
-            t = float(values.get("sim_time_s", self.sim_time))
+            t = max(float(values.get("sim_time_s", self.sim_time)), self.sim_time)
             if self.bar is not None:
                 step = round(min(t, self.bar.total) - self.bar.n, 3)  # never past the end
                 if step > 0:

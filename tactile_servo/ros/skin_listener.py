@@ -9,7 +9,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState, PointCloud2
 
-from tactile_servo.ros.messages import LAYOUT_FIELDS, ImageError, from_time, image_to_array
+from tactile_servo.ros.messages import (LAYOUT_FIELDS, ImageError, from_time, image_to_array,
+                                        read_layout_cloud)
 
 __all__ = ["SkinListener"]
 
@@ -28,6 +29,7 @@ class SkinListener:
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.frames: list[tuple[float, np.ndarray]] = []
         self.malformed_frames = 0
+        self.malformed_layouts = 0
         self.truth: list[tuple[float, float, float, float]] = []
         self.joints: list[tuple[float, list[float]]] = []
         self.layout: np.ndarray | None = None
@@ -54,6 +56,11 @@ class SkinListener:
         self.joints.append((from_time(msg.header.stamp), list(msg.position)))
 
     def _on_layout(self, msg: PointCloud2) -> None:
+        try:
+            read_layout_cloud(msg)
+        except ImageError:
+            self.malformed_layouts += 1
+            return
         self.layout_msg = msg
         self.layout = np.frombuffer(bytes(msg.data), dtype=np.float32).reshape(
             msg.width, len(LAYOUT_FIELDS))

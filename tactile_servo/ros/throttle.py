@@ -12,11 +12,13 @@ class RejectLog:
         self.logger = logger
         self.period_s = period_s
         self.count = 0
+        self.by_field: dict[tuple[str, str], int] = {}  # (topic, field) -> rejections
         self._last: dict[tuple[str, str], float] = {}
 
     def reject(self, topic: str, field: str, message: str, action: str = "") -> None:
         self.count += 1
         key = (topic, field)
+        self.by_field[key] = self.by_field.get(key, 0) + 1
         now = time.monotonic()
         if now - self._last.get(key, -math.inf) >= self.period_s:
             self._last[key] = now

@@ -16,8 +16,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from tactile_servo.core.errors import InputError
-from tactile_servo.core.servo import FeatureGate, FeatureSample, ServoOutput, TiltServo
+from tactile_servo.core.servo import FeatureSample, ServoOutput, TiltServo, update_servo
+from tactile_servo.pipeline import feature_gate
 from tactile_servo.ros.messages import read_features_message
+from tactile_servo.ros.node_status import OK, WARN, NodeStatus
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 from tactile_servo.ros.throttle import RejectLog
 
@@ -43,30 +45,49 @@ class TiltControllerNode(Node):
         super().__init__(node_name, **kwargs)
         self.params = declare_config(self, params_type)
         reject_unknown_parameters(self)
-        self.gate = FeatureGate()
+        self.gate = feature_gate(self.params)
         self.rejects = RejectLog(self.get_logger())
         self.qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(JointState, "controller/forearm_tilt", self.qos)
+        self.fallbacks = 0
 
     def start(self, servo: TiltServo) -> None:
         """Take the servo and subscribe (the subclass is ready for messages)."""
         self.servo = servo
+        self.status = NodeStatus(self, self.rejects, lambda: {
+            "input_gaps": self.gate.gaps, "fallbacks": self.fallbacks,
+            "alpha_rad": float(self.servo.alpha)})
         self.create_subscription(Odometry, "tactile/features", self.on_features, self.qos)
+
+    @staticmethod
+    def state(sample: FeatureSample, out: ServoOutput) -> tuple[int, str]:
+        """The node's state after a sample (published on /diagnostics when it changes)."""
+        if sample.after_gap:
+            return WARN, "input gap: history dropped, resumed from the last command"
+        if not sample.in_contact:
+            return WARN, "no contact: tilt returning to rest at the rate limit"
+        if out.fallback:
+            return WARN, f"fallback: {out.fallback}"
+        return OK, "servoing"
 
     def on_output(self, msg: Odometry, sample: FeatureSample, out: ServoOutput) -> None:
         """Hook before each command goes out: subclasses publish their status here (first, so
         that it is out before the simulator, waiting for the command, steps on)."""
 
     def on_features(self, msg: Odometry) -> None:
+        self.status.count("tactile/features")
         previous = self.servo.alpha
         f = read_features_message(msg)
         try:
             sample = self.gate.admit(f.stamp_s, f.in_contact, f.position_m, f.velocity_m_s)
         except InputError as exc:
             self.rejects.reject("tactile/features", exc.field, str(exc), "last command repeated")
+            self.status.set(WARN, f"rejected input ({exc.field}): last command repeated")
             self.pub.publish(tilt_message(msg.header.stamp, previous, 0.0))
             return
-        out = self.servo.update(sample)
+        out = update_servo(self.servo, sample)
+        self.fallbacks += bool(out.fallback)
         self.on_output(msg, sample, out)
+        self.status.set(*self.state(sample, out))
         self.pub.publish(tilt_message(msg.header.stamp, out.alpha,
                                       (out.alpha - previous) / sample.dt_s))

@@ -1,0 +1,27 @@
+# Experiment bottle_pid_sensor_faults: bottle_pid with every fault the simulator injects, one
+# after the other, between and after the pushes (5, 10, 15 s):
+#   6.0 s  the skin stops for 100 ms          -> the PID restarts its increments (input gap)
+#   7.0 s  a 200 ms burst of read-out noise   -> the strongest region still wins; noisy frames counted
+#  11.0 s  the 6 most loaded tactels die      -> the features find them (dead_tactels_found)
+#  17.0 s  the bottle is lifted off for 0.5 s -> no contact: the tilt returns to rest; put back: resumes
+#   tactile-servo experiment config/experiments/faults/bottle_pid_sensor_faults.yaml --out runs/f
+# What each node did is on /diagnostics (in the bag); docs/faults.md has the measured outcome.
+experiment:
+  ros__parameters:
+    extends: experiments/bottle_pid.yaml
+    name: bottle_pid_sensor_faults
+
+bottle_sim:
+  ros__parameters:
+    sim:
+      faults:
+        skin_pause_at_s: [6.0]
+        skin_pause_s: 0.1
+        noise_burst_at_s: [7.0]
+        noise_burst_s: 0.2
+        noise_burst_counts: 250.0
+        tactels_die_at_s: [11.0]
+        tactels_die_count: 6
+        lift_at_s: [17.0]
+        lift_s: 0.5
+        lift_height_m: 0.03
