@@ -1,14 +1,16 @@
 """``tactile-servo bench graph``: the node graph's speed in lockstep and its timing in real time.
 
 Lockstep rows: sim seconds per wall second of one experiment (default ``bottle_ddmpc``, 20 s)
-run in process (no ROS), with every node its own process, and with all in one process.
+run in process (no ROS) and in each graph layout (``tactile_servo.experiment.LAYOUTS``: every
+node its own process, all in one process, the controller chain in one process).
 
 Real-time rows: the same experiment for ``--duration`` sim seconds (default 60) against the wall
-clock, with every node its own process and in one process, once on an idle machine and once with
+clock, in each layout, once on an idle machine and once with
 every core kept busy by another process; from the simulator's ``/diagnostics`` (its loop timing,
 :class:`sim_bridge.sim_node.LoopTiming`) and the bag: skin frame rate, control rate (DDMPC solves
 or PID instants per second), end-to-end latency from a frame's row sample time to the arrival of
-the joint command computed from it (p50, p99, max), missed control deadlines (no command before
+the joint command computed from it (p50, p99, max) and its graph part from the frame's
+publication (``answer_*``), missed control deadlines (no command before
 the next frame's physics), frames late, and whether the bottle stayed on. ``--json`` writes the
 rows with named fields.
 """
@@ -22,11 +24,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from tactile_servo.experiment import LAYOUTS
+
 __all__ = ["run", "main"]
 
 FIELDS = ("layout", "executor", "load", "duration_s", "skin_rate_hz", "control_rate_hz",
-          "e2e_p50_ms", "e2e_p99_ms", "e2e_max_ms", "missed_deadlines", "late_frames",
-          "bottle_fell", "rms_position_error_m")
+          "e2e_p50_ms", "e2e_p99_ms", "e2e_max_ms", "answer_p50_ms", "answer_p99_ms",
+          "missed_deadlines", "late_frames", "bottle_fell", "rms_position_error_m")
 
 
 def sim_loop_status(bag: Path) -> dict[str, str]:
@@ -85,6 +89,10 @@ def _realtime_row(experiment: str, layout: str, load: str, duration: float, out:
             "e2e_p50_ms": float(loop.get("e2e_p50_ms", "nan")),
             "e2e_p99_ms": float(loop.get("e2e_p99_ms", "nan")),
             "e2e_max_ms": float(loop.get("e2e_max_ms", "nan")),
+            # the graph's own part: frame publication to the answer's arrival (e2e minus the
+            # scan time between the contact rows' sampling and the frame's publication)
+            "answer_p50_ms": float(loop.get("answer_p50_ms", "nan")),
+            "answer_p99_ms": float(loop.get("answer_p99_ms", "nan")),
             "missed_deadlines": int(loop.get("missed_deadlines", -1)),
             "late_frames": int(loop.get("late_frames", -1)),
             "bottle_fell": m["bottle_fell"], "rms_position_error_m": m["rms_position_error_m"]}
@@ -100,7 +108,7 @@ def _lockstep_rows(experiment: str, duration: float, out: Path) -> list[dict]:
     rows.append({"mode": "lockstep", "layout": "in-process", "duration_s": duration,
                  "x_real_time": duration / (time.perf_counter() - t),
                  "loop_x_real_time": m["realtime_factor"]})
-    for layout in ("processes", "single-process"):
+    for layout in LAYOUTS:
         m = run_experiment(experiment, out / f"lockstep-{layout}", duration_s=duration,
                            progress=False, overwrite=True, layout=layout)
         loop = sim_loop_status(out / f"lockstep-{layout}" / "bag")
@@ -112,7 +120,7 @@ def _lockstep_rows(experiment: str, duration: float, out: Path) -> list[dict]:
 
 
 def run(experiment: str, duration: float, lockstep_duration: float,
-        layouts=("processes", "single-process"), loads=("idle", "loaded")) -> list[dict]:
+        layouts=LAYOUTS, loads=("idle", "loaded")) -> list[dict]:
     out = Path(tempfile.mkdtemp(prefix="bench_graph_"))
     rows = _lockstep_rows(experiment, lockstep_duration, out)
     for r in rows:
@@ -124,7 +132,8 @@ def run(experiment: str, duration: float, lockstep_duration: float,
             rows.append(r)
             print(f"realtime  {layout:>15} {load:>6}: skin {r['skin_rate_hz']:.1f} Hz, control "
                   f"{r['control_rate_hz']:.1f} Hz, e2e p50 {r['e2e_p50_ms']:.2f} / p99 "
-                  f"{r['e2e_p99_ms']:.2f} / max {r['e2e_max_ms']:.1f} ms, missed "
+                  f"{r['e2e_p99_ms']:.2f} / max {r['e2e_max_ms']:.1f} ms (answer p50 "
+                  f"{r['answer_p50_ms']:.2f} / p99 {r['answer_p99_ms']:.2f} ms), missed "
                   f"{r['missed_deadlines']}, late {r['late_frames']}, fell {r['bottle_fell']}",
                   flush=True)
     return rows

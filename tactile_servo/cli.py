@@ -9,6 +9,7 @@ import argparse
 import importlib
 import sys
 
+from tactile_servo.experiment import LAYOUTS
 from tactile_servo.node_registry import NODES
 
 
@@ -163,9 +164,11 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                      help="override a node parameter (YAML value); repeatable")
     exp.add_argument("--realtime", action="store_true", help="run against the wall clock")
-    exp.add_argument("--layout", choices=("processes", "single-process"), default="processes",
+    exp.add_argument("--layout", choices=LAYOUTS, default="processes",
                      help="graph driver: every node its own process (default, what ros2 run "
-                          "does) or all in one process with one executor (graph_container)")
+                          "does), all in one process with one executor (single-process), or "
+                          "the controller chain in one process beside the simulator and the "
+                          "recorder (chain)")
     exp.add_argument("--driver", choices=("graph", "in-process"), default="graph",
                      help="graph: every node its own process, recorded to a bag (default); "
                           "in-process: the same core objects in one process, no ROS, no bag "
@@ -181,8 +184,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--overwrite", action="store_true")
     cmp_.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                       help="override a parameter in every experiment that runs NODE")
-    cmp_.add_argument("--layout", choices=("processes", "single-process"), default="processes",
-                      help="every node its own process (default) or all in one")
+    cmp_.add_argument("--layout", choices=LAYOUTS, default="processes",
+                      help="as for experiment")
     cmp_.set_defaults(func=_compare)
 
     ds = sub.add_parser("dataset", help="cut a DDMPC dataset out of a collection bag")

@@ -45,7 +45,10 @@ def run_overrides(exp: Experiment, *, seed: int, duration_s: float, realtime: bo
     return overrides
 
 
-LAYOUTS = ("processes", "single-process")
+# processes: every node its own (what ros2 run mirrors); single-process: all in one
+# graph_container; chain: the controller chain (every node but the simulator and the recorder)
+# in one graph_container, the simulator and the recorder each in their own process
+LAYOUTS = ("processes", "single-process", "chain")
 
 
 def overrides_file(overrides: dict[str, dict], path: Path) -> Path:
@@ -83,9 +86,10 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
     seed = run.seed if seed is None else int(seed)
     duration = run.duration_s if duration_s is None else float(duration_s)
     out = Path(out)
-    if run.process_faults and layout != "processes":
-        raise ValueError(f"{path}: experiment.process_faults kill node processes: they need "
-                         f"--layout processes")
+    if run.process_faults and (layout != "processes" or not realtime):
+        raise ValueError(f"{path}: experiment.process_faults kill node processes while the "
+                         f"clock runs on: they need --layout processes and --realtime (in "
+                         f"lockstep the simulator would wait for the dead node's answers)")
     sets = list(sets) + collected_data_sets(exp, out, sets, progress, overwrite)
     (out / "logs").mkdir(parents=True, exist_ok=True)
     bag = out / "bag"
@@ -111,7 +115,16 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
                     extra_args=["--nodes", ",".join(exp.nodes), "--simulator", sim],
                     log_path=out / "logs" / "graph_container.log")
             else:
-                for node in [n for n in exp.nodes if n != sim]:
+                others = [n for n in exp.nodes if n != sim]
+                if layout == "chain":  # the controller chain composed, the rest on their own
+                    chain = [n for n in others if n != run.recorder]
+                    others = [n for n in others if n not in chain]
+                    extra = overrides_file(overrides, out / "logs" / "overrides.yaml")
+                    procs["chain"] = NodeProcess(
+                        "graph_container", [*exp.files, extra],
+                        extra_args=["--nodes", ",".join(chain)],
+                        log_path=out / "logs" / "chain.log")
+                for node in others:
                     procs[node] = NodeProcess(node, exp.files, overrides[node],
                                               log_path=out / "logs" / f"{node}.log")
                 if not wait_until(lambda: watch.spin() or all(
@@ -147,6 +160,8 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
     series = scenario_module(exp).series_from_bag(bag)
     metrics = analyse_series(series, exp, out, seed=seed, duration_s=duration, wall_time_s=wall)
     metrics["layout"] = layout
+    if run.recorder in faults.down:
+        metrics["bag_ends_s"] = series.end_s
     if faults.events:
         metrics["process_faults"] = faults.events
     finish_run(exp, metrics, series, bag.as_posix(), out)

@@ -20,7 +20,7 @@ import yaml
 from tactile_servo.core.config import ConfigError, flatten, from_flat, param
 from tactile_servo.paths import resolve_config_path
 
-__all__ = ["ExperimentConfig", "ProcessFault", "AnalysisConfig", "DatasetCutConfig", "Experiment",
+__all__ = ["ExperimentConfig", "ProcessFault", "RUNNER_FAULTS", "AnalysisConfig", "DatasetCutConfig", "Experiment",
            "load_experiment", "flatten_params", "parse_sets"]
 
 
@@ -50,6 +50,10 @@ class DatasetCutConfig:
                          low=0.0)
     horizon: int = param(50, "L, for the persistency-of-excitation check", low=1, high=2000,
                          integer=True)
+
+
+# the /diagnostics status name under which the runner reports the nodes it killed or restarted
+RUNNER_FAULTS = "experiment_runner: process faults"
 
 
 @dataclass(frozen=True)

@@ -175,3 +175,96 @@ def _bag_reads_with_rosbags_and_mcap_ros2(bag):
             assert decoded is not None
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
     assert counts == expected
+
+
+FAULTS_SOON = ["bottle_sim.sim.faults.skin_pause_at_s=[1.0]",
+               "bottle_sim.sim.faults.noise_burst_at_s=[1.5]",
+               "bottle_sim.sim.faults.tactels_die_at_s=[2.0]",
+               "bottle_sim.sim.faults.lift_at_s=[2.5]", "bottle_sim.sim.faults.lift_s=0.3"]
+
+
+def _node_states(bag) -> list[tuple[str, int, str]]:
+    """(status name, level, message) of every node state on /diagnostics, in bag order."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+
+    from tactile_servo.bag import read_messages
+
+    out = []
+    for m in read_messages(bag):
+        if m.topic == "/diagnostics":
+            for s in deserialize_message(m.data, DiagnosticArray).status:
+                if s.name.endswith(": state"):
+                    out.append((s.name, s.level[0], s.message))
+    return out
+
+
+def test_sensor_faults_in_the_graph_equal_in_process_and_show_in_the_bag(tmp_path):
+    """Every fault the simulator injects, in lockstep through the graph: the run equals the
+    in-process one to the last digit (the faults are part of the one pipeline), the bottle stays
+    on, and the bag shows each fault and what each node did about it."""
+    from sim_bridge.in_process import run_in_process
+
+    path = "config/experiments/faults/bottle_pid_sensor_faults.yaml"
+    graph = run_experiment(path, tmp_path / "graph", seed=2, duration_s=3.5, sets=FAULTS_SOON,
+                           progress=False)
+    in_process = run_in_process(path, None, seed=2, duration_s=3.5, sets=FAULTS_SOON)
+    _same(graph, in_process, *TOLERANCE["bottle_pid"])
+    assert not graph["bottle_fell"], graph
+    kinds = [(e["kind"], e["edge"]) for e in graph["fault_events"]]
+    assert kinds == [("skin_pause", "start"), ("skin_pause", "end"), ("noise_burst", "start"),
+                     ("noise_burst", "end"), ("tactels_die", "start"), ("lift", "start"),
+                     ("lift", "end")]
+    # 30 frames fewer: the pause swallowed them (the simulator did not wait for their answers)
+    assert graph["message_counts"]["/skin/frame"] == 1050 - 30
+    states = _node_states(tmp_path / "graph" / "bag")
+    pid = [msg for name, _, msg in states if name == "pid_controller: state"]
+    features = [msg for name, _, msg in states if name == "tactile_features: state"]
+    assert any(m.startswith("input gap") for m in pid), pid  # after the pause
+    assert any(m.startswith("no contact") for m in pid), pid  # the lift
+    assert pid[-1] == "servoing", pid  # back after the bottle was put down
+    assert any(m.startswith("noisy frame") for m in features), features
+    assert any("found dead" in m for m in features), features
+    assert "0 command timeouts" in (tmp_path / "graph" / "logs" / "bottle_sim.log").read_text()
+
+
+def test_killed_nodes_in_real_time_halt_the_arm_safely_and_a_killed_recorder_leaves_its_bag(
+        tmp_path):
+    """Real time, every node its own process: the controller is killed (SIGKILL) and started
+    again, later the recorder is killed. The IK finds the tilt stale and levels the forearm, the
+    new controller takes over, no joint command is NaN or beyond the limits, and the bag, cut
+    where the recorder died, is repaired and read by rosbags and mcap_ros2."""
+    from diagnostic_msgs.msg import DiagnosticArray  # noqa: F401 (ROS types for the reader)
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from tactile_servo.bag import read_messages
+    from tactile_servo.core.ik import ForearmIk, IkConfig
+    from tactile_servo.core.robot import ARM_JOINT_NAMES, arm_urdf_path
+
+    faults = 'experiment.process_faults=["pid_controller@2.0+0.0", "bag_recorder@9.0"]'
+    path = "config/experiments/faults/bottle_pid_restarts.yaml"
+    # the faults of this test, sooner: an experiment-section override is a file of its own
+    variant = tmp_path / "restarts.yaml"
+    variant.write_text(f"experiment:\n  ros__parameters:\n    extends: {path}\n"
+                       f"    name: restarts_test\n    {faults.partition('=')[0].split('.')[1]}: "
+                       f"{faults.partition('=')[2]}\n")
+    metrics = run_experiment(variant, tmp_path / "run", duration_s=10.0, realtime=True,
+                             progress=False)
+    events = [(e["node"], e["event"]) for e in metrics["process_faults"]]
+    assert events == [("pid_controller", "killed"), ("pid_controller", "restarted"),
+                      ("bag_recorder", "killed")]
+    bag = tmp_path / "run" / "bag"
+    assert 8.0 - 0.3 < metrics["bag_ends_s"] <= 9.1  # flushed at least once a second
+    _bag_reads_with_rosbags_and_mcap_ros2(bag)  # repaired: summary and metadata.yaml
+    states = [msg for name, _, msg in _node_states(bag) if name == "forearm_ik: state"]
+    stale = states.index("tilt command stale: levelling the forearm")
+    assert "following the tilt command" in states[stale:], states  # the new controller
+    ik = ForearmIk(arm_urdf_path(), IkConfig(), ARM_JOINT_NAMES, np.zeros(7))
+    q = np.array([list(deserialize_message(m.data, JointState).position)
+                  for m in read_messages(bag) if m.topic == "/joint_commands"])
+    assert len(q) > 1000 and np.all(np.isfinite(q))
+    assert np.all(q >= ik.lower - 1e-9) and np.all(q <= ik.upper + 1e-9)
+    tilts = [m for m in read_messages(bag) if m.topic == "/controller/forearm_tilt"]
+    after = [m for m in tilts if m.log_time_ns > 3.0e9]
+    assert after, "the restarted controller never answered"

@@ -77,7 +77,10 @@ def test_an_experiment_that_extends_another_gets_its_sections_under_its_own(tmp_
     assert variant.run.lockstep_sets == base.run.lockstep_sets
     assert variant.param("bottle_sim.sim.world.disturbance.times_s") == [5.0, 10.0, 15.0]
     assert variant.param("bottle_sim.sim.faults.skin_pause_at_s") == [6.0]
-    assert variant.params["ddmpc_controller"] == base.params["ddmpc_controller"]
+    own = {k: v for k, v in variant.params["ddmpc_controller"].items()
+           if not k.startswith("controller.solver_faults.")}
+    assert own == base.params["ddmpc_controller"]  # the rest comes from the base file
+    assert variant.param("ddmpc_controller.controller.solver_faults.at_s") == [13.0]
 
 
 def test_an_experiment_extending_a_missing_file_or_itself_is_refused(tmp_path):

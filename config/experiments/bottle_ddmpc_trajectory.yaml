@@ -19,7 +19,9 @@ experiment:
       settling_band_m: 0.005
     # a wall-clock budget would make lockstep results depend on machine load
     lockstep_sets: ["ddmpc_controller.controller.ddmpc.enforce_time_budget=false"]
-    realtime_sets: ["ddmpc_controller.controller.ddmpc.enforce_time_budget=true"]
+    # real time: the solver's budget counts, and the IK halts on a stale tilt (sim time)
+    realtime_sets: ["ddmpc_controller.controller.ddmpc.enforce_time_budget=true",
+                    "forearm_ik.stale.timeout_s=0.05", "forearm_ik.use_sim_time=true"]
     # the dataset: made by this collection experiment when the file is missing
     collect: experiments/bottle_ddmpc_collect.yaml
     collect_param: ddmpc_controller.dataset_file

@@ -12,6 +12,8 @@ experiment:
     seed: 1
     nodes: [bottle_sim, tactile_features, pid_controller, forearm_ik, bag_recorder]
     simulator: bottle_sim
+    # real time: the IK halts on a stale tilt (judged on sim time)
+    realtime_sets: ["forearm_ik.stale.timeout_s=0.05", "forearm_ik.use_sim_time=true"]
     analysis:
       module: bottle
       reference_param: pid_controller.pid.reference_m

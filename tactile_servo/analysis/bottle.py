@@ -14,7 +14,7 @@ import numpy as np
 
 from tactile_servo.bag import read_messages
 from tactile_servo.core.metrics import compute_metrics
-from tactile_servo.experiment_file import Experiment
+from tactile_servo.experiment_file import RUNNER_FAULTS, Experiment
 
 __all__ = ["BottleSeries", "SeriesRecorder", "series_from_bag", "score", "plot",
            "ddmpc_solver_stats", "TRUTH_TOPIC", "FEATURES_TOPIC", "TILT_TOPIC",
@@ -48,6 +48,11 @@ class BottleSeries:
     ddmpc_status: list[dict] = field(default_factory=list)  # per control instant, with "t"
     message_counts: dict[str, int] = field(default_factory=dict)
     fault_events: list[tuple[float, str, str]] = field(default_factory=list)  # (t, kind, edge)
+
+    @property
+    def end_s(self) -> float:
+        """Sim time of the last ground-truth sample (where a bag cut short ends)."""
+        return float(self.t_truth[-1]) if len(self.t_truth) else 0.0
 
 
 class SeriesRecorder:
@@ -109,9 +114,12 @@ def series_from_bag(bag: str | Path) -> BottleSeries:
             rec.command.append((t, list(msg.position)))
         elif m.topic == DIAGNOSTICS_TOPIC:
             for status in msg.status:
+                v = {kv.key: kv.value for kv in status.values}
                 if status.name.endswith(FAULTS_SUFFIX):
-                    v = {kv.key: kv.value for kv in status.values}
                     rec.fault_events.append((float(v["time_s"]), v["kind"], v["edge"]))
+                elif status.name == RUNNER_FAULTS:
+                    rec.fault_events.append((float(v["sim_time_s"]), f"{v['node']} {v['event']}",
+                                             "event"))
         else:
             values = {kv.key: kv.value for kv in msg.status[0].values}
             values["t"] = t
@@ -165,15 +173,13 @@ def fault_spans(s: BottleSeries) -> list[tuple[float, float, str]]:
     """(start, end, kind) of each injected fault (end = start for instantaneous ones)."""
     spans, open_ = [], {}
     for t, kind, edge in s.fault_events:
-        if edge == "start":
+        if edge == "event" or (edge == "start" and kind == "tactels_die"):  # an instant
+            spans.append((t, t, kind))
+        elif edge == "start":
             open_[kind] = t
-            if kind == "tactels_die":
-                spans.append((t, t, kind))
-                open_.pop(kind)
         elif kind in open_:
             spans.append((open_.pop(kind), t, kind))
-    end = float(s.t_truth[-1]) if len(s.t_truth) else 0.0
-    spans += [(t, end, kind) for kind, t in open_.items()]
+    spans += [(t, s.end_s, kind) for kind, t in open_.items()]
     return sorted(spans)
 
 

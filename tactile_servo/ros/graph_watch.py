@@ -9,6 +9,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from tqdm import tqdm
 
+from tactile_servo.experiment_file import RUNNER_FAULTS
 from tactile_servo.ros.messages import from_time
 
 __all__ = ["GraphWatch"]
@@ -57,7 +58,7 @@ class GraphWatch:
 
     def report_fault(self, message: str, values: dict[str, str]) -> None:
         """A process fault the runner injected, on /diagnostics (so the bag shows it)."""
-        status = DiagnosticStatus(name="experiment_runner: process faults",
+        status = DiagnosticStatus(name=RUNNER_FAULTS,
                                   hardware_id="experiment_runner", level=DiagnosticStatus.WARN,
                                   message=message)
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]

@@ -2,7 +2,8 @@
 # after the other, between and after the pushes (5, 10, 15 s):
 #   6.0 s  the skin stops for 100 ms          -> the PID restarts its increments (input gap)
 #   7.0 s  a 200 ms burst of read-out noise   -> the strongest region still wins; noisy frames counted
-#  11.0 s  the 6 most loaded tactels die      -> the features find them (dead_tactels_found)
+#  11.0 s  the 6 most loaded tactels die      -> the features find them and read them from their
+#                                              neighbours (dead_tactels_found)
 #  17.0 s  the bottle is lifted off for 0.5 s -> no contact: the tilt returns to rest; put back: resumes
 #   tactile-servo experiment config/experiments/faults/bottle_pid_sensor_faults.yaml --out runs/f
 # What each node did is on /diagnostics (in the bag); docs/faults.md has the measured outcome.
