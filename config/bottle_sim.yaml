@@ -118,3 +118,27 @@ bottle_sim:
         layout_file: "skin/forearm_layout.yaml"
         # per-tactel calibration (positions, dead tactels); allowed a string
         calibration_file: "skin/forearm_calibration.csv"
+      faults:
+        # the skin stops sending frames at these times [s]; allowed [0, inf] s
+        skin_pause_at_s: []
+        # how long each pause lasts [s]; allowed [0, 60] s
+        skin_pause_s: 0.1
+        # bursts of extra read-out noise start here [s]; allowed [0, inf] s
+        noise_burst_at_s: []
+        # how long each burst lasts [s]; allowed [0, 60] s
+        noise_burst_s: 0.2
+        # std of the burst's white noise per tactel and frame (10x the default read-out noise)
+        # [counts]; allowed [0, 100000] counts
+        noise_burst_counts: 250.0
+        # at these times tactels die (read 0 for the rest of the run) [s]; allowed [0, inf] s
+        tactels_die_at_s: []
+        # how many die each time: the most loaded ones (the worst case for the centre of pressure);
+        # allowed [1, 100000]
+        tactels_die_count: 6
+        # the object is lifted off the sensor at these times [s]; allowed [0, inf] s
+        lift_at_s: []
+        # how long it stays lifted; then it is put back where it was lifted, at rest [s]; allowed
+        # [0, 60] s
+        lift_s: 0.5
+        # height above its resting place while lifted [m]; allowed [0.001, 1] m
+        lift_height_m: 0.03

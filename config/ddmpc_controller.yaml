@@ -10,6 +10,11 @@ ddmpc_controller:
     # publish them at every k-th solve (10: 15 Hz at 150 Hz control; they are for looking at, and 50
     # poses per solve cost more than the solve); allowed [1, 100000]
     prediction_every: 10
+    input:
+      # a feature sample later than this after the previous one interrupts the servo (history
+      # dropped, command kept): the skin, the features or the link stopped meanwhile (0 = never)
+      # [s]; allowed [0, 60] s
+      max_gap_s: 0.05
     controller:
       # desired contact position c_ref along the forearm [m]; allowed [0, 1] m
       reference_m: 0.13
@@ -79,3 +84,11 @@ ddmpc_controller:
           start_s: 0.0
           # seed of the PRBS; allowed [0, 2.14748e+09]
           seed: 0
+      solver_faults:
+        # fault injection: the solver fails from these feature stamps on [s]; allowed [0, inf] s
+        at_s: []
+        # for this long each time [s]; allowed [0, 3600] s
+        duration_s: 0.1
+        # failure: no solution; timeout: solved too late (either way the fallback applies); allowed
+        # one of 'failure', 'timeout'
+        kind: "failure"

@@ -17,6 +17,20 @@ tactile_features:
       min_region_tactels: 3
       # least total force of a contact [N]; allowed [0, 1000] N
       min_force_n: 0.3
+      # a frame with more tactels above threshold outside the contact region than this is counted
+      # noisy (health only); allowed [0, 100000]
+      max_stray_tactels: 10
+      # a tactel reading 0 between two loaded neighbours (above and below, or left and right, above
+      # dead_detect_neighbour_n) at this many checks in a row is declared dead and read from its
+      # neighbours (0 = no detection); allowed [0, 100000]
+      dead_detect_checks: 3
+      # check every k-th frame (6: 50 Hz at 300 Hz); allowed [1, 100000]
+      dead_detect_every: 6
+      # read a tactel found dead as the mean of its live 4-neighbours (off: just leave it out, as
+      # the calibrated dead ones are); allowed true or false
+      inpaint_found_dead: true
+      # neighbour force for that rule (7 noise std) [N]; allowed [0, 100] N
+      dead_detect_neighbour_n: 0.03
     velocity:
       # velocity estimate: raw first difference (eq. 2), fir (31st-order low-pass of it, paper Fig.
       # 4) or lowpass (first order); allowed one of 'raw', 'fir', 'lowpass'

@@ -94,3 +94,15 @@ def test_an_experiment_extending_a_missing_file_or_itself_is_refused(tmp_path):
     loop.write_text(f"experiment:\n  ros__parameters:\n    extends: {loop}\n")
     with pytest.raises(ConfigError, match="extends"):
         load_experiment(loop)
+
+
+@pytest.mark.parametrize("node", ["bag_recorder", "bottle_sim", "ddmpc_controller", "forearm_ik",
+                                  "pid_controller", "tactile_features"])
+def test_the_shipped_parameter_files_are_what_the_dataclasses_generate(node):
+    """config/<node>.yaml is `tactile-servo params <node>`: a new or changed parameter shows up
+    in the file users start from (one source of truth: the dataclasses)."""
+    from tactile_servo.node_registry import parameter_file
+    from tactile_servo.paths import resolve_config_path
+
+    expected = parameter_file(node)
+    assert resolve_config_path(f"{node}.yaml").read_text() == expected
