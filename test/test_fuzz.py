@@ -115,12 +115,14 @@ class DiagnosticsWatch:
 
     def __init__(self, listener, name: str):
         self.listener, self.name, self.values, self.count = listener, name, {}, 0
+        self.messages: list[str] = []
         listener.node.create_subscription(DiagnosticArray, "/diagnostics", self._on, DEEP)
 
     def _on(self, msg):
         for s in msg.status:
             if s.name == self.name:
                 self.values = {kv.key: kv.value for kv in s.values}
+                self.messages.append(s.message)
                 self.count += 1
 
     def settle(self):
@@ -174,6 +176,10 @@ def test_tactile_features_survives_fuzzing_and_still_answers(tmp_path):
         watch = DiagnosticsWatch(listener, "tactile_features: state")
         with NodeProcess("tactile_features", log_path=tmp_path / "f.log") as proc:
             layout_pub, _ = publish_layout(listener)  # kept: the latched message lives with it
+            # the good layout is in before the fuzzing: every frame is then used or rejected
+            assert wait_until(lambda: listener.spin_once(0.01) or
+                              "layout received: waiting for frames" in watch.messages, 30,
+                              poll_s=0.0)
             fuzz(listener, {"skin/frame": (Image, random_image),
                             "skin/layout": (PointCloud2, random_cloud)}, watch, seed=1)
             assert_alive(proc)
@@ -188,7 +194,11 @@ def test_tactile_features_survives_fuzzing_and_still_answers(tmp_path):
             watch.settle()
             assert_alive(proc)
     keys = set(watch.values)
-    assert watch.rejected() > 100, watch.values
+    frame_rejections = sum(int(v) for k, v in watch.values.items()
+                           if k.startswith("rejected.skin/frame."))
+    # each frame that arrived was either turned into features or rejected, none lost
+    assert frame_rejections + len(out) == int(watch.values["received.skin/frame"]), watch.values
+    assert frame_rejections > 100, watch.values
     assert {"rejected.skin/frame.encoding", "rejected.skin/frame.height",
             "rejected.skin/layout.fields"} <= keys, keys
     for m in out:

@@ -84,6 +84,7 @@ class TactileFeaturesNode(Node):
             return
         first = self.pipeline is None
         self.pipeline = feature_pipeline(self.params, calibration, offsets)
+        self.status.set(OK, "layout received: waiting for frames")
         self.get_logger().info(
             f"skin layout: {self.layout.count} tactels, {int(calibration.dead.sum())} dead, "
             f"last row sampled {1e3 * float(offsets.max()):.2f} ms after the frame stamp; "
