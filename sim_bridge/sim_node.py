@@ -218,9 +218,10 @@ class SimNode(Node):
         array.header.stamp = to_time(event.time_s)
         self.pub_diagnostics.publish(array)
 
-    def publish_diagnostics(self) -> None:
-        """The simulator's state and loop timing on /diagnostics (cumulative since start)."""
-        values = {**self.timing.summary(), "sim_time_s": self.world.time_s,
+    def publish_diagnostics(self, final: bool = False) -> None:
+        """The simulator's state and loop timing on /diagnostics (cumulative since start;
+        ``final``: the last one, after the loop has ended)."""
+        values = {**self.timing.summary(), "sim_time_s": self.world.time_s, "final": final,
                   "clock_mode": self.params.clock.mode, "rejected_messages": self.rejects.count,
                   "command_timeouts": self.command_timeouts, "fault_events": self.fault_events,
                   **{f"rejected.{topic}.{field}": n
@@ -229,7 +230,8 @@ class SimNode(Node):
         late = self.timing.missed_deadlines or self.timing.late_frames or self.command_timeouts
         status.level = DiagnosticStatus.WARN if late else DiagnosticStatus.OK
         status.message = "deadlines missed or frames late" if late else "on time"
-        status.values = [KeyValue(key=k, value=f"{v:.6g}" if isinstance(v, float) else str(v))
+        status.values = [KeyValue(key=k, value=f"{v:.6g}" if isinstance(v, float)
+                                  else str(v).lower() if isinstance(v, bool) else str(v))
                          for k, v in values.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = to_time(self.world.time_s)
@@ -340,7 +342,7 @@ def run_sim_node(node: SimNode, executor) -> None:
             f"{t['missed_deadlines']} missed deadlines of {t['frames']} frames")
         if rclpy.ok():  # the final, complete figures (after the log: SIGINT may race it)
             try:
-                node.publish_diagnostics()
+                node.publish_diagnostics(final=True)
             except Exception:
                 if rclpy.ok():  # not the shutdown race: a real error
                     raise

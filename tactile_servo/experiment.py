@@ -145,6 +145,11 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
                     _fail(procs, f"node(s) {dead} exited during the run")
             wall = time.monotonic() - wall_start
             sim_code = procs[sim].wait()
+            if run.recorder and run.recorder not in faults.down:
+                # the simulator's final loop status goes out as it stops: stop the recorder only
+                # once this runner has it too (the recorder's copy arrives alike; it drains on
+                # SIGINT)
+                wait_until(lambda: watch.spin() or watch.final_loop_seen, 5.0, poll_s=0.0)
         finally:
             watch.close_progress()
             codes = {n: procs[n].stop() for n in reversed(list(procs))}

@@ -120,6 +120,7 @@ def test_in_process_equals_graph(tmp_path, name):
     from tactile_servo.bench_graph import sim_loop_status
 
     loop = sim_loop_status(tmp_path / "graph" / "bag")
+    assert loop["final"] == "true", loop  # the figures after the loop, recorded
     assert loop["frames"] == loop["answered_frames"] == "900", loop
     assert loop["missed_deadlines"] == "0" and loop["late_frames"] == "0", loop
     assert 0.0 < float(loop["answer_p50_ms"]) <= float(loop["answer_max_ms"]), loop

@@ -75,3 +75,48 @@ def test_a_bad_object_is_refused_naming_the_field(change, field):
     with pytest.raises(ConfigError) as err:
         from_flat(ObjectConfig, change)
     assert err.value.name == field
+
+
+def make_sim(obj="objects/object1.yaml"):
+    from sim_bridge.pad_sim import PadSimulation, PadSimulationConfig
+
+    cfg = PadSimulationConfig()
+    cfg.world.object_file = obj
+    return PadSimulation(cfg)
+
+
+def test_teach_probe_and_follow_a_short_demonstration_in_the_starting_region():
+    """The procedure of paper 001 end to end on the simulated pad, over the first 3 mm of
+    object 1 (inside the starting region, where even the initial Jacobian holds): 30 taught
+    steps at 10 mm/s and 100 Hz, the initial Jacobian from probes along y, then the servo from
+    1 mm off matches every step."""
+    from sim_bridge.pad_teach import ProbeConfig, TeachConfig, follow, probe_jacobian, teach
+    from tactile_servo.core.jacobian_servo import JacobianServo, JacobianServoConfig, ServoStatus
+
+    cfg = TeachConfig(end_y_m=0.003)
+    sim = make_sim()
+    try:
+        demo = teach(sim, cfg, "test")
+    finally:
+        sim.close()
+    assert demo.steps == 30 and demo.shape == (5, 8) and demo.rate_hz == pytest.approx(100.0)
+    assert demo.taught_poses[-1, 0] == pytest.approx(0.003, abs=2e-4)  # measured, lags a little
+    for dofs in ("y", "all"):
+        sim = make_sim()
+        try:
+            J0 = probe_jacobian(sim, cfg, ProbeConfig(dofs=dofs))
+        finally:
+            sim.close()
+        assert J0.shape == (40, 3) and np.all(np.isfinite(J0))
+        assert np.linalg.norm(J0[:, 0]) > 1000.0  # kPa per metre along y
+        assert (np.linalg.norm(J0[:, 1:]) > 0) == (dofs == "all")
+    servo_cfg = JacobianServoConfig(contact_min=5.0)
+    sim = make_sim()
+    try:
+        result = follow(sim, JacobianServo(J0, demo, servo_cfg), [0.001, cfg.depth_m, 0.0],
+                        max_time_s=5.0)
+    finally:
+        sim.close()
+    assert result.last.status is ServoStatus.COMPLETE, (result.last.step, result.last.message)
+    v = np.array([o.velocity for o in result.outputs])
+    assert np.all(np.isfinite(v)) and np.all(np.abs(v) <= servo_cfg.pi.max_velocity)

@@ -129,7 +129,9 @@ class BagRecorderNode(Node):
 
 
 def main(args=None) -> int:
-    return spin_node(BagRecorderNode, "bag_recorder", args)
+    # on SIGINT, what is already queued is still written (the simulator's last messages go out
+    # as it stops, just before the runner stops the recorder)
+    return spin_node(BagRecorderNode, "bag_recorder", args, drain_on_stop_s=0.3)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ class GraphWatch:
         self.executor.add_node(self.node)
         self.bar: tqdm | None = None
         self.sim_time = 0.0
+        self.final_loop_seen = False  # the simulator's last loop status (after its loop)
 
     def spin(self, timeout_s: float = 0.01) -> bool:
         """Serve callbacks; False, so it can sit in a polling predicate."""
@@ -71,6 +72,7 @@ class GraphWatch:
             if not status.name.endswith(": loop"):
                 continue
             values = {kv.key: kv.value for kv in status.values}
+            self.final_loop_seen |= values.get("final") == "true"
             t = max(float(values.get("sim_time_s", self.sim_time)), self.sim_time)
             if self.bar is not None:
                 step = round(min(t, self.bar.total) - self.bar.n, 3)  # never past the end

@@ -1,6 +1,7 @@
 """The entry-point idiom shared by the nodes (ros2/demos style, EventsExecutor-safe)."""
 from __future__ import annotations
 
+import signal
 import sys
 import time
 from typing import Callable, Sequence
@@ -9,6 +10,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from tactile_servo.core.config import ConfigError
 
@@ -20,27 +22,51 @@ def _spin(node: Node, executor) -> None:
         executor.spin_once(timeout_sec=0.1)
 
 
+class _StopOnSignal:
+    """SIGINT/SIGTERM end the loop instead of the context, so that what is already queued can
+    still be served (the recorder's last messages) before the nodes close."""
+
+    def __init__(self):
+        self.stop = False
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._handle)
+
+    def _handle(self, *_):
+        self.stop = True
+
+    def loop(self, node: Node, executor) -> None:
+        while rclpy.ok() and not self.stop:
+            executor.spin_once(timeout_sec=0.1)
+
+
 def spin_node(factory: Callable[[], Node], name: str, args=None,
-              loop: Callable[[Node, object], None] = _spin) -> int:
+              loop: Callable[[Node, object], None] = _spin, drain_on_stop_s: float = 0.0) -> int:
     """Create the node, run ``loop(node, executor)`` (default: spin until shutdown), clean up.
 
     EventsExecutor: ``spin_once(0)`` costs ~0.1 ms here against ~0.4 ms for the
     SingleThreadedExecutor (shared ros-wheels notes); its ``spin()`` never returns, so loops
     call ``spin_once`` with a timeout. Exit codes: 0 clean, 2 invalid parameters (the message
     names the parameter and its allowed range), 3 timed out waiting for the graph.
+    ``drain_on_stop_s`` > 0: SIGINT/SIGTERM stop the spinning, then queued callbacks are served
+    for that long before the node closes (the default loop only).
     """
+    if drain_on_stop_s > 0.0:
+        stopper = _StopOnSignal()
+        return spin_nodes([factory], name, args, stopper.loop, drain_s=drain_on_stop_s,
+                          own_signals=True)
     return spin_nodes([factory], name, args, loop)
 
 
 def spin_nodes(factories: Sequence[Callable[[], Node]], name: str, args=None,
                loop: Callable[[Node, object], None] = _spin, main: int = 0,
-               drain_s: float = 0.0) -> int:
+               drain_s: float = 0.0, own_signals: bool = False) -> int:
     """:func:`spin_node` for several nodes in one process and one executor (composition):
     ``loop`` runs on ``factories[main]``'s node and serves every node's callbacks; when it
     returns, the executor serves what is still queued for ``drain_s`` (the last messages of a
     finished simulation reach the recorder beside it), then every node is closed and
     destroyed, last first."""
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO if own_signals
+               else None)
     nodes: list[Node] = []
     code = 0
     started = False
