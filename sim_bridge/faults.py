@@ -88,10 +88,7 @@ class FaultSchedule:
         self._next = {kind: 0 for kind in FAULT_KINDS}
         self.events: list[FaultEvent] = []  # every edge so far
         self.deaths_due = 0  # tactel deaths whose time has come, not yet carried out
-
-    @property
-    def empty(self) -> bool:
-        return not any(self._windows.values())
+        self.empty = not any(self._windows.values())  # asked before every physics step
 
     def advance(self, t: float) -> list[FaultEvent]:
         """Faults starting or ending at or before ``t`` (sim time of the step about to run)."""

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
@@ -47,6 +47,7 @@ from sim_bridge.world import SimWorld
 from tactile_servo.core.commands import CommandError, JointLimits, merge_joint_command
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.ros.messages import from_time, to_time
+from tactile_servo.ros.node_status import key_values
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 from tactile_servo.ros.throttle import RejectLog
 
@@ -209,11 +210,9 @@ class SimNode(Node):
         status = DiagnosticStatus(name=f"{self.get_name()}: faults", hardware_id=self.get_name(),
                                   message=event.describe())
         status.level = DiagnosticStatus.WARN if active else DiagnosticStatus.OK
-        status.values = [KeyValue(key="kind", value=event.kind),
-                         KeyValue(key="edge", value=event.edge),
-                         KeyValue(key="time_s", value=f"{event.time_s:.6f}"),
-                         KeyValue(key="active", value=",".join(active)),
-                         KeyValue(key="events", value=str(self.fault_events))]
+        status.values = key_values({"kind": event.kind, "edge": event.edge,
+                                    "time_s": f"{event.time_s:.6f}", "active": ",".join(active),
+                                    "events": self.fault_events})
         array = DiagnosticArray(status=[status])
         array.header.stamp = to_time(event.time_s)
         self.pub_diagnostics.publish(array)
@@ -222,17 +221,13 @@ class SimNode(Node):
         """The simulator's state and loop timing on /diagnostics (cumulative since start;
         ``final``: the last one, after the loop has ended)."""
         values = {**self.timing.summary(), "sim_time_s": self.world.time_s, "final": final,
-                  "clock_mode": self.params.clock.mode, "rejected_messages": self.rejects.count,
-                  "command_timeouts": self.command_timeouts, "fault_events": self.fault_events,
-                  **{f"rejected.{topic}.{field}": n
-                     for (topic, field), n in sorted(self.rejects.by_field.items())}}
+                  "clock_mode": self.params.clock.mode, "command_timeouts": self.command_timeouts,
+                  "fault_events": self.fault_events, **self.rejects.counts()}
         status = DiagnosticStatus(name=f"{self.get_name()}: loop", hardware_id=self.get_name())
         late = self.timing.missed_deadlines or self.timing.late_frames or self.command_timeouts
         status.level = DiagnosticStatus.WARN if late else DiagnosticStatus.OK
         status.message = "deadlines missed or frames late" if late else "on time"
-        status.values = [KeyValue(key=k, value=f"{v:.6g}" if isinstance(v, float)
-                                  else str(v).lower() if isinstance(v, bool) else str(v))
-                         for k, v in values.items()]
+        status.values = key_values(values)
         array = DiagnosticArray(status=[status])
         array.header.stamp = to_time(self.world.time_s)
         self.pub_diagnostics.publish(array)

@@ -73,8 +73,9 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
                    realtime: bool = False, progress: bool = True,
                    overwrite: bool = False, layout: str = "processes") -> dict:
     """Run the experiment's node graph and score it. ``layout``: ``processes`` (every node its
-    own process, what ``ros2 run`` does) or ``single-process`` (every node in one
-    ``graph_container`` process with one executor)."""
+    own process, what ``ros2 run`` does), ``single-process`` (every node in one
+    ``graph_container`` process with one executor) or ``chain`` (every node but the simulator
+    and the recorder in one ``graph_container``)."""
     if layout not in LAYOUTS:
         raise ValueError(f"layout {layout!r}: one of {LAYOUTS}")
     isolate_ros_environment()
@@ -107,23 +108,21 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
     wall_start = time.monotonic()
     with GraphWatch() as watch:
         try:
+            def container(nodes: list[str], log_name: str, *extra_args: str) -> NodeProcess:
+                overrides_path = overrides_file(overrides, out / "logs" / "overrides.yaml")
+                return NodeProcess("graph_container", [*exp.files, overrides_path],
+                                   extra_args=["--nodes", ",".join(nodes), *extra_args],
+                                   log_path=out / "logs" / log_name)
+
             if layout == "single-process":
                 # one process: the simulator's start-up gate waits for the others
-                extra = overrides_file(overrides, out / "logs" / "overrides.yaml")
-                procs[sim] = NodeProcess(
-                    "graph_container", [*exp.files, extra],
-                    extra_args=["--nodes", ",".join(exp.nodes), "--simulator", sim],
-                    log_path=out / "logs" / "graph_container.log")
+                procs[sim] = container(exp.nodes, "graph_container.log", "--simulator", sim)
             else:
                 others = [n for n in exp.nodes if n != sim]
                 if layout == "chain":  # the controller chain composed, the rest on their own
                     chain = [n for n in others if n != run.recorder]
                     others = [n for n in others if n not in chain]
-                    extra = overrides_file(overrides, out / "logs" / "overrides.yaml")
-                    procs["chain"] = NodeProcess(
-                        "graph_container", [*exp.files, extra],
-                        extra_args=["--nodes", ",".join(chain)],
-                        log_path=out / "logs" / "chain.log")
+                    procs["chain"] = container(chain, "chain.log")
                 for node in others:
                     procs[node] = NodeProcess(node, exp.files, overrides[node],
                                               log_path=out / "logs" / f"{node}.log")

@@ -235,7 +235,6 @@ def test_killed_nodes_in_real_time_halt_the_arm_safely_and_a_killed_recorder_lea
     again, later the recorder is killed. The IK finds the tilt stale and levels the forearm, the
     new controller takes over, no joint command is NaN or beyond the limits, and the bag, cut
     where the recorder died, is repaired and read by rosbags and mcap_ros2."""
-    from diagnostic_msgs.msg import DiagnosticArray  # noqa: F401 (ROS types for the reader)
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 

@@ -1,15 +1,13 @@
 """Injected faults and what the core does about them (no ROS): the simulator's schedule, the
-features' dead-tactel finder, the servos' input-gap rule, the DDMPC's forced solver faults, the
+features' dead-tactel finder, the servos' input-gap rule (the DDMPC's forced solver faults: test_ddmpc_servo), the
 runner's process-fault entries and the metrics of a run with a lift."""
-import math
-
 import numpy as np
 import pytest
 
 from sim_bridge.faults import FaultConfig, FaultSchedule
 from sim_bridge.skin_sim import SimulationConfig, SkinSimulation
 from tactile_servo.core.config import ConfigError
-from tactile_servo.core.features import ContactExtractor, FeatureConfig, centre_of_pressure
+from tactile_servo.core.features import ContactExtractor, DeadTactelMonitor, FeatureConfig
 from tactile_servo.core.metrics import compute_metrics
 from tactile_servo.core.pid import PidConfig, PidServo, PidServoConfig
 from tactile_servo.core.servo import FeatureGate, update_servo
@@ -123,8 +121,6 @@ def line_image(calibration, x0, sigma=0.003, peak=0.4):
 def test_a_dead_row_segment_under_the_contact_line_is_found_and_read_from_its_neighbours(
         calibration):
     config = FeatureConfig(dead_detect_checks=3, dead_detect_every=1)
-    from tactile_servo.core.features import DeadTactelMonitor
-
     extractor = ContactExtractor(calibration, config, np.zeros(calibration.layout.count))
     monitor = DeadTactelMonitor(extractor, config)
     rows, cols = calibration.layout.cell_index
@@ -146,8 +142,6 @@ def test_a_dead_row_segment_under_the_contact_line_is_found_and_read_from_its_ne
 
 def test_a_live_contact_is_never_taken_for_dead_tactels(calibration):
     config = FeatureConfig(dead_detect_checks=1, dead_detect_every=1)
-    from tactile_servo.core.features import DeadTactelMonitor
-
     extractor = ContactExtractor(calibration, config, np.zeros(calibration.layout.count))
     monitor = DeadTactelMonitor(extractor, config)
     for x0 in np.linspace(0.05, 0.22, 60):

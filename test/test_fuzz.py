@@ -161,6 +161,20 @@ def assert_alive(*procs):
         assert p.poll() is None, p.output()[-3000:]
 
 
+def answer_after_fuzzing(listener, proc, watch, pub, good, answers):
+    """The node is alive, answers a good message (stamped after every fuzzed one) and its
+    diagnostics are settled. It answers in order: once the good message's answer is in, so are
+    all the others."""
+    assert_alive(proc)
+    before = len(answers)
+    good.header.stamp = to_time(2e9)
+    pub.publish(good)
+    assert wait_until(lambda: listener.spin_once(0.01) or any(
+        m.header.stamp.sec == 2_000_000_000 for m in answers[before:]), 20, poll_s=0.0)
+    watch.settle()
+    assert_alive(proc)
+
+
 @pytest.fixture
 def limits():
     from tactile_servo.core.ik import ForearmIk, IkConfig
@@ -216,17 +230,9 @@ def test_tilt_controllers_survive_fuzzing_within_their_limits(tmp_path, node, li
         with NodeProcess(node, log_path=tmp_path / f"{node}.log") as proc:
             pubs = fuzz(listener, {"tactile/features": (Odometry, random_odometry)}, watch,
                         seed=2)
-            assert_alive(proc)
-            before = len(tilts)
             good = Odometry()
-            good.header.stamp = to_time(2e9)  # after every fuzzed stamp
             good.pose.pose.position.x = 0.13
-            pubs["tactile/features"].publish(good)
-            # in order: once the answer to the good message is in, so are all the others
-            assert wait_until(lambda: listener.spin_once(0.01) or any(
-                m.header.stamp.sec == 2_000_000_000 for m in tilts[before:]), 20, poll_s=0.0)
-            watch.settle()
-            assert_alive(proc)
+            answer_after_fuzzing(listener, proc, watch, pubs["tactile/features"], good, tilts)
     assert watch.rejected() > 50
     assert "rejected.tactile/features.header.stamp" in watch.values, watch.values
     alphas = [m.position[0] for m in tilts]
@@ -246,15 +252,9 @@ def test_forearm_ik_survives_fuzzing_within_the_joint_limits(tmp_path, limits):
                 "controller/forearm_tilt": (JointState,
                                             lambda rng: random_joint_state(rng, ["forearm_tilt"])),
                 "forearm/reference": (PoseStamped, random_pose)}, watch, seed=3)
-            assert_alive(proc)
-            before = len(commands)
             good = JointState(name=["forearm_tilt"], position=[0.01])
-            good.header.stamp = to_time(2e9)  # after every fuzzed stamp
-            pubs["controller/forearm_tilt"].publish(good)
-            assert wait_until(lambda: listener.spin_once(0.01) or any(
-                m.header.stamp.sec == 2_000_000_000 for m in commands[before:]), 20, poll_s=0.0)
-            watch.settle()
-            assert_alive(proc)
+            answer_after_fuzzing(listener, proc, watch, pubs["controller/forearm_tilt"], good,
+                                 commands)
     assert watch.rejected() > 50
     assert "rejected.controller/forearm_tilt.name" in watch.values, watch.values
     q = np.array([m.position for m in commands])

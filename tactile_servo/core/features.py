@@ -129,6 +129,8 @@ class ContactExtractor:
         self.structure = ndimage.generate_binary_structure(2, 1 if config.connectivity == 4 else 2)
         self._inpaint: list[tuple[int, int]] = []  # cells found dead at run time
         self._inpaint_neighbours: list[tuple] = []
+        # cells whose value takes part: the live ones and those read from their neighbours
+        self._counted = self.usable
 
     def extract(self, stamp_s: float, image: np.ndarray) -> ContactFeatures:
         """Features of one frame (rows x cols, N per tactel). Raises FrameError on bad input."""
@@ -142,12 +144,7 @@ class ContactExtractor:
                                      f"col {k})")
         if self._inpaint_neighbours:
             image = self._inpainted(image)
-            usable = self.usable.copy()
-            for r, c, _, _ in self._inpaint_neighbours:
-                usable[r, c] = True  # read from its neighbours
-        else:
-            usable = self.usable
-        active = (image > self.config.threshold_n) & usable
+        active = (image > self.config.threshold_n) & self._counted
         none = ContactFeatures(stamp_s, False, math.nan, math.nan, 0.0, 0.0, 0)
         loaded = np.flatnonzero(active.any(axis=1))
         if loaded.size == 0:
@@ -177,7 +174,7 @@ class ContactExtractor:
         pull the centre of pressure towards one side as the load rolls over it."""
         self.usable[cells[:, 0], cells[:, 1]] = False
         if not self.config.inpaint_found_dead:
-            return
+            return  # _counted is self.usable
         self._inpaint.extend((int(r), int(c)) for r, c in cells)
         self._inpaint_neighbours = []
         rows, cols = self.shape
@@ -187,6 +184,8 @@ class ContactExtractor:
             near = [(a, b) for a, b in near if self.usable[a, b]]
             self._inpaint_neighbours.append((r, c, tuple(a for a, _ in near),
                                              tuple(b for _, b in near)))
+        self._counted = self.usable.copy()
+        self._counted[tuple(np.array(self._inpaint).T)] = True
 
     def _inpainted(self, image: np.ndarray) -> np.ndarray:
         image = np.array(image, dtype=float)

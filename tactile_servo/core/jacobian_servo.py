@@ -34,8 +34,7 @@ from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.errors import InputError
 from tactile_servo.core.features import normalized_cross_correlation
 from tactile_servo.core.tactile_jacobian import (JacobianEstimator, JacobianEstimatorConfig,
-                                                 JacobianError, JacobianUpdate,
-                                                 damped_pseudo_inverse)
+                                                 JacobianUpdate, damped_pseudo_inverse)
 
 __all__ = ["DemonstrationError", "Demonstration", "SequencerConfig", "StepSequencer",
            "PiConfig", "JacobianServoConfig", "ServoStatus", "PadServoOutput", "JacobianServo"]

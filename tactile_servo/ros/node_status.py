@@ -17,10 +17,20 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from tactile_servo.ros.throttle import RejectLog
 
-__all__ = ["NodeStatus", "OK", "WARN", "ERROR", "STATE_SUFFIX"]
+__all__ = ["NodeStatus", "key_values", "OK", "WARN", "ERROR", "STATE_SUFFIX"]
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 STATE_SUFFIX = ": state"
+
+
+def key_values(values: dict[str, object]) -> list[KeyValue]:
+    """A status's values as text: floats to 6 significant digits, booleans as true/false."""
+    def text(v) -> str:
+        if isinstance(v, bool):
+            return str(v).lower()
+        return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+    return [KeyValue(key=k, value=text(v)) for k, v in values.items()]
 
 
 class NodeStatus:
@@ -49,17 +59,14 @@ class NodeStatus:
             self.publish()
 
     def publish(self) -> None:
-        values: dict[str, object] = {"rejected_messages": self.rejects.count}
-        for (topic, field), n in sorted(self.rejects.by_field.items()):
-            values[f"rejected.{topic}.{field}"] = n
+        values: dict[str, object] = self.rejects.counts()
         for topic, n in sorted(self.received.items()):
             values[f"received.{topic}"] = n
         values.update(self.values())
         status = DiagnosticStatus(name=self.node.get_name() + STATE_SUFFIX,
                                   hardware_id=self.node.get_name(), level=self.level,
                                   message=self.message)
-        status.values = [KeyValue(key=k, value=f"{v:.6g}" if isinstance(v, float) else str(v))
-                         for k, v in values.items()]
+        status.values = key_values(values)
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.node.get_clock().now().to_msg()
         self.pub.publish(array)

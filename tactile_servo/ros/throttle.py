@@ -15,6 +15,12 @@ class RejectLog:
         self.by_field: dict[tuple[str, str], int] = {}  # (topic, field) -> rejections
         self._last: dict[tuple[str, str], float] = {}
 
+    def counts(self) -> dict[str, int]:
+        """``rejected_messages`` and ``rejected.<topic>.<field>``: what /diagnostics reports."""
+        return {"rejected_messages": self.count,
+                **{f"rejected.{topic}.{field}": n
+                   for (topic, field), n in sorted(self.by_field.items())}}
+
     def reject(self, topic: str, field: str, message: str, action: str = "") -> None:
         self.count += 1
         key = (topic, field)
