@@ -27,6 +27,10 @@ NODES = {
     "pid_controller": "tactile_servo.nodes.pid_controller:main",
     "ddmpc_controller": "tactile_servo.nodes.ddmpc_controller:main",
     "forearm_ik": "tactile_servo.nodes.forearm_ik:main",
+    "pad_sim": "sim_bridge.pad_sim_node:main",
+    "jacobian_servo": "tactile_servo.nodes.jacobian_servo:main",
+    "pad_teacher": "tactile_servo.nodes.pad_teacher:main",
+    "pad_ik": "tactile_servo.nodes.pad_ik:main",
     "bag_recorder": "tactile_servo.nodes.bag_recorder:main",
 }
 
@@ -34,7 +38,7 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=["tactile_servo", "tactile_servo.core", "tactile_servo.ros", "tactile_servo.nodes",
-              "sim_bridge"],
+              "tactile_servo.analysis", "sim_bridge"],
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),

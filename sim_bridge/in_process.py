@@ -36,7 +36,7 @@ from tactile_servo.pipeline import (TILT_CONTROLLERS, ForearmIkParams, TactileFe
                                     calibration_from_points, ddmpc_status_values,
                                     feature_gate, feature_pipeline)
 
-__all__ = ["run_in_process", "run_bottle_loop"]
+__all__ = ["run_in_process", "run_bottle_loop", "run_pad_loop"]
 
 FEATURES, IK = "tactile_features", "forearm_ik"
 
@@ -129,7 +129,75 @@ def _progress(frames: int, enabled: bool):
     return tqdm(total=frames, unit="frame", desc="in process", leave=False)
 
 
-LOOPS = {"bottle_sim": run_bottle_loop}  # simulator node -> its in-process loop
+def run_pad_loop(exp: Experiment, overrides: dict[str, dict], duration_s: float,
+                 progress: bool = False):
+    """The pad graph of paper 001 in one process; returns (series, wall time [s]).
+
+        world.step_frame -> JacobianServo.update (or TeachMotion.velocity)
+                         -> PadCommander.command -> merge_joint_command -> world
+
+    The IK anchors on the first frame's measured joints (the node: its first joint state)."""
+    from sim_bridge.pad_sim import PadSimulation, PadSimulationConfig
+    from tactile_servo.analysis.pad import PadSeriesRecorder
+    from tactile_servo.core.pad_ik import PadCommander
+    from tactile_servo.core.teach_motion import TeachMotion
+    from tactile_servo.pipeline import (JacobianServoParams, PadIkParams, PadTeacherParams,
+                                        jacobian_servo, jacobian_status_values)
+
+    sim_cfg = exp.config(exp.run.simulator, PadSimulationConfig, "sim.", sets=overrides)
+    if "jacobian_servo" in exp.nodes:
+        servo = jacobian_servo(exp.config("jacobian_servo", JacobianServoParams, sets=overrides))
+        teacher = None
+    elif "pad_teacher" in exp.nodes:
+        servo = None
+        teacher = TeachMotion(exp.config("pad_teacher", PadTeacherParams, sets=overrides).motion)
+    else:
+        raise ValueError(f"{exp.path}: in process needs jacobian_servo or pad_teacher among "
+                         f"{exp.nodes}")
+    commander = PadCommander(exp.config("pad_ik", PadIkParams, sets=overrides))
+    world = PadSimulation(sim_cfg)
+    try:
+        limits = JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper)
+        command = np.array(sim_cfg.world.initial_pose, dtype=float)
+        rec = PadSeriesRecorder()
+        frames = int(round(duration_s / world.frame_period_s))
+        bar = _progress(frames, progress)
+        start = time.perf_counter()
+        for _ in range(frames):
+            frame = world.step_frame()
+            stamp = wire_stamp(frame.stamp_s)
+            rec.joints.append((stamp, frame.joint_positions.tolist()))
+            rec.contact.append((stamp, frame.contact_force_n))
+            rec.images.append((stamp, frame.image_kpa))
+            if not commander.started:
+                commander.start(frame.joint_positions)
+            if servo is not None:
+                out = servo.update(stamp, frame.image_kpa)
+                values = jacobian_status_values(out, servo.sequencer.demo.steps)
+                values["t"] = stamp
+                rec.status.append(values)
+                velocity = out.velocity
+            else:
+                velocity = teacher.velocity(stamp)
+            rec.twist.append((stamp, [float(v) for v in velocity]))
+            try:
+                q = commander.command(velocity, stamp)
+                command = merge_joint_command(world.joint_names, q, limits, command)
+                world.set_joint_command(command)
+            except InputError:
+                pass  # the IK / the simulator keep their last valid command
+            if bar is not None:
+                bar.update(1)
+        wall = time.perf_counter() - start
+        if bar is not None:
+            bar.close()
+        return rec.series(), wall
+    finally:
+        world.close()
+
+
+# simulator node -> its in-process loop
+LOOPS = {"bottle_sim": run_bottle_loop, "pad_sim": run_pad_loop}
 
 
 def run_in_process(path: str | Path, out: str | Path | None = None, seed: int | None = None,
@@ -158,8 +226,9 @@ def run_in_process(path: str | Path, out: str | Path | None = None, seed: int | 
                               bag=None)
     series, wall = LOOPS[run.simulator](exp, overrides, duration, progress)
     metrics = analyse_series(series, exp, out_dir, seed=seed, duration_s=duration,
-                             wall_time_s=wall)
+                             wall_time_s=wall, overrides=overrides)
     metrics["layout"] = "in-process"
     if out_dir is not None:
-        finish_run(exp, metrics, series, f"in-process run of {exp.name} seed {seed}", out_dir)
+        finish_run(exp, metrics, series, f"in-process run of {exp.name} seed {seed}", out_dir,
+                   overrides)
     return metrics

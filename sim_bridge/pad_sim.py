@@ -1,5 +1,6 @@
 """Paper 001's world read out by the barometric pad: one call, one pressure frame (no ROS).
-Implements :class:`sim_bridge.world.SimWorld` (work in progress, issue 10: the node comes next).
+Implements :class:`sim_bridge.world.SimWorld`; the ``pad_sim`` node (:mod:`sim_bridge.pad_sim_node`)
+and the in-process loop (:func:`sim_bridge.in_process.run_pad_loop`) drive it.
 
 The joints are the three stages (``pad_y`` [m], ``pad_z`` [m], ``pad_roll`` [rad]); a frame is
 read at the end of each pad period from the contacts between pad and object at that instant

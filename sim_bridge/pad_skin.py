@@ -1,8 +1,7 @@
 """The 40-tactel barometric pad of paper 001 (the Takkarray of Fig. 5), numpy only.
 
-Geometry (``PadLayoutConfig``; the pad simulator's parameter file will carry these numbers): a
-rectangle of
-``rows`` x ``cols`` MEMS barometers at ``pitch_m``, rows across the object (x), columns along it
+Geometry (``PadLayoutConfig``; ``config/pad_sim.yaml`` carries these numbers under
+``sim.pad``): a rectangle of ``rows`` x ``cols`` MEMS barometers at ``pitch_m``, rows across the object (x), columns along it
 (y), centred on the pad's face, under an elastomer layer. The defaults, 5 x 8 at 5 mm, make a
 25 x 40 mm pad like the paper's Takkarray (40 elements in a rectangle; the paper gives no pitch).
 

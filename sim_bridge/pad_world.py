@@ -1,6 +1,7 @@
 """The world of paper 001 (no ROS): a 3-DoF robot (y, z, roll about x) pressing a 40-tactel pad
-onto an abacus-like object, in PyBullet. Work in progress (issue 10): the physics and the
-contacts; the pad's barometric read-out and the node come next.
+onto an abacus-like object, in PyBullet: the physics and the contacts. The barometric read-out is
+:mod:`sim_bridge.pad_skin`, one frame per call :mod:`sim_bridge.pad_sim`, the node
+:mod:`sim_bridge.pad_sim_node`.
 
 **Objects are parameter files** (``config/objects/*.yaml``): a body (a box whose top face is at
 z = 0) and a pattern of bumps along y, each a list of the same length: kind (``sphere``: a bead,
@@ -27,13 +28,14 @@ from pybullet_utils.bullet_client import BulletClient
 
 from sim_bridge.arm_world import _quiet_stdout
 from tactile_servo.core.config import ConfigError, from_flat, param
+from tactile_servo.core.robot import PAD_JOINT_NAMES, pad_urdf_path
 from tactile_servo.experiment_file import flatten_params
-from tactile_servo.paths import resolve_config_path, share_dir
+from tactile_servo.paths import resolve_config_path
 
 __all__ = ["ObjectConfig", "PadPhysicsConfig", "PadWorldConfig", "PadWorld", "PAD_JOINTS",
            "load_object"]
 
-PAD_JOINTS = ("pad_y", "pad_z", "pad_roll")
+PAD_JOINTS = PAD_JOINT_NAMES
 KINDS = ("sphere", "cylinder", "box")
 
 
@@ -122,7 +124,7 @@ class PadWorld:
         p.setPhysicsEngineParameter(numSolverIterations=config.physics.solver_iterations,
                                     deterministicOverlappingPairs=1)
         p.setGravity(0, 0, -9.81)
-        self.robot = p.loadURDF(str(share_dir("urdf") / "pad_robot.urdf"), useFixedBase=True)
+        self.robot = p.loadURDF(str(pad_urdf_path()), useFixedBase=True)
         joints = {p.getJointInfo(self.robot, j)[1].decode(): j
                   for j in range(p.getNumJoints(self.robot))}
         links = {p.getJointInfo(self.robot, j)[12].decode(): j

@@ -89,6 +89,10 @@ def _bench_graph(args) -> int:
     return bench_graph.main(args)
 
 
+def _probe_jacobian(args) -> int:
+    return importlib.import_module("sim_bridge.pad_probe").main(args)
+
+
 def _demo(args) -> int:
     from tactile_servo import demo
 
@@ -181,6 +185,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="override a parameter in every experiment that runs NODE")
     cmp_.add_argument("--layout", choices=LAYOUTS, default="processes",
                       help="as for experiment")
+    cmp_.add_argument("--driver", choices=("graph", "in-process"), default="graph",
+                      help="as for experiment")
     cmp_.set_defaults(func=_compare)
 
     ds = sub.add_parser("dataset", help="cut a DDMPC dataset out of a collection bag")
@@ -195,6 +201,15 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--end", type=float, default=float("inf"), help="window end [s]")
     ds.add_argument("--horizon", type=int, default=50, help="L, for the excitation check")
     ds.set_defaults(func=_dataset)
+
+    probe = sub.add_parser("probe-jacobian", help="paper 001's initial Jacobian (eq. 13-20) "
+                           "from probe motions in the starting region of the pad world")
+    probe.add_argument("--dofs", choices=("y", "all"), default="all",
+                       help="probe along y only (the paper) or all three DoF (default)")
+    probe.add_argument("--object", default="objects/object1.yaml",
+                       help="object file (relative: config/); its starting region is probed")
+    probe.add_argument("--out", required=True, help="the .npz to write")
+    probe.set_defaults(func=_probe_jacobian)
 
     demo = sub.add_parser("demo", help="run the bottle world and plot a frame and the contact")
     demo.add_argument("--out", default="demo_out", help="output folder (default demo_out)")

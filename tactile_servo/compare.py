@@ -1,4 +1,10 @@
-"""``tactile-servo compare A.yaml B.yaml --seeds 1,2,3,4,5 --out DIR``: the paper's section IV.
+"""``tactile-servo compare A.yaml B.yaml --seeds 1,2,3,4,5 --out DIR``: the papers' comparisons.
+
+Bottle experiments (paper 000, section IV; below); pad experiments (paper 001: the experiments'
+``analysis.module`` is ``pad``) get a table with one row per run (steps matched, failed step, time
+to complete, NCC at the switches, path error, contact force; ``DIR/comparison.md``) and the
+desired step over time of every run (``DIR/steps.png``). The experiments compared must share
+their analysis module.
 
 Runs every experiment on every seed (same noise, same pushes: the seed and the experiment files'
 scenario are the same), keeps each run in ``DIR/<experiment name>/seed-<k>/`` (metrics.json, bag,
@@ -122,23 +128,45 @@ def _metrics_figure(out: Path, names: list[str], seeds: list[int], runs: dict):
 
 
 def compare(experiments: list[str], seeds: list[int], out: str | Path,
-            overwrite: bool = False, sets: list[str] = (), layout: str = "processes") -> dict:
-    """``sets`` (``node.param=value``) apply to the experiments that run that node."""
+            overwrite: bool = False, sets: list[str] = (), layout: str = "processes",
+            driver: str = "graph") -> dict:
+    """``sets`` (``node.param=value``) apply to the experiments that run that node; ``driver``
+    ``in-process`` runs each experiment in one process without ROS (sim_bridge.in_process)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     exps = [load_experiment(resolve_config_path(p)) for p in experiments]
     names = [e.name for e in exps]
     if len(set(names)) != len(names):
         raise ValueError(f"experiment names must differ, got {names}")
+    modules = {e.run.analysis.module for e in exps}
+    if len(modules) != 1:
+        raise ValueError(f"the experiments compared must share their analysis module, got "
+                         f"{sorted(modules)}")
+    if driver == "in-process":
+        from sim_bridge.in_process import run_in_process
+
+        def run_one(path, folder, seed, sets):
+            return run_in_process(path, folder, seed=seed, sets=sets, overwrite=overwrite)
+    else:
+        def run_one(path, folder, seed, sets):
+            return run_experiment(path, folder, seed=seed, overwrite=overwrite, sets=sets,
+                                  layout=layout)
     runs: dict[str, list[dict]] = {n: [] for n in names}
     total = len(exps) * len(seeds)
     for i, (path, exp) in enumerate((p, e) for p, e in zip(experiments, exps)):
         for j, seed in enumerate(seeds):
             print(f"[{i * len(seeds) + j + 1}/{total}] {exp.name} seed {seed}", flush=True)
             mine = [s for s in sets if s.partition(".")[0] in exp.nodes]
-            m = run_experiment(path, out / exp.name / f"seed-{seed}", seed=seed,
-                               overwrite=overwrite, sets=mine, layout=layout)
-            runs[exp.name].append(m)
+            runs[exp.name].append(run_one(path, out / exp.name / f"seed-{seed}", seed, mine))
+    if modules == {"pad"}:
+        from tactile_servo.analysis import pad
+
+        result = {"seeds": seeds, "experiments": {n: str(p) for n, p in zip(names, experiments)},
+                  "sets": list(sets), "runs": runs}
+        (out / "comparison.json").write_text(json.dumps(result, indent=2))
+        (out / "comparison.md").write_text(pad.comparison_markdown(names, runs, seeds, sets))
+        result["figures"] = pad.comparison_figures(out, names, seeds, runs)
+        return result
     summary = {n: _aggregate(runs[n]) for n in names}
     result = {"seeds": seeds, "experiments": {n: str(p) for n, p in zip(names, experiments)},
               "sets": list(sets),
@@ -154,10 +182,12 @@ def compare(experiments: list[str], seeds: list[int], out: str | Path,
 def main(args) -> int:
     seeds = [int(s) for s in args.seeds.split(",")]
     try:
-        compare(args.experiments, seeds, args.out, args.overwrite, args.set, args.layout)
+        result = compare(args.experiments, seeds, args.out, args.overwrite, args.set,
+                         args.layout, args.driver)
     except KeyboardInterrupt:
         return 130
     print((Path(args.out) / "comparison.md").read_text())
-    print(f"wrote {args.out}/comparison.md, comparison.json, fig7_position_error.png, "
-          f"fig8_commands.png, metrics.png")
+    figures = result.get("figures", ["fig7_position_error.png", "fig8_commands.png",
+                                     "metrics.png"])
+    print(f"wrote {args.out}/comparison.md, comparison.json, {', '.join(figures)}")
     return 0

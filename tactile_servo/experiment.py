@@ -162,13 +162,14 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
 
         repair_bag(bag)
     series = scenario_module(exp).series_from_bag(bag)
-    metrics = analyse_series(series, exp, out, seed=seed, duration_s=duration, wall_time_s=wall)
+    metrics = analyse_series(series, exp, out, seed=seed, duration_s=duration, wall_time_s=wall,
+                             overrides=overrides)
     metrics["layout"] = layout
     if run.recorder in faults.down:
         metrics["bag_ends_s"] = series.end_s
     if faults.events:
         metrics["process_faults"] = faults.events
-    finish_run(exp, metrics, series, bag.as_posix(), out)
+    finish_run(exp, metrics, series, bag.as_posix(), out, overrides)
     return metrics
 
 
@@ -215,10 +216,17 @@ class ProcessFaults:
               file=sys.stderr)
 
 
-def finish_run(exp: Experiment, metrics: dict, series, source: str, out: Path) -> None:
-    """After the analysis: a collection run's dataset, then ``metrics.json``."""
+def finish_run(exp: Experiment, metrics: dict, series, source: str, out: Path,
+               overrides: dict) -> None:
+    """After the analysis: a collection run's dataset or a teach run's demonstration, then
+    ``metrics.json``."""
     if exp.run.dataset.enabled:
         metrics["dataset"] = cut_dataset(exp, series, source, out / "dataset.npz")
+    if exp.run.demonstration.enabled:
+        from tactile_servo.analysis.pad import cut_demonstration
+
+        metrics["demonstration"] = cut_demonstration(exp, overrides, series, source,
+                                                     out / "demonstration.npz")
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
 
@@ -255,7 +263,8 @@ def collected_data_sets(exp: Experiment, out: Path, sets: list[str], progress: b
           f"{run.collect} first", file=sys.stderr)
     collected = (runner or run_experiment)(run.collect, out / "collect", progress=progress,
                                            overwrite=overwrite)
-    return [f"{run.collect_param}={collected['dataset']['file']}"]
+    made = collected.get("dataset") or collected["demonstration"]
+    return [f"{run.collect_param}={made['file']}"]
 
 
 def _fail(procs, message):

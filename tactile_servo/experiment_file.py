@@ -20,14 +20,15 @@ import yaml
 from tactile_servo.core.config import ConfigError, flatten, from_flat, param
 from tactile_servo.paths import resolve_config_path
 
-__all__ = ["ExperimentConfig", "ProcessFault", "RUNNER_FAULTS", "AnalysisConfig", "DatasetCutConfig", "Experiment",
+__all__ = ["ExperimentConfig", "ProcessFault", "RUNNER_FAULTS", "AnalysisConfig", "DatasetCutConfig",
+           "DemonstrationCutConfig", "Experiment",
            "load_experiment", "flatten_params", "parse_sets"]
 
 
 @dataclass
 class AnalysisConfig:
     module: str = param("bottle", "the scenario's analysis (tactile_servo.analysis.<module>): "
-                        "reads the run back, scores it, plots it", choices=("bottle",))
+                        "reads the run back, scores it, plots it", choices=("bottle", "pad"))
     reference_param: str = param("", "the node parameter holding the set point the run is "
                                  "scored against, as node.param (one source of truth: the "
                                  "controller's own)")
@@ -50,6 +51,16 @@ class DatasetCutConfig:
                          low=0.0)
     horizon: int = param(50, "L, for the persistency-of-excitation check", low=1, high=2000,
                          integer=True)
+
+
+@dataclass
+class DemonstrationCutConfig:
+    """A teach run (paper 001): cut a demonstration from its frames (tactile_servo.analysis.pad)."""
+
+    enabled: bool = param(False, "after the run, write DIR/demonstration.npz from the frames "
+                          "of the teacher's traverse")
+    teacher: str = param("pad_teacher", "the node whose motion.* parameters define the "
+                         "traverse")
 
 
 # the /diagnostics status name under which the runner reports the nodes it killed or restarted
@@ -113,6 +124,7 @@ class ExperimentConfig:
         "'node@T+R' restarts it R wall seconds later (every node its own process only)")
     analysis: AnalysisConfig = field(default_factory=AnalysisConfig)
     dataset: DatasetCutConfig = field(default_factory=DatasetCutConfig)
+    demonstration: DemonstrationCutConfig = field(default_factory=DemonstrationCutConfig)
 
     def kills(self) -> list["ProcessFault"]:
         """``process_faults`` parsed, in time order."""

@@ -28,6 +28,12 @@ NODES: dict[str, NodeEntry] = {
     "ddmpc_controller": NodeEntry("tactile_servo.nodes.ddmpc_controller", "DdmpcControllerNode",
                                   "DdmpcControllerParams"),
     "forearm_ik": NodeEntry("tactile_servo.nodes.forearm_ik", "ForearmIkNode", "ForearmIkParams"),
+    "pad_sim": NodeEntry("sim_bridge.pad_sim_node", "PadSimNode", "PadSimParams"),
+    "jacobian_servo": NodeEntry("tactile_servo.nodes.jacobian_servo", "JacobianServoNode",
+                                "JacobianServoParams"),
+    "pad_teacher": NodeEntry("tactile_servo.nodes.pad_teacher", "PadTeacherNode",
+                             "PadTeacherParams"),
+    "pad_ik": NodeEntry("tactile_servo.nodes.pad_ik", "PadIkNode", "PadIkParams"),
     "bag_recorder": NodeEntry("tactile_servo.nodes.bag_recorder", "BagRecorderNode",
                               "BagRecorderParams"),
 }

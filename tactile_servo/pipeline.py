@@ -8,6 +8,9 @@ parameter dataclasses, so a run in process equals the graph's.
 * ``pid_controller``: :class:`PidControllerParams` -> ``core.pid.PidServo``
 * ``ddmpc_controller``: :class:`DdmpcControllerParams` -> ``core.ddmpc_servo.DdmpcServo``
 * ``forearm_ik``: :data:`ForearmIkParams` -> ``core.ik.ForearmCommander``
+* ``jacobian_servo``: :class:`JacobianServoParams` -> ``core.jacobian_servo.JacobianServo``
+* ``pad_teacher``: :class:`PadTeacherParams` -> ``core.teach_motion.TeachMotion``
+* ``pad_ik``: :data:`PadIkParams` -> ``core.pad_ik.PadCommander``
 """
 from __future__ import annotations
 
@@ -23,6 +26,11 @@ from tactile_servo.core.excitation import ExcitationConfig
 from tactile_servo.core.features import (ContactExtractor, FeatureConfig, FeaturePipeline,
                                          VelocityFilterConfig)
 from tactile_servo.core.ik import ForearmCommanderConfig
+from tactile_servo.core.jacobian_servo import (Demonstration, DemonstrationError, JacobianServo,
+                                               JacobianServoConfig, PadServoOutput)
+from tactile_servo.core.pad_ik import PadCommanderConfig
+from tactile_servo.core.tactile_jacobian import JacobianError, JacobianFile
+from tactile_servo.core.teach_motion import TeachMotionConfig
 from tactile_servo.core.pid import PidConfig, PidServo, PidServoConfig
 from tactile_servo.core.servo import FeatureGate, FeatureInputConfig, TiltServo
 from tactile_servo.core.errors import InputError
@@ -31,7 +39,9 @@ from tactile_servo.paths import resolve_config_path
 
 __all__ = ["TactileFeaturesParams", "PidControllerParams", "DdmpcControllerParams",
            "ForearmIkParams", "load_skin_layout", "calibration_from_points", "feature_pipeline",
-           "feature_gate", "pid_servo", "ddmpc_servo", "load_dataset", "ddmpc_status_values", "TILT_CONTROLLERS"]
+           "feature_gate", "pid_servo", "ddmpc_servo", "load_dataset", "ddmpc_status_values", "TILT_CONTROLLERS",
+           "JacobianServoParams", "PadTeacherParams", "PadIkParams", "load_demonstration",
+           "load_initial_jacobian", "jacobian_servo", "jacobian_status_values"]
 
 
 @dataclass
@@ -69,6 +79,25 @@ class DdmpcControllerParams:
 
 
 ForearmIkParams = ForearmCommanderConfig
+
+
+@dataclass
+class JacobianServoParams:
+    demonstration_file: str = param("demonstrations/object1.npz", "the taught sequence of "
+                                    "pressure images (.npz, from a teach run); relative: from "
+                                    "the working directory, else the package's config folder")
+    jacobian_file: str = param("jacobians/start_region_all.npz", "the initial Jacobian (.npz, "
+                               "from `tactile-servo probe-jacobian`), the same for every object "
+                               "that shares the starting region")
+    servo: JacobianServoConfig = field(default_factory=JacobianServoConfig)
+
+
+@dataclass
+class PadTeacherParams:
+    motion: TeachMotionConfig = field(default_factory=TeachMotionConfig)
+
+
+PadIkParams = PadCommanderConfig
 
 
 def load_skin_layout(layout_file: str) -> SkinLayout:
@@ -135,6 +164,45 @@ def ddmpc_status_values(step, alpha_rad: float, data_swaps: int) -> dict[str, st
             "max_abs_sigma": f"{step.max_abs_sigma:.6g}",
             "slack_ratio": f"{step.slack_ratio:.6g}", "alpha_rad": f"{alpha_rad:.9g}",
             "data_swaps": str(data_swaps)}
+
+
+def load_demonstration(path_param: str) -> Demonstration:
+    try:
+        return Demonstration.load(resolve_config_path(path_param))
+    except (DemonstrationError, FileNotFoundError) as e:
+        raise ConfigError("demonstration_file", path_param, f"a readable demonstration ({e})") \
+            from e
+
+
+def load_initial_jacobian(path_param: str) -> JacobianFile:
+    try:
+        return JacobianFile.load(resolve_config_path(path_param))
+    except (JacobianError, FileNotFoundError) as e:
+        raise ConfigError("jacobian_file", path_param, f"a readable Jacobian ({e})") from e
+
+
+def jacobian_servo(params: JacobianServoParams) -> JacobianServo:
+    """The servo on its demonstration and initial Jacobian; ConfigError names the parameter
+    that does not fit (a demonstration of another pad size than the Jacobian's)."""
+    demo = load_demonstration(params.demonstration_file)
+    jac = load_initial_jacobian(params.jacobian_file)
+    try:
+        return JacobianServo(jac.J, demo, params.servo)
+    except DemonstrationError as e:
+        raise ConfigError("demonstration_file", params.demonstration_file, str(e)) from e
+    except ConfigError as e:
+        raise e.with_prefix("servo.") from e
+
+
+def jacobian_status_values(out: PadServoOutput, steps_total: int) -> dict[str, str]:
+    """The Jacobian servo's per-image status as ``controller/jacobian_status`` carries it (one
+    writer: the node publishes it, the in-process loop records it)."""
+    u = out.update
+    return {"status": out.status.value, "step": str(out.step), "steps_total": str(steps_total),
+            "ncc": f"{out.ncc:.6f}", "condition": f"{out.condition:.6g}",
+            "update": u.status.value if u is not None else "NONE",
+            "update_norm": f"{u.change_norm:.6g}" if u is not None else "0",
+            "velocity": ",".join(f"{v:.9g}" for v in out.velocity), "message": out.message}
 
 
 # tilt-controller node name -> (its parameters, how its servo is built)

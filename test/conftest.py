@@ -13,7 +13,8 @@ assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
 # Test tiers (README "Tests"): select with -m core / -m nodes / -m graph; CI runs all of them.
 TIERS = {
     "graph": {"test_closed_loop"},  # full node graphs, lockstep, seconds to minutes each
-    "nodes": {"test_nodes", "test_sim_node", "test_recorder", "test_package_build", "test_fuzz",
+    "nodes": {"test_nodes", "test_pad_nodes", "test_sim_node", "test_recorder",
+              "test_package_build", "test_fuzz",
               "test_node_main"},  # single nodes as processes (or rclpy in process)
 }
 

@@ -268,3 +268,34 @@ def test_killed_nodes_in_real_time_halt_the_arm_safely_and_a_killed_recorder_lea
     tilts = [m for m in read_messages(bag) if m.topic == "/controller/forearm_tilt"]
     after = [m for m in tilts if m.log_time_ns > 3.0e9]
     assert after, "the restarted controller never answered"
+
+
+def test_pad_teach_and_follow_through_the_graph_equal_in_process(tmp_path):
+    """Paper 001's graph (pad_sim, pad_teacher or jacobian_servo, pad_ik, bag_recorder), in
+    lockstep: a teach run over 30 mm of object 1 gives the in-process demonstration to the last
+    bit, and the servo then matches its 300 steps with the graph's metrics equal to the
+    in-process run's; both bags read with rosbags and mcap_ros2."""
+    from sim_bridge.in_process import run_in_process
+    from tactile_servo.core.jacobian_servo import Demonstration
+
+    teach = "config/experiments/jacobian_teach_object1.yaml"
+    short = ["pad_teacher.motion.length_m=0.03"]
+    g = run_experiment(teach, tmp_path / "teach_graph", duration_s=4.5, sets=short,
+                       progress=False)
+    p = run_in_process(teach, tmp_path / "teach_in_process", duration_s=4.5, sets=short)
+    a = Demonstration.load(tmp_path / "teach_graph" / "demonstration.npz")
+    b = Demonstration.load(tmp_path / "teach_in_process" / "demonstration.npz")
+    assert g["teach_steps"] == p["teach_steps"] == a.steps == 300
+    assert np.array_equal(a.images, b.images) and np.array_equal(a.taught_poses, b.taught_poses)
+    _bag_reads_with_rosbags_and_mcap_ros2(tmp_path / "teach_graph" / "bag")
+
+    follow = "config/experiments/jacobian_object1.yaml"
+    sets = [f"jacobian_servo.demonstration_file={tmp_path / 'teach_graph' / 'demonstration.npz'}"]
+    graph = run_experiment(follow, tmp_path / "graph", duration_s=6.0, sets=sets, progress=False)
+    in_process = run_in_process(follow, tmp_path / "in_process", duration_s=6.0, sets=sets)
+    assert graph["completed"] and graph["steps_matched"] == 300, graph
+    _same(graph, in_process, 0.0, 0.0)
+    counts = graph["message_counts"]
+    assert counts["/pad/image"] == counts["/controller/jacobian_status"] == \
+        counts["/pad/cmd_twist"] == counts["/joint_commands"] == 600, counts
+    _bag_reads_with_rosbags_and_mcap_ros2(tmp_path / "graph" / "bag")

@@ -28,3 +28,24 @@ def test_markdown_states_ratios_of_the_second_to_the_first():
 def test_markdown_says_when_no_push_settled():
     summary = {"a": _aggregate([run(0.002, 2.0, settle=(None, None))])}
     assert "| settling after a push | none of 2 settled |" in _markdown(["a"], summary, [1])
+
+
+def pad_run(matched, total=1570, t=None, failed=None):
+    return {"steps_matched": matched, "steps_total": total, "completed": matched == total,
+            "failed_step": failed, "time_to_complete_s": t, "teach_duration_s": 15.7,
+            "ncc_at_switch": {"min": 0.9, "median": 0.97},
+            "path_error_m": {"max": 0.002, "rms": 0.0005}, "max_contact_force_n": 9.5}
+
+
+def test_the_pad_comparison_has_a_row_per_run_and_counts_completions():
+    from tactile_servo.analysis.pad import comparison_markdown
+
+    runs = {"updated": [pad_run(1570, t=16.0), pad_run(1570, t=17.27)],
+            "fixed": [pad_run(52, failed=52), pad_run(51, failed=51)]}
+    md = comparison_markdown(["updated", "fixed"], runs, [1, 2])
+    assert "| updated | 1 | 1570 / 1570 | - | 16 | 15.7 | 0.900 / 0.970 | 2.00 / 0.50 | 9.5 |" \
+        in md
+    assert "| fixed | 2 | 51 / 1570 | 51 | - |" in md
+    assert "- updated: 2 of 2 runs matched every step; time to complete / teach duration " \
+           "1.02 .. 1.10" in md
+    assert "- fixed: 0 of 2 runs matched every step\n" in md

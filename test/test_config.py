@@ -5,6 +5,7 @@ from sim_bridge.arm_world import WorldConfig
 from sim_bridge.skin import SkinConfig
 from sim_bridge.skin_sim import SimulationConfig
 from tactile_servo.core.config import ConfigError, flatten, from_flat, to_ros_yaml, validate
+from tactile_servo.node_registry import NODES
 
 
 def test_defaults_are_valid_and_every_leaf_is_documented():
@@ -96,8 +97,7 @@ def test_an_experiment_extending_a_missing_file_or_itself_is_refused(tmp_path):
         load_experiment(loop)
 
 
-@pytest.mark.parametrize("node", ["bag_recorder", "bottle_sim", "ddmpc_controller", "forearm_ik",
-                                  "pid_controller", "tactile_features"])
+@pytest.mark.parametrize("node", sorted(NODES))
 def test_the_shipped_parameter_files_are_what_the_dataclasses_generate(node):
     """config/<node>.yaml is `tactile-servo params <node>`: a new or changed parameter shows up
     in the file users start from (one source of truth: the dataclasses)."""

@@ -163,7 +163,9 @@ def test_daqp_solves_the_same_qp_as_proxsuite():
     tolerances), also with the input bounds active."""
     rng = np.random.default_rng(7)
     data, system = dataset(rng, eps=0.01)
-    base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1)
+    # the solvers' answers, not their speed: no fallback on a slow solve (a loaded machine)
+    base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1,
+                enforce_time_budget=False)
     prox = Ddmpc(data, DdmpcConfig(**base, solver="proxsuite"), [0.0], [0.0, 0.0])
     dq = Ddmpc(data, DdmpcConfig(**base, solver="daqp"), [0.0], [0.0, 0.0])
     u = np.zeros(3)

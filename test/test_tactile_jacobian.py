@@ -178,14 +178,25 @@ def test_a_step_that_cannot_be_matched_fails_naming_it_and_the_pad_stops():
 
 
 def test_without_contact_it_backs_off_and_a_nan_frame_stops_it():
+    """No contact: the pad lifts (+z is away from the object) and holds y and roll; a contact
+    that does not come back within the step's time limit ends the run naming the step."""
     demo, _ = demo_along_y(steps=5)
-    servo = JacobianServo(numeric_jacobian(), demo, JacobianServoConfig(contact_min=1.0))
+    cfg = JacobianServoConfig(contact_min=1.0)
+    cfg.sequencer.step_timeout_s = 0.5
+    servo = JacobianServo(numeric_jacobian(), demo, cfg)
     out = servo.update(0.0, np.zeros((5, 8)))
-    assert out.status is ServoStatus.NO_CONTACT and out.velocity[1] < 0 and out.velocity[0] == 0
+    assert out.status is ServoStatus.NO_CONTACT and out.velocity[1] > 0
+    assert out.velocity[0] == out.velocity[2] == 0
     bad = bead_image(0.0)
     bad[2, 2] = np.nan
     out = servo.update(0.01, bad)
     assert out.status is ServoStatus.BAD_INPUT and np.array_equal(out.velocity, np.zeros(3))
+    for k in range(2, 60):
+        out = servo.update(0.01 * k, np.zeros((5, 8)))
+        if out.status is not ServoStatus.NO_CONTACT:
+            break
+    assert out.status is ServoStatus.FAILED and "step 0" in out.message, out
+    assert 0.5 < 0.01 * k <= 0.52 and np.array_equal(out.velocity, np.zeros(3))
 
 
 def test_sequencer_advances_at_the_threshold_only():
@@ -217,3 +228,34 @@ def test_a_demonstration_of_another_size_is_refused(tmp_path):
         Demonstration.load(tmp_path / "d.npz", (4, 10))
     with pytest.raises(DemonstrationError, match="cannot read"):
         Demonstration.load(tmp_path / "missing.npz")
+
+
+def test_unusable_jacobian_files_and_estimates_are_refused_or_stop_the_pad(tmp_path):
+    """A Jacobian file that is not an n x 3 finite, non-zero matrix is refused naming it; a
+    rank-deficient estimate (the paper's y-only probes) still gives finite, bounded commands
+    (the damped pseudo-inverse); an estimate that turns non-finite stops the pad."""
+    from tactile_servo.core.tactile_jacobian import JacobianError, JacobianFile
+
+    for bad in (np.zeros((40, 3)), np.full((40, 3), np.nan), np.ones((40, 2))):
+        with pytest.raises(JacobianError) as err:
+            JacobianFile(bad, "all", "test")
+        assert err.value.field == "J"
+    (tmp_path / "broken.npz").write_bytes(b"not a zip")
+    with pytest.raises(JacobianError) as err:
+        JacobianFile.load(tmp_path / "broken.npz")
+    assert err.value.field == "file"
+    demo, _ = demo_along_y(steps=5)
+    J = numeric_jacobian()
+    rank_one = np.column_stack([J[:, 0], np.zeros((40, 2))])
+    servo = JacobianServo(rank_one, demo, JacobianServoConfig(contact_min=0.0))
+    out = servo.update(0.0, bead_image(5e-4))
+    assert out.status is ServoStatus.FOLLOWING and np.all(np.isfinite(out.velocity))
+    assert out.velocity[0] != 0.0 and np.all(out.velocity[1:] == 0.0)
+    servo.estimator.J[:] = np.inf  # as if an update had gone wrong
+    out = servo.update(0.01, bead_image(6e-4))  # the next update finds it and resets
+    assert out.update.status is UpdateStatus.RESET_DIVERGED
+    assert np.array_equal(servo.estimator.J, rank_one) and np.all(np.isfinite(out.velocity))
+    fixed = JacobianServo(J, demo, JacobianServoConfig(contact_min=0.0, update_jacobian=False))
+    fixed.estimator.J[:] = np.inf  # no update to catch it: the law refuses it
+    out = fixed.update(0.0, bead_image(5e-4))
+    assert out.status is ServoStatus.BAD_JACOBIAN and np.array_equal(out.velocity, np.zeros(3))

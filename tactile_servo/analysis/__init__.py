@@ -4,8 +4,10 @@ A scenario module (``tactile_servo.analysis.<module>``) provides
 
 * ``series_from_bag(bag)``: the run's time series, read from a recorded bag with the project's
   message codecs (:mod:`tactile_servo.ros.messages`; the graph runner calls it);
-* ``score(series, exp, seed=, duration_s=, wall_time_s=)``: ``metrics.json``'s dict;
-* ``plot(series, exp, seed, out_dir)``: the run's figures.
+* ``score(series, exp, seed=, duration_s=, wall_time_s=, overrides=)``: ``metrics.json``'s
+  dict (``overrides``: the run's parameter overrides per node, so that a ``--set`` is scored as
+  it ran);
+* ``plot(series, exp, seed, out_dir, overrides)``: the run's figures.
 
 The in-process loop (``sim_bridge.in_process``) builds the same series without a bag, so both
 drivers are scored by the same code.
@@ -26,11 +28,11 @@ def scenario_module(exp: Experiment) -> ModuleType:
 
 
 def analyse_series(series, exp: Experiment, out: Path | None, *, seed: int, duration_s: float,
-                   wall_time_s: float) -> dict:
+                   wall_time_s: float, overrides: dict | None = None) -> dict:
     """Score a run's series (and plot it into ``out`` if given)."""
     module = scenario_module(exp)
     metrics = module.score(series, exp, seed=seed, duration_s=duration_s,
-                           wall_time_s=wall_time_s)
+                           wall_time_s=wall_time_s, overrides=overrides or {})
     if out is not None:
-        module.plot(series, exp, seed, Path(out))
+        module.plot(series, exp, seed, Path(out), overrides or {})
     return metrics

@@ -149,10 +149,12 @@ def ddmpc_solver_stats(rows: list[dict]) -> dict:
             "max_slack_ratio": float(ratio[ok].max()) if ok.any() else None}
 
 
-def reference(exp: Experiment) -> float:
-    """The set point, from the parameter ``analysis.reference_param`` names."""
+def reference(exp: Experiment, overrides: dict | None = None) -> float:
+    """The set point, from the parameter ``analysis.reference_param`` names (a run's override
+    of it first)."""
     name = exp.run.analysis.reference_param
-    value = exp.param(name) if name else None
+    node, _, key = name.partition(".")
+    value = (overrides or {}).get(node, {}).get(key, exp.param(name)) if name else None
     if value is None:
         from tactile_servo.core.config import ConfigError
 
@@ -192,8 +194,8 @@ def excused_windows(s: BottleSeries) -> list[tuple[float, float]]:
 
 
 def score(s: BottleSeries, exp: Experiment, *, seed: int, duration_s: float,
-          wall_time_s: float) -> dict:
-    ref = reference(exp)
+          wall_time_s: float, overrides: dict | None = None) -> dict:
+    ref = reference(exp, overrides)
     m = compute_metrics(controller=exp.run.controller, seed=seed, t=s.t_truth, c_true=s.c_true,
                         gap=s.gap, t_cmd=s.t_tilt, alpha=s.alpha, reference_m=ref,
                         disturbance_times_s=disturbance_times(exp), duration_s=duration_s,
@@ -210,7 +212,8 @@ def score(s: BottleSeries, exp: Experiment, *, seed: int, duration_s: float,
     return m
 
 
-def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path) -> None:
+def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path,
+         overrides: dict | None = None) -> None:
     """``run.png``, Fig. 7-like: position error, velocity, alpha, joint commands over time."""
     import matplotlib
 
@@ -219,7 +222,7 @@ def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path) -> None:
 
     from tactile_servo.core.robot import ARM_JOINT_NAMES
 
-    ref = reference(exp)
+    ref = reference(exp, overrides)
     pushes = disturbance_times(exp)
     fig, axes = plt.subplots(4, 1, figsize=(11, 10), sharex=True, constrained_layout=True)
     ax = axes[0]

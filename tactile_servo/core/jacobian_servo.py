@@ -17,8 +17,9 @@ Per pressure image (the pad's frame, flattened to ``p``, n tactels):
    roll in rad/s); the IK turns the pose it integrates to joint commands.
 
 Without contact (total pressure below ``contact_min``) the servo backs off: it commands
-``back_off_speed_m_s`` away from the object along z and holds y and roll, and the integral is
-cleared. A non-finite image or an unusable estimate stops the pad (zero velocity) with the
+``back_off_speed_m_s`` away from the object (+z: the z stage's positive direction lifts the pad)
+and holds y and roll, the integral is cleared, and the step's time limit keeps running (a
+contact that does not come back ends the run as a failure). A non-finite image or an unusable estimate stops the pad (zero velocity) with the
 cause in the status.
 """
 from __future__ import annotations
@@ -106,6 +107,11 @@ class SequencerConfig:
                                  high=1.0)
     step_timeout_s: float = param(5.0, "a step not matched within this ends the run as a "
                                   "failure", unit="s", low=0.0, high=3600.0)
+    lookback_steps: int = param(0, "beyond the paper (0 = its rule alone): a step also needs "
+                                "the observed image to correlate at least as well with it as "
+                                "with the step this many steps back, so that the desired step "
+                                "cannot run ahead of a pad that has stopped", low=0,
+                                high=100000, integer=True)
 
 
 class StepSequencer:
@@ -140,24 +146,39 @@ class StepSequencer:
             self.step_started_s = stamp_s
         ncc = normalized_cross_correlation(self.desired, image)
         self.last_ncc = ncc
-        if ncc >= self.config.ncc_threshold:
+        back = self.config.lookback_steps
+        if ncc >= self.config.ncc_threshold and (back == 0 or self.index < back or ncc >= \
+                normalized_cross_correlation(self.demo.images[self.index - back], image)):
             self.ncc_at_switch.append(ncc)
             self.index += 1
             self.step_started_s = stamp_s
-        elif stamp_s - self.step_started_s > self.config.step_timeout_s:
-            self.failed_step = self.index
+        else:
+            self.timed_out(stamp_s)
         return ncc
+
+    def timed_out(self, stamp_s: float) -> bool:
+        """Whether the current step has waited longer than ``step_timeout_s`` at ``stamp_s``
+        (recorded as the failed step), also for frames that are not compared (no contact)."""
+        if self.failed_step is None and not self.done:
+            if self.step_started_s is None:
+                self.step_started_s = stamp_s
+            if stamp_s - self.step_started_s > self.config.step_timeout_s:
+                self.failed_step = self.index
+        return self.failed_step is not None
 
 
 @dataclass
 class PiConfig:
-    gain: list[float] = param([1.0, 1.0, 1.0], "K of eq. (4), per DoF (y, z, roll) [1/s]",
+    # the measured defaults (docs/jacobian_servo.md): with K = 3 / s the pad lagged the
+    # advancing desired step by v / K = 3 mm, beyond the image error's capture range
+    gain: list[float] = param([100.0, 100.0, 10.0], "K of eq. (4), per DoF (y, z, roll) [1/s]",
                               low=0.0, high=1e6)
-    integral_time_s: float = param(0.5, "T_i of eq. (4) (0 = no integral)", unit="s", low=0.0,
+    integral_time_s: float = param(0.2, "T_i of eq. (4) (0 = no integral: the pad then lags a "
+                                   "moving desired step and loses it)", unit="s", low=0.0,
                                    high=1e6)
     damping: float = param(1.0e-3, "damping of the pseudo-inverse (J^T J + d^2 I)^-1 J^T",
                            low=0.0, high=1e6)
-    max_velocity: list[float] = param([0.01, 0.01, 0.2], "velocity limits (y, z in m/s, roll in "
+    max_velocity: list[float] = param([0.05, 0.01, 0.05], "velocity limits (y, z in m/s, roll in "
                                       "rad/s)", low=0.0, high=10.0)
 
     def check(self):
@@ -170,7 +191,7 @@ class PiConfig:
 class JacobianServoConfig:
     update_jacobian: bool = param(True, "update the Jacobian online (eq. 11-12); false: the "
                                   "conventional fixed Jacobian (the baseline)")
-    contact_min: float = param(1.0, "total pressure below which the pad is not in contact "
+    contact_min: float = param(5.0, "total pressure below which the pad is not in contact "
                                "(the pad's unit, summed over tactels)", low=0.0)
     back_off_speed_m_s: float = param(0.002, "speed away from the object without contact",
                                       unit="m/s", low=0.0, high=1.0)
@@ -243,7 +264,11 @@ class JacobianServo:
         self._last = (stamp_s, p)
         if p.sum() < cfg.contact_min:
             self._integral[:] = 0.0
-            self.velocity = np.array([0.0, -cfg.back_off_speed_m_s, 0.0])
+            self.velocity = np.array([0.0, cfg.back_off_speed_m_s, 0.0])
+            if self.sequencer.timed_out(stamp_s):
+                return self._stop(ServoStatus.FAILED, math.nan, f"step "
+                                  f"{self.sequencer.failed_step}: no contact within "
+                                  f"{cfg.sequencer.step_timeout_s:g} s", update)
             return PadServoOutput(self.velocity.copy(), ServoStatus.NO_CONTACT,
                                   self.sequencer.index, math.nan, self.estimator.condition(),
                                   update, "no contact: backing off")

@@ -31,13 +31,14 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.errors import InputError
 
-__all__ = ["JacobianError", "initial_jacobian", "JacobianEstimatorConfig", "UpdateStatus",
+__all__ = ["JacobianError", "initial_jacobian", "JacobianFile", "JacobianEstimatorConfig", "UpdateStatus",
            "JacobianUpdate", "JacobianEstimator", "damped_pseudo_inverse"]
 
 
@@ -64,6 +65,34 @@ def initial_jacobian(dr: np.ndarray, dp: np.ndarray, max_condition: float = 1e6)
     return (np.linalg.pinv(R) @ P).T
 
 
+@dataclass
+class JacobianFile:
+    """An initial Jacobian as the probe run wrote it (``tactile-servo probe-jacobian``): the
+    matrix (n tactels x 3 DoF: y [kPa/m], z [kPa/m], roll [kPa/rad]), which DoF were probed
+    (``y``: the paper's; columns not probed are zero) and where it came from."""
+
+    J: np.ndarray
+    dofs: str
+    source: str
+
+    def __post_init__(self):
+        self.J = np.asarray(self.J, dtype=float)
+        if self.J.ndim != 2 or self.J.shape[1] != 3 or not np.all(np.isfinite(self.J)) \
+                or not np.any(self.J):
+            raise JacobianError("J", f"a finite, non-zero n x 3 matrix, got shape {self.J.shape}")
+
+    def save(self, path: str | Path) -> None:
+        np.savez_compressed(path, J=self.J, dofs=self.dofs, source=self.source)
+
+    @classmethod
+    def load(cls, path: str | Path) -> "JacobianFile":
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                return cls(f["J"], str(f["dofs"]), str(f["source"]))
+        except (OSError, KeyError, ValueError) as exc:
+            raise JacobianError("file", f"cannot read a Jacobian from {path}: {exc}") from exc
+
+
 def damped_pseudo_inverse(J: np.ndarray, damping: float) -> np.ndarray:
     """``(J^T J + damping^2 I)^-1 J^T`` (m x n): the pseudo-inverse of eq. (3)-(4), damped so
     that a nearly singular estimate does not command huge motions."""
@@ -78,12 +107,14 @@ class JacobianEstimatorConfig:
     # for all but one (z drifted: the NCC does not see depth); to be measured on the pad world
     rho: float = param(0.9, "forgetting factor rho of eq. (11)-(12) (1: no forgetting)",
                        low=1e-3, high=1.0)
-    initial_weight: float = param(1.0e4, "W(0) = this times the identity [1/(pose unit)^2]: "
+    # W(0) ~ 1/|u|^2 for the pose increments of one frame (0.1-0.5 mm): with 1e4 the estimate
+    # stayed where it started on the pad world (docs/jacobian_servo.md)
+    initial_weight: float = param(1.0e8, "W(0) = this times the identity [1/(pose unit)^2]: "
                                   "how far the first updates may move the estimate", low=1e-12,
                                   high=1e15)
     min_step: float = param(1.0e-5, "no update for |u| below this (m or rad, per step)",
                             low=0.0, high=1.0)
-    max_weight: float = param(1.0e8, "W's trace is kept below this times m", low=1e-12,
+    max_weight: float = param(1.0e10, "W's trace is kept below this times m", low=1e-12,
                               high=1e18)
     max_drift: float = param(20.0, "reset when |J - J(0)|_F exceeds this times |J(0)|_F",
                              low=0.0, high=1e9)
@@ -139,14 +170,16 @@ class JacobianEstimator:
                                           f"{dp.shape} and {u.shape}")
         if not (np.all(np.isfinite(dp)) and np.all(np.isfinite(u))):
             raise JacobianError("update", "non-finite image change or input")
-        residual = dp - self.J @ u
+        with np.errstate(invalid="ignore", over="ignore"):  # a broken estimate: reset below
+            residual = dp - self.J @ u
         if float(np.linalg.norm(u)) < cfg.min_step:
             return JacobianUpdate(UpdateStatus.SKIPPED_SMALL_STEP, 0.0,
                                   float(np.linalg.norm(residual)))
         Wu = self.W @ u
         denom = cfg.rho + float(u @ Wu)
-        change = np.outer(residual, Wu) / denom  # eq. (11), every row at once
-        J = self.J + change
+        with np.errstate(invalid="ignore", over="ignore"):
+            change = np.outer(residual, Wu) / denom  # eq. (11), every row at once
+            J = self.J + change
         W = (self.W - np.outer(Wu, Wu) / denom) / cfg.rho  # eq. (12), W symmetric
         W = 0.5 * (W + W.T)
         trace = float(np.trace(W))

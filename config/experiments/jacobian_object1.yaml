@@ -1,0 +1,47 @@
+# Paper 001 on object 1: the tactile servo with the dynamic Jacobian estimator follows the taught
+# sequence of pressure images from 2 mm beside the taught start. The initial Jacobian comes from
+# probe motions of all three DoF in the starting region (config/jacobians/start_region_all.npz,
+# `tactile-servo probe-jacobian`), the same for object 2. A missing demonstration is taught first.
+#   tactile-servo experiment config/experiments/jacobian_object1.yaml --out runs/jacobian1
+experiment:
+  ros__parameters:
+    name: jacobian_object1
+    controller: jacobian_updated
+    duration_s: 40.0
+    seed: 1
+    nodes: [pad_sim, jacobian_servo, pad_ik, bag_recorder]
+    simulator: pad_sim
+    wait_for_edges: ["pad/cmd_twist"]
+    start_when_subscribed: ["pad/image:2", "joint_states:2", "sim/pad_contact", "pad/layout",
+                            "/clock"]
+    seed_param: sim.seed
+    sim_time_nodes: [bag_recorder]
+    collect: experiments/jacobian_teach_object1.yaml
+    collect_param: jacobian_servo.demonstration_file
+    analysis:
+      module: pad
+
+pad_sim:
+  ros__parameters:
+    sim:
+      world:
+        object_file: objects/object1.yaml
+        initial_pose: [0.002, -0.008, 0.0]  # 2 mm along y from the taught start, at depth
+
+jacobian_servo:
+  ros__parameters:
+    demonstration_file: demonstrations/object1.npz
+    jacobian_file: jacobians/start_region_all.npz
+    servo:
+      update_jacobian: true
+      contact_min: 5.0
+      pi:
+        gain: [100.0, 100.0, 10.0]
+        integral_time_s: 0.2
+        max_velocity: [0.05, 0.01, 0.05]
+      sequencer:
+        ncc_threshold: 0.9
+        step_timeout_s: 5.0
+      estimator:
+        rho: 0.9
+        initial_weight: 1.0e+8

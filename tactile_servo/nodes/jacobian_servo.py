@@ -1,0 +1,105 @@
+"""ROS 2 node ``jacobian_servo``: paper 001's tactile servo with the dynamic Jacobian estimator
+(tactile_servo.core.jacobian_servo).
+
+Sees only the pad's pressure images and its own commands. Subscribes ``pad/image``
+(sensor_msgs/Image, 32FC1, the demonstration's rows x cols). Publishes, once per image:
+
+* ``controller/jacobian_status`` (diagnostic_msgs/DiagnosticArray, one status per image, stamped
+  with the image's stamp): servo status, desired step index and steps in all, NCC with the
+  desired step, condition number of the estimate, the last update's status and size, the
+  commanded velocity; level OK while following or complete, WARN without contact, ERROR on a
+  failed step or an unusable input or estimate (published first: the simulator waits for the
+  command);
+* ``pad/cmd_twist`` (geometry_msgs/TwistStamped, frame ``world``, stamped with the image's stamp):
+  the pad velocity, ``linear.y``, ``linear.z`` [m/s], ``angular.x`` (roll) [rad/s]; always
+  finite and within ``servo.pi.max_velocity``; zero once complete or failed.
+
+A malformed image (encoding, size) is rejected naming the field and the pad is stopped (zero
+velocity); a non-finite one stops it through the servo (status BAD_INPUT).
+"""
+from __future__ import annotations
+
+import sys
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import TwistStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image
+
+from tactile_servo.core.jacobian_servo import PadServoOutput, ServoStatus
+from tactile_servo.pipeline import JacobianServoParams, jacobian_servo, jacobian_status_values
+from tactile_servo.ros.messages import ImageError, from_time, image_to_array
+from tactile_servo.ros.node_main import spin_node
+from tactile_servo.ros.node_status import ERROR, OK, WARN, NodeStatus, key_values
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.throttle import RejectLog
+
+__all__ = ["JacobianServoNode", "JacobianServoParams", "main", "twist_message"]
+
+LEVELS = {ServoStatus.FOLLOWING: OK, ServoStatus.COMPLETE: OK, ServoStatus.NO_CONTACT: WARN,
+          ServoStatus.FAILED: ERROR, ServoStatus.BAD_INPUT: ERROR,
+          ServoStatus.BAD_JACOBIAN: ERROR}
+
+
+def twist_message(stamp, velocity) -> TwistStamped:
+    """The pad velocity (y, z, roll) as a TwistStamped in ``world``."""
+    msg = TwistStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = "world"
+    msg.twist.linear.y, msg.twist.linear.z, msg.twist.angular.x = (float(v) for v in velocity)
+    return msg
+
+
+class JacobianServoNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("jacobian_servo", **kwargs)
+        self.params: JacobianServoParams = declare_config(self, JacobianServoParams)
+        reject_unknown_parameters(self)
+        self.servo = jacobian_servo(self.params)
+        demo = self.servo.sequencer.demo
+        self.shape = demo.shape
+        self.rejects = RejectLog(self.get_logger())
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub = self.create_publisher(TwistStamped, "pad/cmd_twist", qos)
+        self.status_pub = self.create_publisher(DiagnosticArray, "controller/jacobian_status",
+                                                qos)
+        self.status = NodeStatus(self, self.rejects, lambda: {
+            "step": self.servo.sequencer.index, "steps_total": demo.steps,
+            "jacobian_resets": self.servo.estimator.resets})
+        self.create_subscription(Image, "pad/image", self.on_image, qos)
+        self.get_logger().info(
+            f"demonstration {self.params.demonstration_file}: {demo.steps} steps of "
+            f"{self.shape[0]}x{self.shape[1]} at {demo.rate_hz:g} Hz ({demo.source}); "
+            f"Jacobian {self.params.jacobian_file}; update "
+            f"{'on' if self.params.servo.update_jacobian else 'off (fixed Jacobian)'}")
+
+    def on_image(self, msg: Image) -> None:
+        self.status.count("pad/image")
+        try:
+            image = image_to_array(msg, self.shape)
+        except ImageError as exc:
+            self.rejects.reject("pad/image", exc.field, str(exc), "pad stopped")
+            self.status.set(ERROR, f"rejected image ({exc.field}): pad stopped")
+            self.pub.publish(twist_message(msg.header.stamp, (0.0, 0.0, 0.0)))
+            return
+        out = self.servo.update(from_time(msg.header.stamp), image)
+        self.publish_status(msg.header.stamp, out)
+        self.status.set(LEVELS[out.status], out.message or out.status.value.lower())
+        self.pub.publish(twist_message(msg.header.stamp, out.velocity))
+
+    def publish_status(self, stamp, out: PadServoOutput) -> None:
+        status = DiagnosticStatus(name="jacobian_servo: step", hardware_id="jacobian_servo",
+                                  level=LEVELS[out.status], message=out.status.value)
+        status.values = key_values(jacobian_status_values(out, self.servo.sequencer.demo.steps))
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = stamp
+        self.status_pub.publish(array)
+
+
+def main(args=None) -> int:
+    return spin_node(JacobianServoNode, "jacobian_servo", args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
