@@ -130,6 +130,8 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
                         watch.connected(t, *need) for t, need in edges.items()), 60.0,
                         poll_s=0.0):
                     _fail(procs, f"controller graph did not connect: {watch.describe(edges)}")
+                if run.recorder:  # the bag gets every topic from its first message on
+                    wait_for_recorder(watch, exp, procs, bag)
                 procs[sim] = NodeProcess(sim, exp.files, overrides[sim],
                                          log_path=out / "logs" / f"{sim}.log")
             wall_start = time.monotonic()
@@ -171,6 +173,26 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
         metrics["process_faults"] = faults.events
     finish_run(exp, metrics, series, bag.as_posix(), out, overrides)
     return metrics
+
+
+def wait_for_recorder(watch, exp: Experiment, procs: dict, bag: Path) -> None:
+    """Until the recorder subscribes to every topic the running nodes advertise (the ones its
+    parameters select): its discovery is periodic, and a short run would otherwise lose the
+    first messages of a topic found late (the simulator's own topics are held back by its
+    start-up gate, ``experiment.start_when_subscribed``)."""
+    from tactile_servo.nodes.bag_recorder import BagRecorderParams
+
+    params = exp.config(exp.run.recorder, BagRecorderParams,
+                        sets={exp.run.recorder: {"output_dir": str(bag)}})
+    missing: list[str] = []
+
+    def recorded() -> bool:
+        watch.spin()
+        missing[:] = watch.unrecorded(exp.run.recorder, params.topics, params.exclude)
+        return not missing
+
+    if not wait_until(recorded, 30.0, poll_s=0.0):
+        _fail(procs, f"the recorder did not subscribe to {missing}")
 
 
 class ProcessFaults:

@@ -36,6 +36,22 @@ class GraphWatch:
         return (self.node.count_publishers(name) >= publishers
                 and self.node.count_subscribers(name) >= subscribers)
 
+    def unrecorded(self, recorder: str, only: list[str], exclude: list[str]) -> list[str]:
+        """Advertised topics (those in ``only`` if given, none of ``exclude``) that node
+        ``recorder`` does not subscribe to yet: the runner starts the simulator once this is
+        empty, so that a short run's first messages are in the bag."""
+        missing = []
+        for topic, _ in self.node.get_topic_names_and_types():
+            if topic in exclude or (only and topic not in only):
+                continue
+            if not [i for i in self.node.get_publishers_info_by_topic(topic)
+                    if i.node_name != self.node.get_name()]:
+                continue  # only this runner's own topics: nothing to wait for
+            if not any(i.node_name == recorder
+                       for i in self.node.get_subscriptions_info_by_topic(topic)):
+                missing.append(topic)
+        return missing
+
     def describe(self, edges: dict) -> str:
         return ", ".join(f"{t}: {self.node.count_publishers('/' + t)} publishers, "
                          f"{self.node.count_subscribers('/' + t)} subscribers" for t in edges)
