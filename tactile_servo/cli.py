@@ -17,6 +17,12 @@ def _bench_skin(args) -> int:
     return importlib.import_module("sim_bridge.bench").main(args)
 
 
+def _tune(args) -> int:
+    from tactile_servo import tune
+
+    return tune.main(args)
+
+
 def _tune_pid(args) -> int:
     return importlib.import_module("sim_bridge.tuning").main(args)
 
@@ -89,6 +95,18 @@ def _bench_graph(args) -> int:
     return bench_graph.main(args)
 
 
+def _bench_sweep(args) -> int:
+    from tactile_servo import bench_sweep
+
+    return bench_sweep.main(args)
+
+
+def _sweep(args) -> int:
+    from tactile_servo import sweep
+
+    return sweep.main(args)
+
+
 def _probe_jacobian(args) -> int:
     return importlib.import_module("sim_bridge.pad_probe").main(args)
 
@@ -119,6 +137,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="NxL configurations (default: N 200/400/800 x L 25/50/100)")
     bd.add_argument("--dataset", default="datasets/bottle_ddmpc.npz")
     bd.set_defaults(func=_bench_ddmpc)
+    bs = bench_sub.add_parser("sweep", help="runs per minute of a bottle_pid sweep, 1 and 2 "
+                              "workers (in process; --graph also the node graph)")
+    bs.add_argument("--experiment", default="config/experiments/bottle_pid.yaml")
+    bs.add_argument("--runs", type=int, default=200, help="runs per sweep (scenarios)")
+    bs.add_argument("--graph", action="store_true", help="also with the node graph per run")
+    bs.add_argument("--json", help="write the rows to this JSON file")
+    bs.set_defaults(func=_bench_sweep)
     bg = bench_sub.add_parser("graph", help="the node graph: lockstep speed per layout, real-time "
                               "timing (latency, deadlines) idle and loaded")
     bg.add_argument("--json", help="write the rows to this JSON file")
@@ -129,9 +154,24 @@ def build_parser() -> argparse.ArgumentParser:
                     help="sim seconds per lockstep run (default 20)")
     bg.set_defaults(func=_bench_graph)
 
-    tune = sub.add_parser("tune", help="gain searches on training seeds")
+    tune = sub.add_parser("tune", help="controller tuning on training scenarios")
     tune_sub = tune.add_subparsers(dest="tune", required=True)
-    tune_pid = tune_sub.add_parser("pid", help="grid search of the PID baseline (in-process loop)")
+    for name in ("pid", "ddmpc"):
+        t = tune_sub.add_parser(name, help=f"Bayesian search of the {name.upper()} on the "
+                                f"training set, the same budget and objective for both "
+                                f"(tactile_servo/tune.py)")
+        t.set_defaults(controller=name, func=_tune)
+        t.add_argument("--budget", type=int, default=200, help="runs the search may spend")
+        t.add_argument("--count", type=int, default=10, help="training scenarios per point")
+        t.add_argument("--scenarios", default="scenarios/bottle_train.yaml")
+        t.add_argument("--search-seed", type=int, default=0)
+        t.add_argument("--workers", type=int, default=None)
+        t.add_argument("--scheduler", default=None, metavar="ADDRESS")
+        t.add_argument("--write", action="store_true",
+                       help="write config/experiments/tuned/<experiment>_tuned.yaml and .json")
+        t.add_argument("--out", required=True)
+    tune_pid = tune_sub.add_parser("pid-grid", help="the grid search that chose bottle_pid's "
+                                   "gains (in-process loop, seeds 101-103)")
     tune_pid.add_argument("experiment", nargs="?", default="experiments/bottle_pid.yaml")
     tune_pid.add_argument("--seeds", default="101,102,103", help="training seeds (not 1-5)")
     tune_pid.add_argument("--jobs", type=int, default=2)
@@ -186,8 +226,43 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--layout", choices=LAYOUTS, default="processes",
                       help="as for experiment")
     cmp_.add_argument("--driver", choices=("graph", "in-process"), default="graph",
-                      help="as for experiment")
+                      help="as for experiment (with --scenarios: in-process unless --graph)")
+    cmp_.add_argument("--scenarios", default=None, metavar="SET.yaml",
+                      help="instead of --seeds: the scenarios of a set (config/scenarios/...), "
+                           "each experiment a sweep on Dask")
+    cmp_.add_argument("--count", type=int, default=None, help="the first K scenarios of the set")
+    cmp_.add_argument("--graph", action="store_true",
+                      help="with --scenarios: the node graph per run")
     cmp_.set_defaults(func=_compare)
+
+    sw = sub.add_parser("sweep", help="an experiment over a scenario set and a parameter "
+                        "space, in parallel on Dask (tactile_servo/sweep.py)")
+    sw.add_argument("experiment", help="experiment file (config/experiments/...)")
+    sw.add_argument("--scenarios", required=True, help="scenario set (config/scenarios/...)")
+    sw.add_argument("--count", type=int, default=None,
+                    help="the first K scenarios of the set (default: the set's count)")
+    sw.add_argument("--grid", action="append", default=[], metavar="NODE.PARAM=V1,V2",
+                    help="a factor of the grid (repeat for more)")
+    sw.add_argument("--space", action="append", default=[], metavar="NODE.PARAM=LOW:HIGH[:log]",
+                    help="a dimension of a random or Bayesian search")
+    sw.add_argument("--random", type=int, default=0, metavar="N",
+                    help="N random points of --space")
+    sw.add_argument("--search", choices=("bayes",), help="Optuna's TPE, ask-and-tell, on --space")
+    sw.add_argument("--budget", type=int, default=0, help="runs the search may spend")
+    sw.add_argument("--search-seed", type=int, default=0)
+    sw.add_argument("--graph", action="store_true",
+                    help="run the node graph per task (default: the in-process pipeline)")
+    sw.add_argument("--timeout", type=float, default=600.0,
+                    help="wall seconds a run may take before it is killed and recorded")
+    sw.add_argument("--workers", type=int, default=None,
+                    help="local worker processes (default: one per core)")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="an existing Dask scheduler (tcp://host:port) instead of a local "
+                         "cluster on 127.0.0.1")
+    sw.add_argument("--retry-failed", action="store_true",
+                    help="on resume, run again the runs that failed or timed out")
+    sw.add_argument("--out", required=True, help="DIR: sweep.csv, sweep.json, runs/<id>/")
+    sw.set_defaults(func=_sweep)
 
     ds = sub.add_parser("dataset", help="cut a DDMPC dataset out of a collection bag")
     ds.add_argument("bag", help="the run's bag folder (or .mcap file)")

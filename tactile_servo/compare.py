@@ -44,8 +44,10 @@ def _aggregate(runs: list[dict]) -> dict:
     return out
 
 
-def _markdown(names: list[str], summary: dict, seeds: list[int], sets=()) -> str:
-    lines = [f"Seeds {', '.join(map(str, seeds))}; mean (min .. max) over seeds."
+def _markdown(names: list[str], summary: dict, seeds: list[int], sets=(),
+              cases: str | None = None) -> str:
+    cases = cases or f"Seeds {', '.join(map(str, seeds))}; mean (min .. max) over seeds."
+    lines = [cases
              + (f" Overrides: {', '.join(sets)}." if sets else ""), "",
              "| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
     lines.append("| falls | " + " | ".join(f"{summary[n]['falls']} / {summary[n]['runs']}"
@@ -179,11 +181,84 @@ def compare(experiments: list[str], seeds: list[int], out: str | Path,
     return result
 
 
+def compare_on_scenarios(experiments: list[str], scenarios: str, count: int | None,
+                         out: str | Path, sets: list[str] = (), driver: str = "in-process",
+                         workers: int | None = None, scheduler: str | None = None) -> dict:
+    """Every experiment on the first ``count`` scenarios of a set, each experiment a sweep
+    (:mod:`tactile_servo.sweep`, on Dask) into ``DIR/<experiment name>/``; then the table of
+    the seed comparison over the scenarios (``comparison.md``, ``comparison.json``) and
+    ``scenarios.png`` (RMS position error and command total variation per scenario)."""
+    from tactile_servo.scenarios import load_scenario_set
+    from tactile_servo.sweep import parse_grid, run_sweep
+
+    out = Path(out)
+    scenario_set = load_scenario_set(resolve_config_path(scenarios))
+    exps = [load_experiment(resolve_config_path(p)) for p in experiments]
+    names = [e.name for e in exps]
+    if len(set(names)) != len(names) or {e.run.analysis.module for e in exps} != {"bottle"}:
+        raise ValueError(f"--scenarios compares bottle experiments of different names, got "
+                         f"{names}")
+    runs, failed, ids = {}, {}, []
+    for path, exp in zip(experiments, exps):
+        mine = [s for s in sets if s.partition(".")[0] in exp.nodes]
+        grid = parse_grid([f"{k}={v}" for k, _, v in (s.partition("=") for s in mine)])
+        result = run_sweep(path, scenario_set, out / exp.name, count=count, grid=grid,
+                           driver=driver, workers=workers, scheduler=scheduler)
+        runs[exp.name] = [r["metrics"] for r in result.rows if r["status"] == "ok"]
+        failed[exp.name] = [r["run_id"] for r in result.rows if r["status"] != "ok"]
+        ids = [r["task"].scenario["index"] for r in result.rows]
+    summary = {n: _aggregate(runs[n]) for n in names if runs[n]}
+    n_cases = len(ids)
+    label = (f"{n_cases} scenarios of {scenario_set.name} ({scenarios}); mean (min .. max) over "
+             f"scenarios." + "".join(f" {n}: {len(f)} runs failed ({', '.join(f[:5])})."
+                                     for n, f in failed.items() if f))
+    result = {"scenarios": scenarios, "count": n_cases, "experiments": dict(zip(names,
+                                                                               experiments)),
+              "sets": list(sets), "summary": summary, "failed_runs": failed, "runs": runs}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "comparison.json").write_text(json.dumps(result, indent=2))
+    (out / "comparison.md").write_text(_markdown([n for n in names if n in summary], summary,
+                                                 [], sets, label))
+    _scenario_figure(out, names, runs)
+    result["figures"] = ["scenarios.png"]
+    return result
+
+
+def _scenario_figure(out: Path, names: list[str], runs: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
+    for n in names:
+        ok = [r for r in runs[n] if not r["bottle_fell"]]
+        axes[0].scatter([1e3 * r["rms_position_error_m"] for r in ok],
+                        [r["command_total_variation_rad"] for r in ok], s=14,
+                        label=f"{n} ({len(runs[n]) - len(ok)} falls)")
+    axes[0].set_xlabel("RMS position error [mm]")
+    axes[0].set_ylabel("command total variation [rad]")
+    axes[0].set_title("each scenario (falls left out)")
+    axes[0].legend(fontsize=8)
+    axes[1].boxplot([[1e3 * r["rms_position_error_m"] for r in runs[n] if not r["bottle_fell"]]
+                     or [np.nan] for n in names], tick_labels=names)
+    axes[1].set_ylabel("RMS position error [mm]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.savefig(out / "scenarios.png", dpi=100)
+    plt.close(fig)
+
+
 def main(args) -> int:
     seeds = [int(s) for s in args.seeds.split(",")]
     try:
-        result = compare(args.experiments, seeds, args.out, args.overwrite, args.set,
-                         args.layout, args.driver)
+        if args.scenarios:
+            result = compare_on_scenarios(args.experiments, args.scenarios, args.count,
+                                          args.out, args.set,
+                                          "graph" if args.graph else "in-process")
+        else:
+            result = compare(args.experiments, seeds, args.out, args.overwrite, args.set,
+                             args.layout, args.driver)
     except KeyboardInterrupt:
         return 130
     print((Path(args.out) / "comparison.md").read_text())

@@ -1,0 +1,69 @@
+"""``tactile-servo bench sweep``: runs per minute of a sweep of ``bottle_pid``, by driver and
+worker count, in one invocation.
+
+For each driver (in-process, and with ``--graph`` also the node graph) and each worker count
+(1, 2), a fresh sweep of the experiment over the first ``--runs`` scenarios of the training set
+(one parameter point) on a local Dask cluster, timed from submission to the last result (the
+cluster's start-up excluded); then, for the largest worker count, the same at half the runs, so
+that the cost per run at two sizes shows whether it grows linearly. Prints one row per sweep:
+runs, workers, wall time, runs per minute, seconds per run, and the speed-up over one worker.
+"""
+from __future__ import annotations
+
+import json
+import tempfile
+import time
+from pathlib import Path
+
+from tactile_servo.paths import resolve_config_path
+from tactile_servo.scenarios import load_scenario_set
+
+__all__ = ["run", "main"]
+
+
+def _timed_sweep(experiment: str, runs: int, workers: int, driver: str, out: Path) -> dict:
+    from dask.distributed import Client, LocalCluster
+
+    from tactile_servo import sweep
+
+    train = load_scenario_set(resolve_config_path("scenarios/bottle_train.yaml"))
+    tasks = sweep.make_tasks(str(resolve_config_path(experiment)), train.scenarios(runs), [{}],
+                             out, driver, 1800.0)
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        client.wait_for_workers(workers)
+        start = time.monotonic()
+        from tqdm import tqdm
+
+        with tqdm(total=len(tasks), unit="run", desc=f"{driver}, {workers} worker(s)",
+                  leave=False) as bar:
+            rows = sweep._dispatch(client, tasks, out, False, bar)
+        wall = time.monotonic() - start
+    ok = sum(r["status"] == "ok" for r in rows)
+    return {"driver": driver, "workers": workers, "runs": runs, "ok": ok, "wall_s": wall,
+            "runs_per_min": 60.0 * runs / wall, "s_per_run": wall / runs}
+
+
+def run(experiment: str, runs: int, graph: bool) -> list[dict]:
+    rows = []
+    for driver in ["in-process"] + (["graph"] if graph else []):
+        for workers, n in ((1, runs), (2, runs), (2, max(runs // 2, 1))):
+            with tempfile.TemporaryDirectory() as tmp:
+                rows.append(_timed_sweep(experiment, n, workers, driver, Path(tmp)))
+        one = rows[-3]["runs_per_min"]
+        for r in rows[-3:]:
+            r["speedup"] = r["runs_per_min"] / one
+    return rows
+
+
+def main(args) -> int:
+    rows = run(args.experiment, args.runs, args.graph)
+    print(f"{'driver':<11} {'workers':>7} {'runs':>5} {'ok':>4} {'wall s':>8} {'runs/min':>9} "
+          f"{'s/run':>7} {'speed-up':>8}")
+    for r in rows:
+        print(f"{r['driver']:<11} {r['workers']:>7} {r['runs']:>5} {r['ok']:>4} "
+              f"{r['wall_s']:>8.1f} {r['runs_per_min']:>9.2f} {r['s_per_run']:>7.2f} "
+              f"{r['speedup']:>8.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2))
+    return 0
