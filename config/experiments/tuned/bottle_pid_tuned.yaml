@@ -1,0 +1,19 @@
+# bottle_pid_tuned: experiments/bottle_pid.yaml with the values `tactile-servo tune pid` found
+# on 6 training scenarios of scenarios/bottle_train.yaml, budget 60 runs (optuna TPE (ask-and-tell), seed 0);
+# objective: falls (and failed runs) first, then the mean RMS position error [m]; command total variation reported.
+# Best point: 0 falls, mean RMS 0.003494818469485508, mean TV 3.0191198272179616. Record: bottle_pid_tuned.json
+experiment:
+  ros__parameters:
+    extends: experiments/bottle_pid.yaml
+    name: bottle_pid_tuned
+    controller: pid_tuned
+pid_controller:
+  ros__parameters:
+    pid:
+      kp: 4.812893
+      ki: 3.875365
+      kd: 0.327071
+tactile_features:
+  ros__parameters:
+    velocity:
+      fir_cutoff_hz: 18.268368
