@@ -114,3 +114,20 @@ def test_a_bayesian_search_spends_its_budget_and_writes_the_tuned_file(tmp_path,
 
     assert _pareto(np.array([[1, 3], [2, 2], [3, 3], [2, 4]])).tolist() == \
         [True, True, False, False]
+
+
+def test_the_local_cluster_listens_on_loopback_only():
+    """Scheduler, workers and their nannies on 127.0.0.1: nothing uses an external address."""
+    from tactile_servo.sweep import _client
+
+    client, cluster = _client(None, 2)
+    try:
+        info = client.scheduler_info()
+        addresses = [info["address"], *info["workers"]]
+        addresses += [n for n in client.run(lambda dask_worker: dask_worker.nanny).values() if n]
+        assert len(addresses) >= 3
+        assert all(a.startswith("tcp://127.0.0.1:") for a in addresses), addresses
+        assert not cluster.dashboard_link or "127.0.0.1" in cluster.dashboard_link
+    finally:
+        client.close()
+        cluster.close()
