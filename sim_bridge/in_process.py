@@ -72,10 +72,8 @@ def run_bottle_loop(exp: Experiment, overrides: dict[str, dict], duration_s: flo
         limits = JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper)
         command = np.array(sim_cfg.world.arm.initial_positions_rad, dtype=float)
         rec = SeriesRecorder()
-        frames = int(round(duration_s / world.frame_period_s))
-        bar = _progress(frames, progress)
         start = time.perf_counter()
-        for _ in range(frames):
+        for _ in _frames(duration_s, world.frame_period_s, progress):
             r = world.step_frame()
             now = wire_stamp(world.time_s)
             rec.truth.append((now, r.truth.position_m, r.truth.velocity_m_s, r.truth.gap_m))
@@ -111,22 +109,23 @@ def run_bottle_loop(exp: Experiment, overrides: dict[str, dict], duration_s: flo
                 world.set_joint_command(command)
             except InputError:
                 pass  # the simulator holds its last valid command
-            if bar is not None:
-                bar.update(1)
-        wall = time.perf_counter() - start
-        if bar is not None:
-            bar.close()
-        return rec.series(), wall
+        return rec.series(), time.perf_counter() - start
     finally:
         world.close()
 
 
-def _progress(frames: int, enabled: bool):
-    if not enabled:
-        return None
+def _frames(duration_s: float, period_s: float, progress: bool):
+    """The frame indices of a run of ``duration_s``, with a progress bar if asked."""
+    frames = int(round(duration_s / period_s))
+    if not progress:
+        yield from range(frames)
+        return
     from tqdm import tqdm
 
-    return tqdm(total=frames, unit="frame", desc="in process", leave=False)
+    with tqdm(total=frames, unit="frame", desc="in process", leave=False) as bar:
+        for k in range(frames):
+            yield k
+            bar.update(1)
 
 
 def run_pad_loop(exp: Experiment, overrides: dict[str, dict], duration_s: float,
@@ -160,10 +159,8 @@ def run_pad_loop(exp: Experiment, overrides: dict[str, dict], duration_s: float,
         limits = JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper)
         command = np.array(sim_cfg.world.initial_pose, dtype=float)
         rec = PadSeriesRecorder()
-        frames = int(round(duration_s / world.frame_period_s))
-        bar = _progress(frames, progress)
         start = time.perf_counter()
-        for _ in range(frames):
+        for _ in _frames(duration_s, world.frame_period_s, progress):
             frame = world.step_frame()
             stamp = wire_stamp(frame.stamp_s)
             rec.joints.append((stamp, frame.joint_positions.tolist()))
@@ -186,12 +183,7 @@ def run_pad_loop(exp: Experiment, overrides: dict[str, dict], duration_s: float,
                 world.set_joint_command(command)
             except InputError:
                 pass  # the IK / the simulator keep their last valid command
-            if bar is not None:
-                bar.update(1)
-        wall = time.perf_counter() - start
-        if bar is not None:
-            bar.close()
-        return rec.series(), wall
+        return rec.series(), time.perf_counter() - start
     finally:
         world.close()
 

@@ -20,7 +20,26 @@ from types import ModuleType
 
 from tactile_servo.experiment_file import Experiment
 
-__all__ = ["scenario_module", "analyse_series"]
+__all__ = ["scenario_module", "analyse_series", "decoded_messages"]
+
+
+def decoded_messages(bag: str | Path, wanted: set[str], counts: dict[str, int]):
+    """``(topic, message)`` of every message on a ``wanted`` topic of a bag, deserialised with
+    the installed message classes, in bag order; ``counts`` gets every topic's message count
+    (wanted or not). One pass, for the scenario modules' ``series_from_bag``."""
+    from rclpy.serialization import deserialize_message
+
+    from tactile_servo.bag import read_messages
+
+    classes: dict[str, type] = {}
+    for m in read_messages(bag):
+        counts[m.topic] = counts.get(m.topic, 0) + 1
+        if m.topic not in wanted:
+            continue
+        if m.type not in classes:
+            pkg, _, name = m.type.replace("/msg/", "/").partition("/")
+            classes[m.type] = getattr(importlib.import_module(f"{pkg}.msg"), name)
+        yield m.topic, deserialize_message(m.data, classes[m.type])
 
 
 def scenario_module(exp: Experiment) -> ModuleType:

@@ -5,14 +5,12 @@ in-process loop (:class:`SeriesRecorder`); :func:`score` and :func:`plot` take e
 """
 from __future__ import annotations
 
-import importlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from tactile_servo.bag import read_messages
 from tactile_servo.core.metrics import compute_metrics
 from tactile_servo.experiment_file import RUNNER_FAULTS, Experiment
 
@@ -85,34 +83,25 @@ class SeriesRecorder:
 
 def series_from_bag(bag: str | Path) -> BottleSeries:
     """The run's series from its bag, in one pass."""
-    from rclpy.serialization import deserialize_message
-
+    from tactile_servo.analysis import decoded_messages
     from tactile_servo.ros.messages import from_time, read_features_message
 
-    classes = {}
     rec = SeriesRecorder()
     wanted = {TRUTH_TOPIC, FEATURES_TOPIC, TILT_TOPIC, COMMAND_TOPIC, DDMPC_STATUS_TOPIC,
               DIAGNOSTICS_TOPIC}
-    for m in read_messages(bag):
-        rec.counts[m.topic] = rec.counts.get(m.topic, 0) + 1
-        if m.topic not in wanted:
-            continue
-        if m.type not in classes:
-            pkg, _, name = m.type.replace("/msg/", "/").partition("/")
-            classes[m.type] = getattr(importlib.import_module(f"{pkg}.msg"), name)
-        msg = deserialize_message(m.data, classes[m.type])
+    for topic, msg in decoded_messages(bag, wanted, rec.counts):
         t = from_time(msg.header.stamp)
-        if m.topic == FEATURES_TOPIC:
+        if topic == FEATURES_TOPIC:
             f = read_features_message(msg)
             rec.features.append((f.stamp_s, f.position_m, f.velocity_m_s, f.in_contact))
-        elif m.topic == TRUTH_TOPIC:
+        elif topic == TRUTH_TOPIC:
             p = msg.pose.pose.position
             rec.truth.append((t, p.x, msg.twist.twist.linear.x, p.z))
-        elif m.topic == TILT_TOPIC:
+        elif topic == TILT_TOPIC:
             rec.tilt.append((t, msg.position[0]))
-        elif m.topic == COMMAND_TOPIC:
+        elif topic == COMMAND_TOPIC:
             rec.command.append((t, list(msg.position)))
-        elif m.topic == DIAGNOSTICS_TOPIC:
+        elif topic == DIAGNOSTICS_TOPIC:
             for status in msg.status:
                 v = {kv.key: kv.value for kv in status.values}
                 if status.name.endswith(FAULTS_SUFFIX):

@@ -22,14 +22,13 @@ A teach run (``experiment.demonstration.enabled``) instead reports its steps and
 """
 from __future__ import annotations
 
-import importlib
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from tactile_servo.bag import read_messages
 from tactile_servo.experiment_file import Experiment
 
 __all__ = ["PadSeries", "PadSeriesRecorder", "series_from_bag", "score", "plot",
@@ -95,29 +94,20 @@ class PadSeriesRecorder:
 
 def series_from_bag(bag: str | Path) -> PadSeries:
     """The run's series from its bag, in one pass."""
-    from rclpy.serialization import deserialize_message
-
+    from tactile_servo.analysis import decoded_messages
     from tactile_servo.ros.messages import from_time, image_to_array
 
-    classes = {}
     rec = PadSeriesRecorder()
     wanted = {IMAGE_TOPIC, JOINTS_TOPIC, CONTACT_TOPIC, TWIST_TOPIC, STATUS_TOPIC}
-    for m in read_messages(bag):
-        rec.counts[m.topic] = rec.counts.get(m.topic, 0) + 1
-        if m.topic not in wanted:
-            continue
-        if m.type not in classes:
-            pkg, _, name = m.type.replace("/msg/", "/").partition("/")
-            classes[m.type] = getattr(importlib.import_module(f"{pkg}.msg"), name)
-        msg = deserialize_message(m.data, classes[m.type])
+    for topic, msg in decoded_messages(bag, wanted, rec.counts):
         t = from_time(msg.header.stamp)
-        if m.topic == IMAGE_TOPIC:
+        if topic == IMAGE_TOPIC:
             rec.images.append((t, image_to_array(msg).copy()))
-        elif m.topic == JOINTS_TOPIC:
+        elif topic == JOINTS_TOPIC:
             rec.joints.append((t, list(msg.position)))
-        elif m.topic == CONTACT_TOPIC:
+        elif topic == CONTACT_TOPIC:
             rec.contact.append((t, msg.wrench.force.z))
-        elif m.topic == TWIST_TOPIC:
+        elif topic == TWIST_TOPIC:
             tw = msg.twist
             rec.twist.append((t, [tw.linear.y, tw.linear.z, tw.angular.x]))
         else:
@@ -127,11 +117,17 @@ def series_from_bag(bag: str | Path) -> PadSeries:
     return rec.series()
 
 
-def _poses(q: np.ndarray) -> np.ndarray:
+@functools.lru_cache(maxsize=1)
+def _pad_ik():
+    """The pad's kinematics, loaded once (score and plot ask for poses several times)."""
     from tactile_servo.core.pad_ik import PadIk, PadIkConfig
     from tactile_servo.core.robot import pad_urdf_path
 
-    ik = PadIk(pad_urdf_path(), PadIkConfig())
+    return PadIk(pad_urdf_path(), PadIkConfig())
+
+
+def _poses(q: np.ndarray) -> np.ndarray:
+    ik = _pad_ik()
     return np.array([ik.pose(row) for row in np.atleast_2d(q)]) if len(q) else np.zeros((0, 3))
 
 
