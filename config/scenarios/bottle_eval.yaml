@@ -19,6 +19,11 @@ scenarios:
     # the skin's read-out noise and drift, from half to twice the nominal 25 / 60 counts
     bottle_sim.sim.skin.readout.noise_counts: {uniform: [12.5, 50.0]}
     bottle_sim.sim.skin.readout.drift_counts: {uniform: [30.0, 120.0]}
+    # the reference motion (paper 000, Fig. 9: forearm_ik.trajectory): none, half or the whole
+    # Fig. 9 excursion of the elbow point (3 cm forward and up), at a period and start drawn
+    forearm_ik.trajectory.amplitude_m: {choice: [[0.0, 0.0, 0.0], [0.015, 0.0, 0.015], [0.03, 0.0, 0.03]]}
+    forearm_ik.trajectory.period_s: {uniform: [2.5, 6.0]}
+    forearm_ik.trajectory.start_s: {uniform: [1.0, 4.0]}
   pushes:
     # one to three pushes of either sign, up to 0.045 N s (the largest of bottle_pid.yaml,
     # which the PID survives), at least 4 s apart, in the 20 s run
