@@ -18,8 +18,12 @@ ddmpc_controller:
     controller:
       # desired contact position c_ref along the forearm [m]; allowed [0, 1] m
       reference_m: 0.13
-      # control every k-th feature sample (300 Hz / 2 = 150 Hz); allowed [1, 100]
+      # control every k-th feature sample (300 Hz / 2 = 150 Hz); the dataset must be sampled at the
+      # same rate; allowed [1, 100]
       sample_every: 2
+      # system order n, the past window's length (eq. 6); 0: the dataset's (what its collection
+      # stated); allowed [0, 50]
+      order: 0
       # normalisation of the position output in the QP [m]; allowed [1e-06, 1] m
       position_scale_m: 0.005
       # normalisation of the velocity output in the QP [m/s]; allowed [1e-06, 10] m/s

@@ -11,6 +11,10 @@ forearm_ik:
       iterations: 20
       # stop iterating below this task error; allowed [0, 1]
       tolerance: 1e-09
+      # stop iterating when an iteration lowers the squared task error by less than this fraction of
+      # it (a target met only in the least-squares sense: 5 joints for 6 task coordinates); allowed
+      # [0, 1]
+      stall_ratio: 1e-06
       # weight of the position error [1/m]; allowed [0, 1e+06] 1/m
       position_weight: 1.0
       # weight of the orientation error [1/rad]; allowed [0, 1e+06] 1/rad

@@ -5,7 +5,8 @@ For each driver (in-process, and with ``--graph`` also the node graph) and each 
 (1, 2), a fresh sweep of the experiment over the first ``--runs`` scenarios of the training set
 (one parameter point) on a local Dask cluster, timed from submission to the last result (the
 cluster's start-up excluded); then, for the largest worker count, the same at half the runs, so
-that the cost per run at two sizes shows whether it grows linearly. Prints one row per sweep:
+that the cost per run at two sizes shows whether it grows linearly (``--graph-runs``: another
+size for the graph, whose runs take several times longer; ``--no-in-process``: the graph only). Prints one row per sweep:
 runs, workers, wall time, runs per minute, seconds per run, and the speed-up over one worker.
 """
 from __future__ import annotations
@@ -44,10 +45,13 @@ def _timed_sweep(experiment: str, runs: int, workers: int, driver: str, out: Pat
             "runs_per_min": 60.0 * runs / wall, "s_per_run": wall / runs}
 
 
-def run(experiment: str, runs: int, graph: bool) -> list[dict]:
+def run(experiment: str, runs: int, graph: bool, graph_runs: int | None = None,
+        in_process: bool = True) -> list[dict]:
     rows = []
-    for driver in ["in-process"] + (["graph"] if graph else []):
-        for workers, n in ((1, runs), (2, runs), (2, max(runs // 2, 1))):
+    sizes = {"in-process": runs, "graph": graph_runs or runs}
+    for driver in (["in-process"] if in_process else []) + (["graph"] if graph else []):
+        size = sizes[driver]
+        for workers, n in ((1, size), (2, size), (2, max(size // 2, 1))):
             with tempfile.TemporaryDirectory() as tmp:
                 rows.append(_timed_sweep(experiment, n, workers, driver, Path(tmp)))
         one = rows[-3]["runs_per_min"]
@@ -57,7 +61,7 @@ def run(experiment: str, runs: int, graph: bool) -> list[dict]:
 
 
 def main(args) -> int:
-    rows = run(args.experiment, args.runs, args.graph)
+    rows = run(args.experiment, args.runs, args.graph, args.graph_runs, args.in_process)
     print(f"{'driver':<11} {'workers':>7} {'runs':>5} {'ok':>4} {'wall s':>8} {'runs/min':>9} "
           f"{'s/run':>7} {'speed-up':>8}")
     for r in rows:

@@ -142,6 +142,10 @@ def build_parser() -> argparse.ArgumentParser:
     bs.add_argument("--experiment", default="config/experiments/bottle_pid.yaml")
     bs.add_argument("--runs", type=int, default=200, help="runs per sweep (scenarios)")
     bs.add_argument("--graph", action="store_true", help="also with the node graph per run")
+    bs.add_argument("--graph-runs", type=int, default=None,
+                    help="runs per sweep of the graph (default: --runs)")
+    bs.add_argument("--no-in-process", dest="in_process", action="store_false",
+                    help="only the graph (with --graph)")
     bs.add_argument("--json", help="write the rows to this JSON file")
     bs.set_defaults(func=_bench_sweep)
     bg = bench_sub.add_parser("graph", help="the node graph: lockstep speed per layout, real-time "

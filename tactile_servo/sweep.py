@@ -17,7 +17,8 @@ scalar metrics. A sweep started again on the same ``DIR`` skips the runs that ha
 ``result.json`` (``--retry-failed``: not those that failed).
 
 Parameter spaces: ``--grid node.param=v1,v2,...`` (each repeated key a factor of the product),
-``--random N --space node.param=low:high[:log]`` (N points drawn from ``--search-seed``), and
+``--random N --space node.param=low:high[:log|:int]`` or ``--space node.param=choice:a,b,c``
+(N points drawn from ``--search-seed``), and
 ``--search bayes --budget RUNS --space ...``: Optuna's ask-and-tell, a batch of trials per round
 (one per worker), each trial a point run on every scenario, scored by the objective of
 :func:`objective` (falls first, then the RMS position error).
@@ -43,7 +44,8 @@ import yaml
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.scenarios import Scenario, ScenarioSet, load_scenario_set
 
-__all__ = ["RunTask", "Space", "parse_grid", "parse_space", "grid_points", "random_points",
+__all__ = ["RunTask", "Space", "parse_grid", "parse_space", "expand_point", "grid_points",
+           "random_points",
            "execute", "run_sweep", "objective", "SweepResult", "main"]
 
 
@@ -100,13 +102,31 @@ def execute(task: RunTask) -> dict:
 @dataclass(frozen=True)
 class Space:
     """A dimension of a random or Bayesian search: a float range (``log``: uniform in its
-    logarithm) or, ``integer``, the whole numbers of the range."""
+    logarithm), ``integer``: the whole numbers of the range, or ``choices``: one of these values.
+    ``linked`` (choices only): other parameters set with the choice, one value per choice, e.g.
+    the dataset that goes with a control rate."""
 
     param: str
-    low: float
-    high: float
+    low: float = 0.0
+    high: float = 0.0
     log: bool = False
     integer: bool = False
+    choices: tuple = ()
+    linked: tuple[tuple[str, tuple], ...] = ()  # (param, (value per choice)), ...
+
+    def __post_init__(self):
+        for param, values in self.linked:
+            if len(values) != len(self.choices):
+                raise ValueError(f"space {self.param}: linked {param} needs one value per "
+                                 f"choice ({len(self.choices)})")
+
+    def point_values(self, value) -> dict:
+        """``{param: value}`` and the linked parameters' values for it."""
+        out = {self.param: value}
+        if self.choices:
+            k = self.choices.index(value)
+            out.update({param: values[k] for param, values in self.linked})
+        return out
 
 
 def parse_grid(items: Iterable[str]) -> dict[str, list]:
@@ -135,20 +155,36 @@ def _split_values(text: str) -> list[str]:
 
 
 def parse_space(items: Iterable[str]) -> list[Space]:
-    """``node.param=low:high`` with an optional ``:log`` or ``:int``."""
+    """``node.param=low:high`` with an optional ``:log`` or ``:int``, or
+    ``node.param=choice:v1,v2,...`` (values in YAML)."""
     out = []
     for item in items:
         key, sep, rng = item.partition("=")
+        if sep and "." in key and rng.startswith("choice:"):
+            values = tuple(yaml.safe_load(v) for v in _split_values(rng[len("choice:"):]))
+            if len(values) < 2 or len(set(map(repr, values))) != len(values):
+                raise ValueError(f"--space {item}: choice: at least two different values")
+            out.append(Space(key, choices=values))
+            continue
         parts = rng.split(":")
         if not sep or "." not in key or len(parts) not in (2, 3) or \
                 (len(parts) == 3 and parts[2] not in ("log", "int")):
-            raise ValueError(f"--space {item}: node.param=low:high[:log|:int]")
+            raise ValueError(f"--space {item}: node.param=low:high[:log|:int] or "
+                             f"node.param=choice:v1,v2,...")
         low, high = float(parts[0]), float(parts[1])
         log, integer = parts[2:] == ["log"], parts[2:] == ["int"]
         if not (low < high) or (log and low <= 0) or (integer and not (low.is_integer()
                                                                        and high.is_integer())):
             raise ValueError(f"--space {item}: low < high (> 0 for log, whole for int)")
         out.append(Space(key, low, high, log, integer))
+    return out
+
+
+def expand_point(space: Iterable[Space], values: dict) -> dict:
+    """A point's overrides: each dimension's value and what is linked to it."""
+    out: dict = {}
+    for s in space:
+        out.update(s.point_values(values[s.param]))
     return out
 
 
@@ -165,13 +201,15 @@ def random_points(space: list[Space], n: int, seed: int) -> list[dict]:
         p = {}
         for s in space:
             u = rng.uniform()
-            if s.integer:
+            if s.choices:
+                p[s.param] = s.choices[int(u * len(s.choices))]
+            elif s.integer:
                 p[s.param] = int(rng.integers(int(s.low), int(s.high) + 1))
             else:
                 p[s.param] = float(math.exp(math.log(s.low) + u * (math.log(s.high)
                                                                    - math.log(s.low)))
                                    if s.log else s.low + u * (s.high - s.low))
-        points.append(p)
+        points.append(expand_point(space, p))
     return points
 
 
@@ -314,6 +352,7 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
                   "count": len(scenarios), "grid": grid or {},
                   "space": [asdict(s) for s in space], "random": random_n, "search": search,
                   "budget": budget, "search_seed": search_seed, "driver": driver}
+    definition = json.loads(json.dumps(definition))  # as sweep.json holds it (tuples: lists)
     _check_definition(out, definition)
     client, cluster = _client(scheduler, workers)
     try:
@@ -350,8 +389,9 @@ def _bayes(client, experiment, scenarios, space, budget, seed, out, driver, time
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="minimize",
                                 sampler=optuna.samplers.TPESampler(seed=seed))
-    dists = {s.param: optuna.distributions.IntDistribution(int(s.low), int(s.high))
-             if s.integer else optuna.distributions.FloatDistribution(s.low, s.high, log=s.log)
+    dists = {s.param: optuna.distributions.CategoricalDistribution(s.choices) if s.choices
+             else optuna.distributions.IntDistribution(int(s.low), int(s.high)) if s.integer
+             else optuna.distributions.FloatDistribution(s.low, s.high, log=s.log)
              for s in space}
     trials_total = max(budget // max(len(scenarios), 1), 1)
     rows, points, scores = [], [], []
@@ -360,7 +400,7 @@ def _bayes(client, experiment, scenarios, space, budget, seed, out, driver, time
         while len(points) < trials_total:
             n = min(batch, trials_total - len(points))
             trials = [study.ask(dists) for _ in range(n)]
-            batch_points = [dict(t.params) for t in trials]
+            batch_points = [expand_point(space, t.params) for t in trials]
             tasks = make_tasks(experiment, scenarios, batch_points, out, driver, timeout_s,
                                first_point=len(points))
             got = _dispatch(client, tasks, out, retry_failed, bar)

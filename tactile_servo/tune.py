@@ -5,7 +5,8 @@ Optuna's TPE, ask-and-tell, the runs on Dask), the same run budget, the same tra
 (``config/scenarios/bottle_train.yaml``, the first ``--count``) and the same objective
 (:func:`tactile_servo.sweep.objective`: falls first, then the mean RMS position error; the
 command's total variation is reported beside it). The search spaces (:data:`SPACES`) are the
-gains and filter of the PID and the weights, regularisation and horizons of the DDMPC.
+gains and filter of the PID and the weights, regularisation, order, horizons and control rate of
+the DDMPC (the rate with the dataset collected at it: :data:`DDMPC_RATE`).
 
 Writes, under ``--out DIR``: the sweep (``DIR/sweep.csv`` and the runs), ``DIR/pareto.png`` (RMS
 position error against command total variation of every point, its Pareto front marked), and the
@@ -17,6 +18,7 @@ the best values and their scores).
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -24,24 +26,36 @@ import yaml
 
 from tactile_servo.paths import config_dir, resolve_config_path
 from tactile_servo.scenarios import load_scenario_set
-from tactile_servo.sweep import objective, parse_space, run_sweep
+from tactile_servo.sweep import Space, objective, parse_space, run_sweep
 
-__all__ = ["SPACES", "EXPERIMENTS", "tune", "main"]
+__all__ = ["SPACES", "DDMPC_RATE", "EXPERIMENTS", "tune", "main"]
 
 EXPERIMENTS = {"pid": "experiments/bottle_pid.yaml", "ddmpc": "experiments/bottle_ddmpc.yaml"}
 
-# What is searched. The DDMPC's system order n and control rate are fixed by its dataset (one
-# dataset per order and rate: not searched here); its horizon L and data length N are.
-SPACES = {
-    "pid": ["pid_controller.pid.kp=1.0:10.0", "pid_controller.pid.ki=0.0:6.0",
-            "pid_controller.pid.kd=0.1:1.5:log",
-            "tactile_features.velocity.fir_cutoff_hz=4.0:20.0"],
-    "ddmpc": ["ddmpc_controller.controller.ddmpc.q_velocity=0.01:1.0:log",
-              "ddmpc_controller.controller.ddmpc.r_input=1.0:100.0:log",
-              "ddmpc_controller.controller.ddmpc.lambda_h=100.0:10000.0:log",
-              "ddmpc_controller.controller.ddmpc.lambda_sigma=100.0:100000.0:log",
-              "ddmpc_controller.controller.ddmpc.horizon=20:60:int",
-              "ddmpc_controller.controller.ddmpc.data_length=120:200:int"],
+# The DDMPC's control rate: 300 Hz / sample_every, each with the dataset collected at that rate
+# (config/experiments/bottle_ddmpc_collect*.yaml): data sampled at another rate describe
+# another discrete-time system, so the rate and its dataset are one choice; the input's rate
+# limit per step scales with the period, so that it stays 2 rad/s at every rate.
+DDMPC_RATE = Space("ddmpc_controller.controller.sample_every", choices=(1, 2, 3), linked=(
+    ("ddmpc_controller.dataset_file", ("datasets/bottle_ddmpc_300hz.npz",
+                                       "datasets/bottle_ddmpc.npz",
+                                       "datasets/bottle_ddmpc_100hz.npz")),
+    ("ddmpc_controller.controller.ddmpc.du_max_rad", (0.00667, 0.0133, 0.02))))
+
+# What is searched: the PID's gains and velocity filter; the DDMPC's weights, regularisation,
+# system order n, horizon L, data length N and rate.
+SPACES: dict[str, list[Space]] = {
+    "pid": parse_space(["pid_controller.pid.kp=1.0:10.0", "pid_controller.pid.ki=0.0:6.0",
+                        "pid_controller.pid.kd=0.1:1.5:log",
+                        "tactile_features.velocity.fir_cutoff_hz=4.0:20.0"]),
+    "ddmpc": parse_space(["ddmpc_controller.controller.ddmpc.q_velocity=0.01:1.0:log",
+                          "ddmpc_controller.controller.ddmpc.r_input=1.0:100.0:log",
+                          "ddmpc_controller.controller.ddmpc.lambda_h=100.0:10000.0:log",
+                          "ddmpc_controller.controller.ddmpc.lambda_sigma=100.0:100000.0:log",
+                          "ddmpc_controller.controller.order=2:8:int",
+                          "ddmpc_controller.controller.ddmpc.horizon=20:60:int",
+                          "ddmpc_controller.controller.ddmpc.data_length=120:200:int"])
+    + [DDMPC_RATE],
 }
 
 
@@ -104,7 +118,7 @@ def tune(controller: str, out: str | Path, *, budget: int, count: int, search_se
     out = Path(out)
     experiment = EXPERIMENTS[controller]
     train = load_scenario_set(resolve_config_path(scenarios))
-    result = run_sweep(experiment, train, out, count=count, space=parse_space(SPACES[controller]),
+    result = run_sweep(experiment, train, out, count=count, space=SPACES[controller],
                        search="bayes", budget=budget, search_seed=search_seed, workers=workers,
                        scheduler=scheduler, progress=progress)
     summaries = [point_summary(result.rows, j) for j in range(len(result.points))]
@@ -115,7 +129,7 @@ def tune(controller: str, out: str | Path, *, budget: int, count: int, search_se
     record = {"experiment": experiment, "controller": controller, "scenarios": scenarios,
               "count": count, "budget_runs": budget, "runs": len(result.rows),
               "search": "optuna TPE (ask-and-tell), seed " + str(search_seed),
-              "space": SPACES[controller],
+              "space": [asdict(s) for s in SPACES[controller]],
               "objective": "falls (and failed runs) first, then the mean RMS position error [m]; "
                            "command total variation reported",
               "best": {"values": result.points[best], **summaries[best]},

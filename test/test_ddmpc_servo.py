@@ -21,8 +21,8 @@ RATE = 150.0
 REF = 0.13
 
 
-def sample(in_contact, c, v, t=0.0):
-    return FeatureSample(t, in_contact, c, v, 1.0 / RATE)
+def sample(in_contact, c, v, t=0.0, dt=1.0 / RATE):
+    return FeatureSample(t, in_contact, c, v, dt)
 
 
 class LinearBottle:
@@ -99,11 +99,33 @@ def test_sample_every_holds_the_input_between_control_instants():
     cfg = servo_config()
     cfg.sample_every = 3
     servo = DdmpcServo(collect(rng), cfg)
-    outs = [servo.update(sample(True, REF + 0.005, 0.01)) for _ in range(30)]
+    # features at 3 x the data's rate: the control runs at the data's
+    outs = [servo.update(sample(True, REF + 0.005, 0.01, dt=1.0 / (3 * RATE)))
+            for _ in range(30)]
     assert [o.sampled for o in outs[:6]] == [True, False, False, True, False, False]
     for k, o in enumerate(outs):
         if not o.sampled:
             assert o.alpha == outs[k - k % 3].alpha and o.step is None
+
+
+def test_data_sampled_at_another_rate_than_the_control_are_refused():
+    cfg = servo_config()
+    cfg.sample_every = 2  # features at RATE: the control would run at RATE / 2
+    servo = DdmpcServo(collect(np.random.default_rng(2)), cfg)
+    servo.update(sample(True, REF, 0.0))
+    with pytest.raises(DatasetError, match="sample_every = 2.*150.0 Hz"):
+        servo.update(sample(True, REF, 0.0))
+
+
+def test_the_order_parameter_replaces_the_datasets():
+    data = collect(np.random.default_rng(2))
+    cfg = servo_config()
+    cfg.order = 6
+    servo = DdmpcServo(data, cfg)
+    assert servo.n == servo.mpc.n == 6 and data.order == 4
+    outs = [servo.update(sample(True, REF + 0.005, 0.01)) for _ in range(7)]
+    # the past window is n = 6 samples long before the first solve
+    assert [o.step is not None for o in outs] == [False] * 5 + [True] * 2
 
 
 def test_lost_contact_and_nan_clear_the_history_and_return_to_rest_at_the_rate_limit():

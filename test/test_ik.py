@@ -139,3 +139,18 @@ def test_a_huge_target_is_rejected_not_answered_with_nan(ik, target):
     q0 = np.zeros(7)
     with pytest.raises(IkError, match="pose.position"):
         ik.solve(0.0, q0, 0.01, np.array([target, 0.0, 0.5]))
+
+
+def test_a_target_met_only_in_least_squares_stops_iterating_at_its_optimum():
+    """5 joints for 6 task coordinates: a moved elbow point with a tilt is met in the
+    least-squares sense; iterating on past the optimum (stall_ratio 0) changes nothing."""
+    stalled = ForearmIk(arm_urdf_path(), IkConfig(), ARM_JOINT_NAMES, Q0)
+    full = ForearmIk(arm_urdf_path(), IkConfig(stall_ratio=0.0), ARM_JOINT_NAMES, Q0)
+    calls = []
+    task_error = stalled._task_error
+    stalled._task_error = lambda *a: calls.append(1) or task_error(*a)
+    target = stalled.reference_position + np.array([0.003, 0.0, 0.003])
+    q_stalled = stalled.solve(0.05, Q0, math.inf, target)
+    q_full = full.solve(0.05, Q0, math.inf, target)
+    assert len(calls) <= 6 < 1 + full.config.iterations
+    assert np.max(np.abs(q_stalled - q_full)) < 1e-5

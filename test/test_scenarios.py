@@ -57,8 +57,10 @@ def test_a_scenario_is_a_list_of_overrides_the_runner_takes(train):
 
     exp = load_experiment(resolve_config_path("experiments/bottle_pid.yaml"))
     sets = parse_sets(train.scenario(0).sets(), exp)
-    assert set(sets) == {"bottle_sim"}
+    assert set(sets) == {"bottle_sim", "forearm_ik"}
     assert isinstance(sets["bottle_sim"]["sim.world.disturbance.times_s"], list)
+    amplitude = sets["forearm_ik"]["trajectory.amplitude_m"]  # a list value survives the text
+    assert isinstance(amplitude, list) and len(amplitude) == 3
 
 
 @pytest.mark.parametrize("change,field", [

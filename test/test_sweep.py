@@ -131,3 +131,25 @@ def test_the_local_cluster_listens_on_loopback_only():
     finally:
         client.close()
         cluster.close()
+
+
+def test_a_choice_dimension_sets_its_linked_parameters_with_it():
+    from tactile_servo.sweep import Space, parse_space, random_points
+    from tactile_servo.tune import DDMPC_RATE, SPACES
+
+    (rate,) = parse_space(["a.rate=choice:1,2,3"])
+    assert rate.choices == (1, 2, 3)
+    linked = Space("a.rate", choices=(1, 2), linked=(("a.data", ("x.npz", "y.npz")),))
+    points = random_points([linked, *parse_space(["a.k=0:1"])], 40, seed=3)
+    assert {(p["a.rate"], p["a.data"]) for p in points} == {(1, "x.npz"), (2, "y.npz")}
+    with pytest.raises(ValueError, match="one value per choice"):
+        Space("a.rate", choices=(1, 2), linked=(("a.data", ("x.npz",)),))
+    with pytest.raises(ValueError, match="choice"):
+        parse_space(["a.rate=choice:1"])
+    # the tuner's rates: each dataset was sampled at 300 Hz / sample_every
+    from tactile_servo.core.ddmpc import Dataset
+
+    assert DDMPC_RATE in SPACES["ddmpc"]
+    for every, (file,) in zip(DDMPC_RATE.choices, zip(*dict(DDMPC_RATE.linked).values())):
+        rate_hz = Dataset.load(resolve_config_path(file)).rate_hz
+        assert rate_hz == pytest.approx(300.0 / every, rel=1e-3), file

@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from tactile_servo.core.config import param
-from tactile_servo.core.ddmpc import Dataset, Ddmpc, DdmpcConfig, StepStatus, hankel
+from tactile_servo.core.ddmpc import Dataset, DatasetError, Ddmpc, DdmpcConfig, StepStatus, hankel
 from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
 from tactile_servo.core.servo import FeatureSample, ServoOutput, TiltServo
 
@@ -63,8 +63,11 @@ class SolverFaultConfig:
 class DdmpcServoConfig:
     reference_m: float = param(0.13, "desired contact position c_ref along the forearm",
                                unit="m", low=0.0, high=1.0)
-    sample_every: int = param(2, "control every k-th feature sample (300 Hz / 2 = 150 Hz)",
-                              low=1, high=100, integer=True)
+    sample_every: int = param(2, "control every k-th feature sample (300 Hz / 2 = 150 Hz); "
+                              "the dataset must be sampled at the same rate", low=1, high=100,
+                              integer=True)
+    order: int = param(0, "system order n, the past window's length (eq. 6); 0: the "
+                          "dataset's (what its collection stated)", low=0, high=50, integer=True)
     position_scale_m: float = param(0.005, "normalisation of the position output in the QP",
                                     unit="m", low=1e-6, high=1.0)
     velocity_scale_m_s: float = param(0.03, "normalisation of the velocity output in the QP",
@@ -89,6 +92,8 @@ class DdmpcServo(TiltServo):
 
     def __init__(self, dataset: Dataset, config: DdmpcServoConfig):
         self.config = config
+        if config.order:  # the order is a modelling choice, not a property of the data
+            dataset = replace(dataset, order=config.order)
         self.p = dataset.y.shape[1]
         self.y_scale = np.array([config.position_scale_m, config.velocity_scale_m_s][:self.p])
         self.u_s = np.array([config.alpha_rest_rad])
@@ -115,6 +120,7 @@ class DdmpcServo(TiltServo):
         self._dither = PrbsExcitation(cfg.online.dither)
         self._instants = 0
         self.swaps = 0
+        self._rate_checked = False
 
     def interrupt(self) -> None:
         """After a gap: the past window (the initial condition) and the plans made from it are
@@ -133,6 +139,8 @@ class DdmpcServo(TiltServo):
 
     def update(self, sample: FeatureSample) -> ServoOutput:
         cfg = self.config
+        if not self._rate_checked and self._count and not sample.after_gap and sample.dt_s > 0:
+            self._check_rate(sample.dt_s)
         sampled = self._count % cfg.sample_every == 0
         self._count += 1
         if not sampled:
@@ -162,6 +170,18 @@ class DdmpcServo(TiltServo):
             alpha = self._dithered(alpha)
         self.alpha = self._applied = alpha
         return ServoOutput(alpha, True, step, swapped, "" if step.ok else step.status.value)
+
+    def _check_rate(self, feature_period_s: float) -> None:
+        """Data sampled at another rate than the control describe another discrete-time system
+        (eq. 5): refuse them, once, from the first regular feature period."""
+        self._rate_checked = True
+        rate = 1.0 / (feature_period_s * self.config.sample_every)
+        if abs(rate / self._offline.rate_hz - 1.0) > 0.2:
+            raise DatasetError(
+                f"the controller runs at {rate:.1f} Hz (features every {1e3 * feature_period_s:.2f}"
+                f" ms, controller.sample_every = {self.config.sample_every}) but its dataset was "
+                f"sampled at {self._offline.rate_hz:.1f} Hz: set controller.sample_every or "
+                f"dataset_file to match")
 
     def _dithered(self, alpha: float) -> float:
         d = self._dither.value(self._instants / self.rate_hz)

@@ -51,6 +51,10 @@ class IkConfig:
     damping: float = param(1e-6, "damping lambda of the least-squares step", low=0.0, high=1.0)
     iterations: int = param(20, "most DLS iterations per solve", low=1, high=1000, integer=True)
     tolerance: float = param(1e-9, "stop iterating below this task error", low=0.0, high=1.0)
+    stall_ratio: float = param(1e-6, "stop iterating when an iteration lowers the squared task "
+                               "error by less than this fraction of it (a target met only in "
+                               "the least-squares sense: 5 joints for 6 task coordinates)",
+                               low=0.0, high=1.0)
     position_weight: float = param(1.0, "weight of the position error", unit="1/m", low=0.0,
                                    high=1e6)
     orientation_weight: float = param(1.0, "weight of the orientation error", unit="1/rad",
@@ -137,13 +141,16 @@ class ForearmIk:
         err = self._task_error(q, p_ref, R_des)
         with np.errstate(over="ignore", invalid="ignore"):  # a huge target: NaN, refused below
             for _ in range(cfg.iterations):
-                if float(err @ err) < cfg.tolerance**2:
+                size = float(err @ err)
+                if size < cfg.tolerance**2:
                     break
                 J = self._jacobian(q)
                 H = J.T @ self.W @ J + cfg.damping * np.eye(len(self.active))
                 q[self.active] += np.linalg.solve(H, J.T @ self.W @ err)
                 q = np.clip(q, self.lower, self.upper)
                 err = self._task_error(q, p_ref, R_des)
+                if size - float(err @ err) < cfg.stall_ratio * size:
+                    break  # at the least-squares optimum: more iterations change nothing
         position_error = float(np.linalg.norm(err[:3]))
         rotation_error = float(np.linalg.norm(err[3:]))
         # written so that NaN fails (a huge target overflows the iteration to NaN)
