@@ -168,6 +168,47 @@ class ReadoutConfig:
                                          low=1e-4, high=100.0)
     gain_mismatch_std: float = param(0.10, "std of the per-tactel relative gain error", low=0.0,
                                      high=0.5)
+    # -- effects of a resistive matrix read row by row by several controllers (issue 12); each
+    # is off at 0. Defaults: docs/skin_noise.md (what each number rests on, the calibration)
+    row_gain_noise: float = param(
+        0.0, "std of the relative common-mode fluctuation of a row's drive: every tactel of the "
+        "row scaled by the same 1 + e", low=0.0, high=0.5)
+    row_gain_time_constant_s: float = param(
+        0.0, "correlation time of e (AR(1)); 0: new each frame (white)", unit="s", low=0.0,
+        high=100.0)
+    row_noise_counts: float = param(0.0, "std of the additive noise a row shares (ground "
+                                    "bounce of its drive), new each frame", unit="counts",
+                                    low=0.0, high=1.0e4)
+    column_noise_counts: float = param(0.0, "std of the additive noise a column's amplifier "
+                                       "adds to all its cells, new each frame", unit="counts",
+                                       low=0.0, high=1.0e4)
+    ghosting: float = param(
+        0.0, "sneak-path crosstalk of the passive matrix: cell (r, c) gains this times row r's "
+        "and column c's loaded counts over the frame's total", low=0.0, high=1.0)
+    scan_crosstalk: float = param(
+        0.0, "fraction of the previously scanned row's reading (same column, same controller) "
+        "left on the column lines when a row is read (incomplete settling)", low=0.0, high=1.0)
+    controller_gain_std: float = param(0.0, "std of each read-out controller's static gain "
+                                       "error (its reference and amplifiers)", low=0.0,
+                                       high=0.5)
+    controller_gain_drift: float = param(
+        0.0, "std of each controller's slowly varying gain change (AR(1), temperature)",
+        low=0.0, high=0.5)
+    controller_offset_counts: float = param(
+        0.0, "std of each controller's slowly varying offset on all its tactels (AR(1))",
+        unit="counts", low=0.0, high=1.0e4)
+    controller_drift_time_constant_s: float = param(
+        1.0, "correlation time of the controllers' gain and offset drift", unit="s", low=1e-3,
+        high=1.0e4)
+    creep_fraction: float = param(
+        0.0, "share of a tactel's reading that follows the load only slowly (foam creep and "
+        "the piezoresistive material's relaxation): reading = (1 - c) f + c z", low=0.0,
+        high=1.0)
+    creep_rise_time_s: float = param(0.05, "time constant of z towards a rising load", unit="s",
+                                     low=1e-4, high=100.0)
+    creep_release_time_s: float = param(
+        0.2, "time constant of z towards a falling load (slower than the rise: hysteresis)",
+        unit="s", low=1e-4, high=100.0)
     dead_from_calibration: bool = param(True, "tactels marked dead in the calibration read 0")
     extra_dead_tactels: list[int] = param([], "further tactel ids that read 0 (fault injection)",
                                           low=0, integer=True)
@@ -187,11 +228,16 @@ class SkinConfig:
     readout: ReadoutConfig = field(default_factory=ReadoutConfig)
 
     def noise_free(self) -> "SkinConfig":
-        """The same skin with noise, quantisation, gain mismatch and faults off."""
+        """The same skin with noise, quantisation, gain mismatch, every read-out effect (matrix,
+        controllers, creep) and faults off: the reported force is exact."""
         return SkinConfig(
             foam=FoamConfig(**vars(self.foam)), scan=ScanConfig(**vars(self.scan)),
             readout=ReadoutConfig(**{**vars(self.readout), "quantize": False, "noise_counts": 0.0,
-                                     "drift_counts": 0.0,
+                                     "drift_counts": 0.0, "row_gain_noise": 0.0,
+                                     "row_noise_counts": 0.0, "column_noise_counts": 0.0,
+                                     "ghosting": 0.0, "scan_crosstalk": 0.0,
+                                     "controller_gain_std": 0.0, "controller_gain_drift": 0.0,
+                                     "controller_offset_counts": 0.0, "creep_fraction": 0.0,
                                      "gain_mismatch_std": 0.0, "dead_from_calibration": False,
                                      "extra_dead_tactels": [], "stuck_tactels": []}))
 
@@ -266,8 +312,9 @@ class SkinEmulator:
                 raise ConfigError(f"readout.{name}", ids, f"tactel ids in [0, {self.n - 1}]")
         # the burst noise (fault injection) has its own stream: the read-out noise after a
         # burst is the same as without one
-        gain_rng, self._noise_rng, self._burst_rng = (
-            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
+        # the matrix effects too (their draws leave the white noise and drift as they were)
+        gain_rng, self._noise_rng, self._burst_rng, self._matrix_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4))
         self.burst_noise_counts = 0.0  # extra white noise while a noise burst is on [counts]
         self.gains = np.clip(1.0 + gain_rng.normal(0.0, rc.gain_mismatch_std, self.n), 0.2, None)
         self.dead = np.zeros(self.n, dtype=bool)
@@ -283,8 +330,41 @@ class SkinEmulator:
         self._drift_decay = math.exp(-self.frame_period_s / rc.drift_time_constant_s)
         self._drift_innovation = rc.drift_counts * math.sqrt(1.0 - self._drift_decay**2)
         self._drift = rc.drift_counts * self._noise_rng.standard_normal(self.n)  # stationary start
+        self._init_matrix_effects(layout, rows)
         # counts_to_force of every whole count: exact, as the formula is elementwise
         self._force_of_count = self.counts_to_force(np.arange(int(rc.full_scale) + 1, dtype=float))
+
+    def _init_matrix_effects(self, layout, rows: np.ndarray) -> None:
+        rc, rng = self.config.readout, self._matrix_rng
+        self._rows, self._cols_of = rows, layout.cell_index[1]
+        self._n_rows, self._n_cols = layout.rows, layout.cols
+        blocks = layout.scan_blocks()
+        row_block = np.empty(layout.rows, dtype=int)
+        for b, block in enumerate(blocks):
+            row_block[list(block)] = b
+        self._block = row_block[rows]  # each tactel's controller
+        # the tactel read just before each one by its controller (same column, previous row of
+        # the block), -1 for a block's first row or a cut-out above
+        index = -np.ones(layout.mask.shape, dtype=int)
+        index[layout.mask] = np.arange(self.n)
+        above = np.full(layout.mask.shape, -1)
+        above[1:] = index[:-1]
+        first_rows = [block.start for block in blocks]
+        above[first_rows] = -1
+        self._previous = above[layout.mask]
+        self._has_previous = np.flatnonzero(self._previous >= 0)
+        k = len(blocks)
+        self._controller_gain = 1.0 + rc.controller_gain_std * rng.standard_normal(k)
+        self._controller_decay = math.exp(-self.frame_period_s
+                                          / rc.controller_drift_time_constant_s)
+        self._controller_drift = rc.controller_gain_drift * rng.standard_normal(k)
+        self._controller_offset = rc.controller_offset_counts * rng.standard_normal(k)
+        tau = rc.row_gain_time_constant_s
+        self._row_gain_decay = math.exp(-self.frame_period_s / tau) if tau > 0.0 else 0.0
+        self._row_gain = rc.row_gain_noise * rng.standard_normal(self._n_rows)  # stationary
+        self._creep = np.zeros(self.n)  # z: the slow part of each tactel's reading [N]
+        self._creep_rise = 1.0 - math.exp(-self.frame_period_s / rc.creep_rise_time_s)
+        self._creep_release = 1.0 - math.exp(-self.frame_period_s / rc.creep_release_time_s)
 
     # -- step 1-2: contacts -> true tactel forces ------------------------------------------------
     def contact_forces(self, patches: Sequence[ContactPatch]) -> np.ndarray:
@@ -355,11 +435,14 @@ class SkinEmulator:
         """Piezoresistive response, noise, ADC and the driver's inverse response [N]."""
         rc = self.config.readout
         full = rc.full_scale
+        if rc.creep_fraction > 0.0:
+            force_n = self._creeping(force_n)
         # the response only where there is force (most of the sheet is unloaded: 0 -> 0 counts)
         xg = np.maximum(force_n * self._gain_over_half, 0.0)
         loaded = np.flatnonzero(xg)
         xg[loaded] **= rc.response_exponent
         counts = full * xg / (1.0 + xg)
+        self._matrix_effects(counts)
         if rc.noise_counts > 0.0:
             self._noise_rng.standard_normal(out=self._noise)
             self._noise *= rc.noise_counts
@@ -382,6 +465,54 @@ class SkinEmulator:
             # whole counts 0..full: the inverse response from a table of the same formula
             return self._force_of_count[counts.astype(np.intp)]
         return self.counts_to_force(counts)
+
+    def _creeping(self, force_n: np.ndarray) -> np.ndarray:
+        """Creep and hysteresis: ``(1 - c) f + c z`` with ``z`` following ``f`` at the rise
+        time constant when the load grows and the (slower) release one when it falls, so that
+        a rolling load's reading lags it and leaves a trail."""
+        rc = self.config.readout
+        z = self._creep
+        step = force_n - z
+        z += np.where(step > 0.0, self._creep_rise, self._creep_release) * step
+        return (1.0 - rc.creep_fraction) * force_n + rc.creep_fraction * z
+
+    def _matrix_effects(self, counts: np.ndarray) -> None:
+        """The read-out of a resistive matrix scanned row by row by several controllers, in
+        place on the noise-free ``counts``: settling crosstalk from the row read before,
+        sneak-path ghosting, each row's common-mode ripple and noise, each column's noise, and
+        each controller's gain and offset with their slow drift."""
+        rc, rng = self.config.readout, self._matrix_rng
+        if rc.scan_crosstalk > 0.0:
+            i = self._has_previous
+            counts[i] += rc.scan_crosstalk * counts[self._previous[i]]
+        if rc.ghosting > 0.0:
+            total = float(counts.sum())
+            if total > 0.0:
+                row_sum = np.bincount(self._rows, counts, self._n_rows)
+                col_sum = np.bincount(self._cols_of, counts, self._n_cols)
+                counts += rc.ghosting / total * row_sum[self._rows] * col_sum[self._cols_of]
+        if rc.row_gain_noise > 0.0:
+            a = self._row_gain_decay
+            self._row_gain = (a * self._row_gain + math.sqrt(1.0 - a * a) * rc.row_gain_noise
+                              * rng.standard_normal(self._n_rows))
+            counts *= 1.0 + self._row_gain[self._rows]
+        if rc.row_noise_counts > 0.0:
+            counts += rc.row_noise_counts * rng.standard_normal(self._n_rows)[self._rows]
+        if rc.column_noise_counts > 0.0:
+            counts += rc.column_noise_counts * rng.standard_normal(self._n_cols)[self._cols_of]
+        drifting = rc.controller_gain_drift > 0.0 or rc.controller_offset_counts > 0.0
+        if drifting:
+            a = self._controller_decay
+            innovation = math.sqrt(1.0 - a * a)
+            k = len(self._controller_gain)
+            self._controller_drift = (a * self._controller_drift + innovation
+                                      * rc.controller_gain_drift * rng.standard_normal(k))
+            self._controller_offset = (a * self._controller_offset + innovation
+                                       * rc.controller_offset_counts * rng.standard_normal(k))
+        if drifting or rc.controller_gain_std > 0.0:
+            gain = self._controller_gain + self._controller_drift
+            counts *= gain[self._block]
+            counts += self._controller_offset[self._block]
 
     def kill_tactels(self, ids) -> None:
         """These tactels read 0 from the next frame on (a fault: broken traces, not in the

@@ -1,0 +1,100 @@
+"""How noisy the skin's tactile velocity is on a rolling bottle (paper 000, section II-C, Fig. 4).
+
+The bottle is rolled to and fro by a controller that reads the simulator's ground truth, not the
+skin: ``alpha = kp (c - c_ref(t)) + kd c_dot`` with ``c_ref(t) = c_0 + A sin(2 pi f t)``, so the
+motion is the same whatever the skin reports. The skin's frames go through the feature pipeline
+of the ``tactile_features`` node; :func:`tactile_servo.analysis.bottle.velocity_noise` then
+compares the measured velocity with the true one (raw first differences, and both through the
+features' FIR). ``tactile-servo bench skin-noise`` prints the figures for each read-out effect
+alone and for the default skin; a test pins the default to the paper's statement.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim_bridge.skin_sim import SimulationConfig, SkinSimulation
+from tactile_servo.analysis.bottle import SeriesRecorder, VelocityNoise, velocity_noise
+from tactile_servo.core.commands import JointLimits, merge_joint_command
+from tactile_servo.core.errors import InputError
+from tactile_servo.core.ik import ForearmCommander
+from tactile_servo.core.pid import IncrementalPid, PidConfig
+from tactile_servo.core.skin_layout import pack_layout_points, unpack_layout_points
+from tactile_servo.core.stamps import wire_stamp
+from tactile_servo.pipeline import (ForearmIkParams, TactileFeaturesParams,
+                                    calibration_from_points, feature_pipeline)
+
+__all__ = ["RollingMotion", "rolling_series", "rolling_velocity_noise"]
+
+
+@dataclass(frozen=True)
+class RollingMotion:
+    """The ground-truth controller's reference and gains."""
+
+    centre_m: float = 0.13
+    amplitude_m: float = 0.01
+    frequency_hz: float = 0.5
+    kp_rad_per_m: float = 4.0  # an incremental PID (the baseline's law) on the true c, c_dot
+    kd_rad_s_per_m: float = 0.6
+    start_s: float = 0.5  # the bottle settles on the skin first, forearm level
+    ramp_s: float = 1.0  # then the reference's amplitude ramps up
+    duration_s: float = 8.0
+
+    def reference(self, t_s: float) -> float:
+        """c_ref(t) [m]: the centre, then the sine with its amplitude ramped up."""
+        if t_s < self.start_s:
+            return self.centre_m
+        a = self.amplitude_m * min((t_s - self.start_s) / self.ramp_s, 1.0)
+        return self.centre_m + a * math.sin(2.0 * math.pi * self.frequency_hz
+                                            * (t_s - self.start_s))
+
+
+def rolling_series(sim: SimulationConfig, features: TactileFeaturesParams, ik: ForearmIkParams,
+                   motion: RollingMotion = RollingMotion()):
+    """The run's series (truth, features, tilt) with the bottle rolled by ``motion``."""
+    world = SkinSimulation(sim)
+    try:
+        cal = world.calibration
+        rows, cols = cal.layout.cell_index
+        points = unpack_layout_points(pack_layout_points(
+            cal.positions_m, rows, cols, world.skin.sample_offsets_s, cal.dead))
+        calibration, offsets = calibration_from_points(cal.layout, points)
+        pipeline = feature_pipeline(features, calibration, offsets)
+        commander = ForearmCommander(ik)
+        limits = JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper)
+        command = np.array(sim.world.arm.initial_positions_rad, dtype=float)
+        rec = SeriesRecorder()
+        pid = IncrementalPid(PidConfig(kp=motion.kp_rad_per_m, kd=motion.kd_rad_s_per_m))
+        for _ in range(int(round(motion.duration_s / world.frame_period_s))):
+            r = world.step_frame()
+            now = wire_stamp(world.time_s)
+            rec.truth.append((now, r.truth.position_m, r.truth.velocity_m_s, r.truth.gap_m))
+            image = cal.layout.to_image(r.frame.forces_n).astype(np.float32)
+            try:
+                f = pipeline.update(wire_stamp(r.frame.stamp_s), image)
+            except InputError:
+                continue
+            rec.features.append((wire_stamp(f.stamp_s), f.position_m, f.velocity_m_s,
+                                 f.in_contact))
+            pid.config.reference_m = motion.reference(now)
+            alpha = pid.step(r.truth.gap_m < 0.001, r.truth.position_m, r.truth.velocity_m_s,
+                             world.frame_period_s)
+            rec.tilt.append((now, alpha))
+            commander.command(alpha, now)
+            command = merge_joint_command(world.joint_names, commander.q, limits, command)
+            world.set_joint_command(command)
+        return rec.series()
+    finally:
+        world.close()
+
+
+def rolling_velocity_noise(sim: SimulationConfig, features: TactileFeaturesParams,
+                           ik: ForearmIkParams, motion: RollingMotion = RollingMotion()
+                           ) -> VelocityNoise:
+    """:class:`VelocityNoise` of the skin ``sim`` on the rolling motion, with the features'
+    FIR (order, cut-off, nominal rate) as configured in ``features``."""
+    s = rolling_series(sim, features, ik, motion)
+    v = features.velocity
+    return velocity_noise(s, v.fir_order, v.fir_cutoff_hz, v.nominal_rate_hz)
