@@ -51,3 +51,32 @@ def test_back_in_the_band_only_at_the_end_of_the_window_is_not_settled():
     c[(T >= 6.0) & (T < 9.8)] = 0.2  # ...and for the last 0.2 s: settled, 3.8 s after the push
     c[T >= 9.8] = 0.13
     assert metrics(c).settling_time_s[1] == pytest.approx(3.8, abs=1 / 300 + 1e-9)
+
+
+def test_oscillation_leaves_out_the_push_recoveries_and_overshoot_is_the_swing_past_zero():
+    e = 0.001 * np.sin(2 * np.pi * 3 * T)  # a 1 mm oscillation throughout
+    after = (T >= 2.0) & (T < 2.5)
+    e[after] += 0.02 * np.sin(np.pi * (T[after] - 2.0) / 0.25)  # +20 mm, then -20 mm: a swing
+    m = metrics(0.13 + e)
+    # the recovery (within 3 s of a push) is not oscillation: what is left is the 1 mm sine
+    assert m.oscillation_rms_m == pytest.approx(0.001 / np.sqrt(2), rel=0.02)
+    assert m.rms_position_error_m > 3 * m.oscillation_rms_m
+    assert 0.019 <= m.overshoot_m[0] <= 0.021  # the 20 mm swing, give or take the sine
+    # the second push moved nothing: its overshoot is the oscillation's own swing
+    assert m.overshoot_m[1] == pytest.approx(0.001, abs=1e-4)
+
+
+def test_total_variation_at_a_common_rate_does_not_favour_a_held_input():
+    """The same noisy command at 300 Hz, and held at 150 Hz: per sample the held one has half
+    the jumps; at the common 50 Hz both are the same signal, sampled the same."""
+    from tactile_servo.core.metrics import total_variation_at_rate
+
+    rng = np.random.default_rng(1)
+    fast = 0.01 * rng.standard_normal(len(T))
+    held = np.repeat(fast[::2], 2)[:len(T)]
+    assert np.abs(np.diff(held)).sum() < 0.6 * np.abs(np.diff(fast)).sum()
+    a, b = total_variation_at_rate(T, fast, 50.0), total_variation_at_rate(T, held, 50.0)
+    assert a == pytest.approx(b, rel=0.05)
+    # a step: the same at any rate
+    step = (T >= 5.0) * 0.1
+    assert total_variation_at_rate(T, step, 50.0) == pytest.approx(0.1)

@@ -8,6 +8,16 @@ All errors use the ground truth (never the noisy features). Definitions (also in
 * ``rms_position_error_m``, ``max_abs_position_error_m``: of ``c - c_ref`` while on skin;
 * ``command_total_variation_rad``: ``sum |alpha_k - alpha_k-1|`` over the run;
 * ``command_rms_rate_rad_s``: RMS of ``(alpha_k - alpha_k-1) / dt``;
+* ``command_total_variation_common_rate_rad``: the total variation of ``alpha`` sampled (zero-order
+  hold) at ``common_rate_hz`` (50 Hz: a whole fraction of 300, 150 and 100 Hz), so that
+  controllers running at different rates are compared on the same samples (one that holds its
+  input at 150 Hz does not look gentler than one at 300 Hz for it);
+* ``oscillation_rms_m``: RMS of ``c - c_ref`` in the quiet windows: from ``quiet_start_s`` on,
+  leaving out ``quiet_after_push_s`` after each push (what remains is the controller's own
+  oscillation and noise response, not its push recovery); NaN if no quiet sample is left;
+* ``overshoot_m`` per push: how far ``c - c_ref`` swings past zero, to the opposite side of its
+  first excursion after the push, before the next push (0 if it never crosses); null if the
+  bottle fell in that window;
 * ``settling_time_s`` per push: time from the push until ``|c - c_ref|`` enters and then stays
   within ``settling_band_m`` up to the next push (or the end); null if it never settles or is
   inside for less than ``settling_dwell_s`` (0.1 s) at the end of that window.
@@ -20,7 +30,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["RunMetrics", "compute_metrics"]
+__all__ = ["RunMetrics", "compute_metrics", "total_variation_at_rate"]
 
 
 @dataclass
@@ -37,6 +47,13 @@ class RunMetrics:
     realtime_factor: float
     settling_time_s: list[float | None]
     disturbance_times_s: list[float]
+    command_total_variation_common_rate_rad: float = float("nan")
+    oscillation_rms_m: float = float("nan")
+    overshoot_m: list[float | None] = None
+
+    def __post_init__(self):
+        if self.overshoot_m is None:
+            self.overshoot_m = []
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -47,7 +64,9 @@ def compute_metrics(*, controller: str, seed: int, t: np.ndarray, c_true: np.nda
                     disturbance_times_s: list[float], duration_s: float, wall_time_s: float,
                     settling_band_m: float = 0.005, gap_tolerance_m: float = 0.005,
                     forearm_length_m: float = 0.27, settling_dwell_s: float = 0.1,
-                    excused_windows_s: list[tuple[float, float]] = ()) -> RunMetrics:
+                    excused_windows_s: list[tuple[float, float]] = (),
+                    common_rate_hz: float = 50.0, quiet_start_s: float = 1.0,
+                    quiet_after_push_s: float = 3.0) -> RunMetrics:
     t, c_true, gap = (np.asarray(a, dtype=float) for a in (t, c_true, gap))
     excused = np.zeros(len(t), dtype=bool)
     for start, end in excused_windows_s:
@@ -83,6 +102,45 @@ def compute_metrics(*, controller: str, seed: int, t: np.ndarray, c_true: np.nda
             settling.append(None)
         else:
             settling.append(float(tw[outside[-1] + 1] - start))
+    kept = np.arange(len(t)) < first_off
+    quiet = kept & ~excused & (t >= quiet_start_s)
+    for push in disturbance_times_s:
+        quiet &= ~((t >= push) & (t < push + quiet_after_push_s))
+    e_quiet = c_true[quiet] - reference_m
+    oscillation = float(np.sqrt(np.mean(e_quiet**2))) if len(e_quiet) else float("nan")
+    overshoot: list[float | None] = []
+    for start, end in zip(disturbance_times_s, ends):
+        window = (t >= start) & (t <= end)
+        if not window.any() or (fell and t[first_off] <= end):
+            overshoot.append(None)
+            continue
+        overshoot.append(_overshoot(c_true[window] - reference_m))
     return RunMetrics(controller, int(seed), float(duration_s), fell, time_on, rms, max_abs, tv,
                       rate, float(duration_s / wall_time_s) if wall_time_s > 0 else float("nan"),
-                      settling, list(disturbance_times_s))
+                      settling, list(disturbance_times_s),
+                      total_variation_at_rate(t_cmd, alpha, common_rate_hz), oscillation,
+                      overshoot)
+
+
+def _overshoot(e: np.ndarray) -> float:
+    """Largest swing of ``e`` past zero after its first large excursion (from the first sample
+    at half its largest magnitude), to the other side; 0 if it never crosses."""
+    if not np.any(e):
+        return 0.0
+    k0 = int(np.argmax(np.abs(e) >= 0.5 * np.abs(e).max()))
+    side = np.sign(e[k0])
+    crossed = np.flatnonzero(side * e[k0:] < 0.0)
+    if not len(crossed):
+        return 0.0
+    return float(np.max(-side * e[k0 + crossed[0]:]))
+
+
+def total_variation_at_rate(t: np.ndarray, alpha: np.ndarray, rate_hz: float) -> float:
+    """``sum |a(t_j) - a(t_j-1)|`` of ``alpha`` held between its stamps ``t`` and sampled at
+    ``rate_hz`` from the first stamp on."""
+    t, alpha = np.asarray(t, dtype=float), np.asarray(alpha, dtype=float)
+    if len(t) < 2:
+        return 0.0
+    grid = np.arange(t[0], t[-1] + 0.5 / rate_hz, 1.0 / rate_hz)
+    held = alpha[np.clip(np.searchsorted(t, grid, side="right") - 1, 0, len(t) - 1)]
+    return float(np.abs(np.diff(held)).sum())
