@@ -106,7 +106,7 @@ def run_bottle_loop(exp: Experiment, overrides: dict[str, dict], duration_s: flo
             rec.command.append((stamp, commander.q.tolist()))
             try:
                 command = merge_joint_command(world.joint_names, commander.q, limits, command)
-                world.set_joint_command(command)
+                world.set_joint_command(command, stamp)
             except InputError:
                 pass  # the simulator holds its last valid command
         return rec.series(), time.perf_counter() - start

@@ -75,8 +75,8 @@ class PadSimulation(SimWorld):
         q, qd = self.world.joint_state()
         return PadFrame(self.world.time_s, image, q, qd, float(forces.sum()))
 
-    def set_joint_command(self, positions: np.ndarray) -> None:
-        self.world.set_joint_command(positions)
+    def set_joint_command(self, positions: np.ndarray, stamp_s: float | None = None) -> None:
+        self.world.set_joint_command(positions)  # no command delay in the pad world yet
 
     def close(self) -> None:
         self.world.close()

@@ -177,7 +177,7 @@ class SimNode(Node):
         except CommandError as exc:
             self.reject("joint_commands", exc)
             return
-        self.world.set_joint_command(self.command)
+        self.world.set_joint_command(self.command, stamp)
 
     # -- one frame --------------------------------------------------------------------------------
     def publish_frame(self, result) -> float | None:

@@ -8,6 +8,7 @@ from typing import Callable
 
 import numpy as np
 
+from sim_bridge.command_delay import CommandDelayConfig, DelayedCommands
 from sim_bridge.faults import FaultConfig, FaultEvent, FaultSchedule
 from sim_bridge.arm_world import JOINT_NAMES, BottleWorld, ContactTruth, WorldConfig
 from sim_bridge.skin import SkinConfig, SkinEmulator, SkinFrame
@@ -35,6 +36,7 @@ class SimulationConfig:
     skin: SkinConfig = field(default_factory=SkinConfig)
     skin_files: SkinFilesConfig = field(default_factory=SkinFilesConfig)
     faults: FaultConfig = field(default_factory=FaultConfig)
+    command_delay: CommandDelayConfig = field(default_factory=CommandDelayConfig)
 
 
 @dataclass(frozen=True)
@@ -79,6 +81,7 @@ class SkinSimulation(SimWorld):
             raise exc.with_prefix("faults.") from exc
         self.joint_names = JOINT_NAMES
         self.joint_lower, self.joint_upper = self.world.lower, self.world.upper
+        self.delayed = DelayedCommands(config.command_delay, config.seed)
         self.physics_time_s = 0.0
         self.skin_time_s = 0.0
         self._last_state = self.skin.contact_forces(self.world.contact_patches())
@@ -116,6 +119,8 @@ class SkinSimulation(SimWorld):
             for _ in range(steps_per_sample):
                 if before_step is not None:
                     before_step(self.world.time_s)
+                for q in self.delayed.due(self.world.time_s):
+                    self.world.set_joint_command(q)
                 if not self.faults.empty:
                     events += self._apply_faults(self.world.time_s)
                     delivered = delivered and "skin_pause" not in self.faults.active
@@ -159,8 +164,11 @@ class SkinSimulation(SimWorld):
         self.skin.kill_tactels(order[:count])
         self.faults.deaths_due -= 1
 
-    def set_joint_command(self, positions: np.ndarray) -> None:
-        self.world.set_joint_command(positions)
+    def set_joint_command(self, positions: np.ndarray, stamp_s: float | None = None) -> None:
+        if stamp_s is None or not self.delayed.enabled:
+            self.world.set_joint_command(positions)
+        else:
+            self.delayed.push(stamp_s, positions)
 
     def close(self):
         self.world.close()

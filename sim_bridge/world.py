@@ -42,8 +42,10 @@ class SimWorld(ABC):
         ``t`` (a real-time clock paces there and takes the commands that arrived)."""
 
     @abstractmethod
-    def set_joint_command(self, positions: np.ndarray) -> None:
-        """Position command for every joint (``joint_names`` order), within the limits."""
+    def set_joint_command(self, positions: np.ndarray, stamp_s: float | None = None) -> None:
+        """Position command for every joint (``joint_names`` order), within the limits;
+        ``stamp_s``: the sample time it answers (a world with a command delay acts on it that
+        long after, :mod:`sim_bridge.command_delay`)."""
 
     @abstractmethod
     def close(self) -> None:
