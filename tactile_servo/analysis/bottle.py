@@ -15,7 +15,7 @@ from tactile_servo.core.metrics import compute_metrics
 from tactile_servo.experiment_file import RUNNER_FAULTS, Experiment
 
 __all__ = ["BottleSeries", "SeriesRecorder", "VelocityNoise", "velocity_noise", "series_from_bag",
-           "score", "plot", "ddmpc_solver_stats", "TRUTH_TOPIC", "FEATURES_TOPIC", "TILT_TOPIC",
+           "score", "plot", "plot_velocity_noise", "ddmpc_solver_stats", "TRUTH_TOPIC", "FEATURES_TOPIC", "TILT_TOPIC",
            "COMMAND_TOPIC", "DDMPC_STATUS_TOPIC"]
 
 TRUTH_TOPIC = "/sim/contact_truth"
@@ -176,6 +176,30 @@ def velocity_noise(s: BottleSeries, fir_order: int = 31, cutoff_hz: float = 10.0
 
     return VelocityNoise(len(t), rms(true), rms(raw - true), rms(fir_raw - fir_true), t, true,
                          raw, fir_raw)
+
+
+def plot_velocity_noise(vn: VelocityNoise, path: Path, title: str = "") -> None:
+    """Fig. 4-like: the tactile velocity from raw differences, after the FIR, and the truth."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 4), constrained_layout=True)
+    ax.plot(vn.t, 1e3 * vn.v_raw, color="0.75", lw=0.6,
+            label=f"raw difference, eq. (2) (error {vn.raw_ratio:.2f} x signal RMS)")
+    ax.plot(vn.t, 1e3 * vn.v_fir, "C0", lw=1.2,
+            label=f"FIR (noise passed: {vn.fir_ratio:.2f} x signal RMS)")
+    ax.plot(vn.t, 1e3 * vn.v_true, "k", lw=1.5, label="ground truth")
+    lim = 4e3 * max(np.percentile(np.abs(vn.v_true), 99), 1e-6)
+    ax.set_ylim(-lim, lim)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("dc/dt [mm/s]")
+    ax.set_title(title or "tactile velocity on a rolling bottle (Fig. 4-like)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
 
 
 def ddmpc_solver_stats(rows: list[dict]) -> dict:
