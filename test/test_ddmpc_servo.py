@@ -29,8 +29,9 @@ class LinearBottle:
     """x = (c - c_ref, c_dot, alpha_actual); u = commanded alpha; y = (c - c_ref, c_dot).
     Positive alpha (wrist up) rolls the bottle towards the elbow: ``c'' = -k alpha``."""
 
-    def __init__(self, gain=6.54, lag_s=0.03, x0=(0.0, 0.0, 0.0)):
+    def __init__(self, gain=6.54, lag_s=0.03, x0=(0.0, 0.0, 0.0), forcing_m_s2=0.0):
         dt = 1.0 / RATE
+        self.forcing = np.array([0.5 * forcing_m_s2 * dt ** 2, forcing_m_s2 * dt, 0.0])
         a = dt / lag_s
         self.A = np.array([[1, dt, -0.5 * gain * dt ** 2], [0, 1, -gain * dt], [0, 0, 1 - a]])
         self.B = np.array([0, 0, a])
@@ -40,7 +41,7 @@ class LinearBottle:
         return self.x[:2].copy()
 
     def step(self, u):
-        self.x = self.A @ self.x + self.B * u
+        self.x = self.A @ self.x + self.B * u + self.forcing
 
 
 def collect(rng, samples=400, noise=(5e-5, 2e-4), gain=6.54):
@@ -84,6 +85,29 @@ def test_the_servo_brings_the_linear_bottle_back_from_an_offset():
     assert np.all(np.abs(np.diff(alphas)) <= servo.config.ddmpc.du_max_rad + 1e-12)
     assert abs(ys[-1, 0]) < 1e-3 and abs(ys[-1, 1]) < 5e-3, ys[-1]
     assert np.abs(ys[-150:, 0]).max() < 1.5e-3  # stays there over the last second
+
+
+def test_under_a_persistent_forcing_only_the_incremental_form_leaves_no_steady_error():
+    """A constant acceleration along the forearm (what a moving forearm exerts): the paper's
+    form ends every plan at u^s = 0 and settles off the reference; the incremental form holds
+    the tilt that cancels the forcing (0.2 m/s^2 / 6.54 m/s^2 per rad = 0.031 rad). Both with
+    the same weights (the incremental form wants a lighter lambda_h than the default: 1000
+    shrinks its predictions towards zero, and with this noise it drifted)."""
+    finals = {}
+    for form in ("absolute", "incremental"):
+        rng = np.random.default_rng(4)
+        cfg = servo_config()
+        cfg.input_form = form
+        cfg.ddmpc.lambda_h, cfg.ddmpc.q_velocity = 100.0, 1.0
+        servo = DdmpcServo(collect(rng), cfg)
+        plant = LinearBottle(x0=(0.005, 0.0, 0.0), forcing_m_s2=0.2)
+        alphas, ys = run_servo(servo, plant, 900, rng)  # 6 s
+        assert np.all(np.abs(alphas) <= 0.25 + 1e-12)
+        assert np.all(np.abs(np.diff(alphas)) <= cfg.ddmpc.du_max_rad + 1e-12)
+        finals[form] = np.abs(ys[-150:, 0]).mean()
+        assert alphas[-1] == pytest.approx(0.2 / 6.54, rel=0.05)
+    assert finals["absolute"] > 2e-3  # a steady error of millimetres
+    assert finals["incremental"] < 0.1e-3, finals
 
 
 def test_without_feedback_the_same_plant_runs_away():

@@ -14,7 +14,14 @@ Wraps :class:`tactile_servo.core.ddmpc.Ddmpc` with what the node needs around th
   (smallest singular value of the Hankel matrix of depth ``L + 2n``) as ``online.min_excitation``
   times the offline dataset's; an optional dither keeps them exciting. Meant for a plant that
   drifts away from the data; in the bottle simulation the swapped-in closed-loop windows made the
-  loop worse (README "DDMPC"), so it is off by default.
+  loop worse (README "DDMPC"), so it is off by default;
+* **incremental input** (beyond the paper, ``input_form: incremental``; the paper's absolute
+  input is the default): the QP's input is the change ``du_k = alpha_k - alpha_k-1``, from the
+  dataset's differenced inputs, with equilibrium ``du^s = 0``. The tilt itself is then an
+  integrator state the plan can hold away from ``alpha_rest``: under a persistent forcing (the
+  reference trajectory of Fig. 9) the loop settles with no steady position error, which the
+  absolute form's terminal constraint ``u = u^s`` forbids. Its box is the rate limit
+  (``|du| <= du_max_rad``), ``r_input`` weighs ``du``, and the tilt is clipped to ``u_max_rad``.
 """
 from __future__ import annotations
 
@@ -24,7 +31,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from tactile_servo.core.config import param
+from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.ddmpc import Dataset, DatasetError, Ddmpc, DdmpcConfig, StepStatus, hankel
 from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
 from tactile_servo.core.servo import FeatureSample, ServoOutput, TiltServo
@@ -68,6 +75,9 @@ class DdmpcServoConfig:
                               integer=True)
     order: int = param(0, "system order n, the past window's length (eq. 6); 0: the "
                           "dataset's (what its collection stated)", low=0, high=50, integer=True)
+    input_form: str = param("absolute", "the QP's input: absolute (the paper's, u = alpha) or "
+                            "incremental (du = alpha_k - alpha_k-1: offset-free under a "
+                            "persistent forcing)", choices=("absolute", "incremental"))
     position_scale_m: float = param(0.005, "normalisation of the position output in the QP",
                                     unit="m", low=1e-6, high=1.0)
     velocity_scale_m_s: float = param(0.03, "normalisation of the velocity output in the QP",
@@ -94,12 +104,15 @@ class DdmpcServo(TiltServo):
         self.config = config
         if config.order:  # the order is a modelling choice, not a property of the data
             dataset = replace(dataset, order=config.order)
+        self.incremental = config.input_form == "incremental"
+        if self.incremental and config.online.enabled:
+            raise ConfigError("online.enabled", True, "false with input_form incremental")
         self.p = dataset.y.shape[1]
         self.y_scale = np.array([config.position_scale_m, config.velocity_scale_m_s][:self.p])
         self.u_s = np.array([config.alpha_rest_rad])
         self._offline = dataset
         self.mpc = self._controller(dataset)
-        self.n = dataset.order
+        self.n = self.mpc.n
         depth = config.ddmpc.horizon + 2 * self.n
         self._window_length = min(config.ddmpc.data_length, len(dataset.u))
         # the offline data's excitation, the bar a window must clear (an SVD: only if used)
@@ -116,6 +129,7 @@ class DdmpcServo(TiltServo):
         self._count = 0
         self.alpha = cfg.alpha_rest_rad
         self._applied = cfg.alpha_rest_rad  # the input in force before this instant
+        self._delta = 0.0  # the change that put it in force (the incremental form's input)
         self._window: deque = deque(maxlen=self._window_length)
         self._dither = PrbsExcitation(cfg.online.dither)
         self._instants = 0
@@ -127,11 +141,25 @@ class DdmpcServo(TiltServo):
         dropped; the command holds until ``n`` new samples are in, then the QP starts from it."""
         self._history.clear()
         self.mpc.clear_plan()
-        self.mpc.set_last_input(self.alpha)
-        self._applied = self.alpha
+        self._applied, self._delta = self.alpha, 0.0
+        self.mpc.set_last_input(self._qp_input())
 
     def _controller(self, dataset: Dataset) -> Ddmpc:
-        return Ddmpc(dataset, self.config.ddmpc, self.u_s, np.zeros(self.p), self.y_scale)
+        if not self.incremental:
+            return Ddmpc(dataset, self.config.ddmpc, self.u_s, np.zeros(self.p), self.y_scale)
+        # (du_k-1, y_k) pairs: the input before each output, differenced
+        du = np.diff(dataset.u, axis=0)
+        # the tilt is one more state (an integrator): the order grows by one
+        data = Dataset(du, dataset.y[1:], dataset.rate_hz, dataset.order + 1, dataset.eps_bar,
+                       dataset.source + " (inputs differenced)")
+        c = self.config.ddmpc
+        # box on du: the rate limit; the change of du is then bounded by twice that anyway
+        cfg = replace(c, u_max_rad=c.du_max_rad, du_max_rad=2.0 * c.du_max_rad)
+        return Ddmpc(data, cfg, np.zeros(1), np.zeros(self.p), self.y_scale)
+
+    def _qp_input(self) -> float:
+        """What the QP calls the input in force: the tilt, or its last change."""
+        return self._delta if self.incremental else self._applied
 
     @property
     def rate_hz(self) -> float:
@@ -151,25 +179,33 @@ class DdmpcServo(TiltServo):
             self._history.clear()
             self.mpc.clear_plan()
             du = cfg.ddmpc.du_max_rad
-            self.alpha += float(np.clip(cfg.alpha_rest_rad - self.alpha, -du, du))
-            self.mpc.set_last_input(self.alpha)  # the limits of the next plan start from here
-            self._applied = self.alpha
+            self._hold(self.alpha + float(np.clip(cfg.alpha_rest_rad - self.alpha, -du, du)))
+            self.mpc.set_last_input(self._qp_input())  # the next plan's limits start here
             return ServoOutput(self.alpha, True, None)
-        self._history.append((self._applied, y))
+        self._history.append((self._qp_input(), y))
         if cfg.online.enabled:
             self._window.append((self._applied, y))
         swapped = self._maybe_swap()
         if len(self._history) < self.n:
-            self._applied = self.alpha
+            self._hold(self.alpha)
             return ServoOutput(self.alpha, True, None, swapped)
         u_past = np.array([h[0] for h in self._history])
         y_past = np.array([h[1] for h in self._history])
         step = self.mpc.step(u_past, y_past, cfg.solver_faults.forced(sample.stamp_s))
-        alpha = step.u
+        if self.incremental:
+            lim = cfg.ddmpc.u_max_rad
+            alpha = float(np.clip(self.alpha + step.u, -lim, lim))
+        else:
+            alpha = step.u
         if cfg.online.enabled and cfg.online.dither.amplitude_rad > 0:
             alpha = self._dithered(alpha)
-        self.alpha = self._applied = alpha
+        self._hold(alpha)
         return ServoOutput(alpha, True, step, swapped, "" if step.ok else step.status.value)
+
+    def _hold(self, alpha: float) -> None:
+        """``alpha`` is the input from now until the next control instant."""
+        self._delta = alpha - self._applied
+        self.alpha = self._applied = alpha
 
     def _check_rate(self, feature_period_s: float) -> None:
         """Data sampled at another rate than the control describe another discrete-time system
