@@ -103,6 +103,14 @@ def plot_pareto(summaries: list[dict], best: int, title: str, path: Path) -> Non
     if b["mean_rms_position_error_m"] is not None:
         ax.scatter([1e3 * b["mean_rms_position_error_m"]], [b["mean_command_total_variation_rad"]],
                    marker="*", s=180, c="C2", label="chosen (objective)", zorder=5)
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax.set_xscale("log")  # log: a few wild points would squeeze the front into a corner
+    ax.set_yscale("log")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        axis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("mean RMS position error [mm]")
     ax.set_ylabel("mean command total variation [rad]")
     ax.set_title(title)
