@@ -22,14 +22,15 @@ from tactile_servo.scenarios import load_scenario_set
 __all__ = ["run", "main"]
 
 
-def _timed_sweep(experiment: str, runs: int, workers: int, driver: str, out: Path) -> dict:
+def _timed_sweep(experiment: str, runs: int, workers: int, driver: str, out: Path,
+                 layout: str = "processes") -> dict:
     from dask.distributed import Client, LocalCluster
 
     from tactile_servo import sweep
 
     train = load_scenario_set(resolve_config_path("scenarios/bottle_train.yaml"))
     tasks = sweep.make_tasks(str(resolve_config_path(experiment)), train.scenarios(runs), [{}],
-                             out, driver, 1800.0)
+                             out, driver, 1800.0, layout=layout)
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address=None) as cluster, Client(cluster) as client:
         client.wait_for_workers(workers)
@@ -41,19 +42,20 @@ def _timed_sweep(experiment: str, runs: int, workers: int, driver: str, out: Pat
             rows = sweep._dispatch(client, tasks, out, False, bar)
         wall = time.monotonic() - start
     ok = sum(r["status"] == "ok" for r in rows)
-    return {"driver": driver, "workers": workers, "runs": runs, "ok": ok, "wall_s": wall,
+    name = driver if driver != "graph" or layout == "processes" else f"graph ({layout})"
+    return {"driver": name, "workers": workers, "runs": runs, "ok": ok, "wall_s": wall,
             "runs_per_min": 60.0 * runs / wall, "s_per_run": wall / runs}
 
 
 def run(experiment: str, runs: int, graph: bool, graph_runs: int | None = None,
-        in_process: bool = True) -> list[dict]:
+        in_process: bool = True, layout: str = "processes") -> list[dict]:
     rows = []
     sizes = {"in-process": runs, "graph": graph_runs or runs}
     for driver in (["in-process"] if in_process else []) + (["graph"] if graph else []):
         size = sizes[driver]
         for workers, n in ((1, size), (2, size), (2, max(size // 2, 1))):
             with tempfile.TemporaryDirectory() as tmp:
-                rows.append(_timed_sweep(experiment, n, workers, driver, Path(tmp)))
+                rows.append(_timed_sweep(experiment, n, workers, driver, Path(tmp), layout))
         one = rows[-3]["runs_per_min"]
         for r in rows[-3:]:
             r["speedup"] = r["runs_per_min"] / one
@@ -61,11 +63,12 @@ def run(experiment: str, runs: int, graph: bool, graph_runs: int | None = None,
 
 
 def main(args) -> int:
-    rows = run(args.experiment, args.runs, args.graph, args.graph_runs, args.in_process)
-    print(f"{'driver':<11} {'workers':>7} {'runs':>5} {'ok':>4} {'wall s':>8} {'runs/min':>9} "
+    rows = run(args.experiment, args.runs, args.graph, args.graph_runs, args.in_process,
+               args.layout)
+    print(f"{'driver':<24} {'workers':>7} {'runs':>5} {'ok':>4} {'wall s':>8} {'runs/min':>9} "
           f"{'s/run':>7} {'speed-up':>8}")
     for r in rows:
-        print(f"{r['driver']:<11} {r['workers']:>7} {r['runs']:>5} {r['ok']:>4} "
+        print(f"{r['driver']:<24} {r['workers']:>7} {r['runs']:>5} {r['ok']:>4} "
               f"{r['wall_s']:>8.1f} {r['runs_per_min']:>9.2f} {r['s_per_run']:>7.2f} "
               f"{r['speedup']:>8.2f}")
     if args.json:

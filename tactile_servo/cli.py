@@ -146,6 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="runs per sweep of the graph (default: --runs)")
     bs.add_argument("--no-in-process", dest="in_process", action="store_false",
                     help="only the graph (with --graph)")
+    bs.add_argument("--layout", choices=("processes", "single-process", "chain"),
+                    default="processes", help="the graph's layout per run")
     bs.add_argument("--json", help="write the rows to this JSON file")
     bs.set_defaults(func=_bench_sweep)
     bg = bench_sub.add_parser("graph", help="the node graph: lockstep speed per layout, real-time "
@@ -256,6 +258,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--search-seed", type=int, default=0)
     sw.add_argument("--graph", action="store_true",
                     help="run the node graph per task (default: the in-process pipeline)")
+    sw.add_argument("--layout", choices=("processes", "single-process", "chain"),
+                    default="processes", help="--graph: the graph's layout per run (as "
+                    "tactile-servo experiment --layout)")
     sw.add_argument("--timeout", type=float, default=600.0,
                     help="wall seconds a run may take before it is killed and recorded")
     sw.add_argument("--workers", type=int, default=None,

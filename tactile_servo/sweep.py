@@ -62,6 +62,7 @@ class RunTask:
     timeout_s: float = 600.0
     scenario: dict = field(default_factory=dict)  # index, seed, values: for the table
     point: dict = field(default_factory=dict)  # the parameters: for the table
+    layout: str = "processes"  # the graph's (tactile-servo experiment --layout)
 
 
 def execute(task: RunTask) -> dict:
@@ -229,7 +230,8 @@ def _value_text(v) -> str:
 
 
 def make_tasks(experiment: str, scenarios: list[Scenario], points: list[dict], out: Path,
-               driver: str, timeout_s: float, first_point: int = 0) -> list[RunTask]:
+               driver: str, timeout_s: float, first_point: int = 0,
+               layout: str = "processes") -> list[RunTask]:
     tasks = []
     for j, point in enumerate(points, start=first_point):
         for sc in scenarios:
@@ -238,7 +240,7 @@ def make_tasks(experiment: str, scenarios: list[Scenario], points: list[dict], o
             tasks.append(RunTask(run_id, experiment, sc.sim_seed, sets, str(out / "runs" / run_id),
                                  driver, timeout_s,
                                  {"index": sc.index, "sim_seed": sc.sim_seed, **sc.values},
-                                 {"point": j, **point}))
+                                 {"point": j, **point}, layout))
     return tasks
 
 
@@ -340,7 +342,7 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
               random_n: int = 0, search: str = "", budget: int = 0, search_seed: int = 0,
               driver: str = "in-process", timeout_s: float = 600.0, workers: int | None = None,
               scheduler: str | None = None, retry_failed: bool = False,
-              progress: bool = True) -> SweepResult:
+              progress: bool = True, layout: str = "processes") -> SweepResult:
     """The sweep (see the module docstring); returns every run's row."""
     from tqdm import tqdm
 
@@ -352,6 +354,8 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
                   "count": len(scenarios), "grid": grid or {},
                   "space": [asdict(s) for s in space], "random": random_n, "search": search,
                   "budget": budget, "search_seed": search_seed, "driver": driver}
+    if driver == "graph" and layout != "processes":
+        definition["layout"] = layout  # (absent for the default: older sweeps still resume)
     definition = json.loads(json.dumps(definition))  # as sweep.json holds it (tuples: lists)
     _check_definition(out, definition)
     client, cluster = _client(scheduler, workers)
@@ -359,11 +363,13 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
         if search == "bayes":
             rows, points, scores = _bayes(client, experiment, scenarios, space, budget,
                                           search_seed, out, driver, timeout_s, retry_failed,
-                                          len(client.scheduler_info()["workers"]), progress)
+                                          len(client.scheduler_info()["workers"]), progress,
+                                          layout)
         else:
             points = grid_points(grid or {}) if not random_n else \
                 random_points(list(space), random_n, search_seed)
-            tasks = make_tasks(experiment, scenarios, points, out, driver, timeout_s)
+            tasks = make_tasks(experiment, scenarios, points, out, driver, timeout_s,
+                               layout=layout)
             with tqdm(total=len(tasks), unit="run", desc="sweep", disable=not progress) as bar:
                 rows = _dispatch(client, tasks, out, retry_failed, bar)
             scores = [objective([r for r in rows if r["task"].point["point"] == j])
@@ -378,7 +384,7 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
 
 
 def _bayes(client, experiment, scenarios, space, budget, seed, out, driver, timeout_s,
-           retry_failed, batch, progress):
+           retry_failed, batch, progress, layout):
     """Optuna's TPE by ask-and-tell: ``batch`` trials per round, each run on every scenario,
     until ``budget`` runs are spent."""
     import optuna
@@ -402,7 +408,7 @@ def _bayes(client, experiment, scenarios, space, budget, seed, out, driver, time
             trials = [study.ask(dists) for _ in range(n)]
             batch_points = [expand_point(space, t.params) for t in trials]
             tasks = make_tasks(experiment, scenarios, batch_points, out, driver, timeout_s,
-                               first_point=len(points))
+                               first_point=len(points), layout=layout)
             got = _dispatch(client, tasks, out, retry_failed, bar)
             for k, (trial, point) in enumerate(zip(trials, batch_points)):
                 j = len(points) + k
@@ -423,7 +429,8 @@ def main(args) -> int:
                            budget=args.budget, search_seed=args.search_seed,
                            driver="graph" if args.graph else "in-process",
                            timeout_s=args.timeout, workers=args.workers,
-                           scheduler=args.scheduler, retry_failed=args.retry_failed)
+                           scheduler=args.scheduler, retry_failed=args.retry_failed,
+                           layout=args.layout)
     except KeyboardInterrupt:
         print("interrupted: start the same command again to resume", file=sys.stderr)
         return 130

@@ -20,7 +20,8 @@ def main(argv: list[str]) -> int:
             from tactile_servo.experiment import run_experiment
 
             run_experiment(task["experiment"], out, seed=task["seed"], sets=task["sets"],
-                           progress=False, overwrite=True)
+                           progress=False, overwrite=True,
+                           layout=task.get("layout", "processes"))
         else:
             from sim_bridge.in_process import run_in_process
 
