@@ -98,3 +98,73 @@ def rolling_velocity_noise(sim: SimulationConfig, features: TactileFeaturesParam
     s = rolling_series(sim, features, ik, motion)
     v = features.velocity
     return velocity_noise(s, v.fir_order, v.fir_cutoff_hz, v.nominal_rate_hz)
+
+
+# each read-out effect of issue 12 and the parameters that switch it on (off: all at 0)
+EFFECTS: dict[str, tuple[str, ...]] = {
+    "creep and hysteresis": ("creep_fraction",),
+    "row common mode": ("row_gain_noise", "row_noise_counts"),
+    "column noise": ("column_noise_counts",),
+    "ghosting": ("ghosting",),
+    "scan crosstalk": ("scan_crosstalk",),
+    "controller gain and offset": ("controller_gain_std", "controller_gain_drift",
+                                   "controller_offset_counts"),
+}
+
+
+def effect_table(sim: SimulationConfig, features: TactileFeaturesParams, ik: ForearmIkParams,
+                 motion: RollingMotion = RollingMotion()) -> list[dict]:
+    """Velocity noise with none of the effects, each alone (at ``sim``'s values), and all."""
+    import copy
+
+    every = [n for names in EFFECTS.values() for n in names]
+    rows = []
+    configs = [("none (the skin before issue 12)", every)]
+    configs += [(f"{effect} alone", [n for n in every if n not in names])
+                for effect, names in EFFECTS.items()]
+    configs.append(("all (the defaults)", []))
+    for label, off in configs:
+        cfg = copy.deepcopy(sim)
+        for name in off:
+            setattr(cfg.skin.readout, name, 0.0)
+        vn = rolling_velocity_noise(cfg, features, ik, motion)
+        rows.append({"skin": label, "true_rms_mm_s": 1e3 * vn.true_rms_m_s,
+                     "raw_ratio": vn.raw_ratio, "fir_ratio": vn.fir_ratio,
+                     "samples": vn.samples})
+    return rows
+
+
+def configs(sets: list[str] = ()) -> tuple[SimulationConfig, TactileFeaturesParams,
+                                             ForearmIkParams]:
+    """The skin, features and IK of ``bottle_pid.yaml`` without its pushes, with ``sets``."""
+    from tactile_servo.experiment_file import load_experiment, parse_sets
+    from tactile_servo.paths import resolve_config_path
+
+    exp = load_experiment(resolve_config_path("experiments/bottle_pid.yaml"))
+    overrides = parse_sets(["bottle_sim.sim.world.disturbance.times_s=[]",
+                            "bottle_sim.sim.world.disturbance.impulses_n_s=[]", *sets], exp)
+    return (exp.config("bottle_sim", SimulationConfig, "sim.", sets=overrides),
+            exp.config("tactile_features", TactileFeaturesParams, sets=overrides),
+            exp.config("forearm_ik", ForearmIkParams, sets=overrides))
+
+
+def main(args) -> int:
+    """``tactile-servo bench skin-noise``: the table of :func:`effect_table` and a Fig. 4-like
+    plot of the default skin."""
+    import json
+    from pathlib import Path
+
+    from tactile_servo.analysis.bottle import plot_velocity_noise
+
+    sim, features, ik = configs(args.set)
+    rows = effect_table(sim, features, ik)
+    print(f"{'skin':<36} {'true RMS mm/s':>13} {'raw err / RMS':>13} {'FIR noise / RMS':>15}")
+    for r in rows:
+        print(f"{r['skin']:<36} {r['true_rms_mm_s']:>13.1f} {r['raw_ratio']:>13.2f} "
+              f"{r['fir_ratio']:>15.3f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2))
+    if args.plot:
+        plot_velocity_noise(rolling_velocity_noise(sim, features, ik), Path(args.plot))
+        print(f"wrote {args.plot}")
+    return 0

@@ -95,6 +95,12 @@ def _bench_graph(args) -> int:
     return bench_graph.main(args)
 
 
+def _bench_skin_noise(args) -> int:
+    from sim_bridge import skin_noise
+
+    return skin_noise.main(args)
+
+
 def _bench_sweep(args) -> int:
     from tactile_servo import bench_sweep
 
@@ -137,6 +143,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="NxL configurations (default: N 200/400/800 x L 25/50/100)")
     bd.add_argument("--dataset", default="datasets/bottle_ddmpc.npz")
     bd.set_defaults(func=_bench_ddmpc)
+    sn = bench_sub.add_parser("skin-noise", help="how noisy the tactile velocity is on a rolling "
+                              "bottle: each read-out effect alone and all (paper 000, Fig. 4)")
+    sn.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                    help="override a parameter of bottle_pid.yaml's nodes (repeatable)")
+    sn.add_argument("--json", help="write the rows to this JSON file")
+    sn.add_argument("--plot", help="write a Fig. 4-like plot of the default skin (PNG)")
+    sn.set_defaults(func=_bench_skin_noise)
     bs = bench_sub.add_parser("sweep", help="runs per minute of a bottle_pid sweep, 1 and 2 "
                               "workers (in process; --graph also the node graph)")
     bs.add_argument("--experiment", default="config/experiments/bottle_pid.yaml")
