@@ -28,14 +28,22 @@ from tactile_servo.paths import resolve_config_path
 __all__ = ["compare", "main"]
 
 METRICS = ("bottle_fell", "time_on_skin_s", "rms_position_error_m", "max_abs_position_error_m",
-           "command_total_variation_rad", "realtime_factor")
+           "oscillation_rms_m", "command_total_variation_rad",
+           "command_total_variation_common_rate_rad", "realtime_factor")
 
 
 def _aggregate(runs: list[dict]) -> dict:
     out = {"runs": len(runs), "falls": int(sum(bool(r["bottle_fell"]) for r in runs))}
     for key in METRICS[1:]:
-        v = np.array([r[key] for r in runs], dtype=float)
-        out[key] = {"mean": float(v.mean()), "min": float(v.min()), "max": float(v.max())}
+        # older metrics files lack the newer keys; a run without quiet samples has NaN
+        v = np.array([r.get(key, math.nan) for r in runs], dtype=float)
+        v = v[np.isfinite(v)]
+        out[key] = ({"mean": float(v.mean()), "min": float(v.min()), "max": float(v.max())}
+                    if len(v) else {"mean": math.nan, "min": math.nan, "max": math.nan})
+    over = [o for r in runs for o in r.get("overshoot_m", []) if o is not None]
+    out["overshoot_m"] = {"mean": float(np.mean(over)) if over else math.nan,
+                          "max": float(np.max(over)) if over else math.nan,
+                          "pushes": len(over)}
     settle = [s for r in runs for s in r.get("settling_time_s", []) if s is not None]
     out["settling_time_s"] = {"mean": float(np.mean(settle)) if settle else math.nan,
                               "max": float(np.max(settle)) if settle else math.nan,
@@ -54,7 +62,9 @@ def _markdown(names: list[str], summary: dict, seeds: list[int], sets=(),
                                            for n in names) + " |")
     units = {"rms_position_error_m": ("RMS position error [mm]", 1e3),
              "max_abs_position_error_m": ("max position error [mm]", 1e3),
+             "oscillation_rms_m": ("oscillation (RMS in quiet windows) [mm]", 1e3),
              "command_total_variation_rad": ("command total variation [rad]", 1.0),
+             "command_total_variation_common_rate_rad": ("command TV at 50 Hz [rad]", 1.0),
              "time_on_skin_s": ("time on the skin [s]", 1.0),
              "realtime_factor": ("real-time factor", 1.0)}
     for key, (label, k) in units.items():
@@ -67,6 +77,10 @@ def _markdown(names: list[str], summary: dict, seeds: list[int], sets=(),
         cells.append(f"{st['mean']:.3g} s (max {st['max']:.3g}; {st['settled']}/{st['pushes']} "
                      f"settled)" if st["settled"] else f"none of {st['pushes']} settled")
     lines.append("| settling after a push | " + " | ".join(cells) + " |")
+    cells = [f"{1e3 * summary[n]['overshoot_m']['mean']:.3g} mm (max "
+             f"{1e3 * summary[n]['overshoot_m']['max']:.3g})" if summary[n]["overshoot_m"]["pushes"]
+             else "-" for n in names]
+    lines.append("| overshoot after a push | " + " | ".join(cells) + " |")
     if len(names) == 2:
         a, b = names
         tv = summary[b]["command_total_variation_rad"]["mean"] / \

@@ -3,7 +3,9 @@
 Starts the ``bottle_sim`` node (its installed executable, as ``ros2 run`` would) with
 ``config/bottle_sim.yaml`` plus one scheduled push, subscribes to its frames and ground truth
 from this process, and writes ``skin_demo.png``: a tactile frame beside the measured (centre of
-pressure, eq. 1) and true contact position and velocity over time.
+pressure, eq. 1) and true contact position and velocity over time; then, in process, rolls the
+bottle to and fro and writes ``velocity_noise.png`` (Fig. 4-like: the velocity from raw
+differences, after the features' FIR, and the truth).
 """
 from __future__ import annotations
 
@@ -45,10 +47,23 @@ def main(args) -> int:
             raise SystemExit(f"bottle_sim exited with {code}")
         data = listener.arrays()
     summary = _plot(data, out / "skin_demo.png")
+    summary["velocity_noise"] = _velocity_noise(out / "velocity_noise.png")
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(json.dumps(summary, indent=2))
-    print(f"wrote {out / 'skin_demo.png'}")
+    print(f"wrote {out / 'skin_demo.png'}, {out / 'velocity_noise.png'}")
     return 0
+
+
+def _velocity_noise(path: Path) -> dict:
+    """Fig. 4-like: the tactile velocity on a rolling bottle, in process (no ROS): raw
+    differences, the features' FIR and the truth (:mod:`sim_bridge.skin_noise`)."""
+    from sim_bridge.skin_noise import configs, rolling_velocity_noise
+    from tactile_servo.analysis.bottle import plot_velocity_noise
+
+    vn = rolling_velocity_noise(*configs())
+    plot_velocity_noise(vn, path)
+    return {"true_rms_m_s": vn.true_rms_m_s, "raw_error_over_signal": vn.raw_ratio,
+            "fir_noise_over_signal": vn.fir_ratio}
 
 
 def _plot(d: dict, path: Path) -> dict:
