@@ -135,6 +135,11 @@ class LoopTiming:
             for label, f in (("p50", np.median), ("p99", lambda x: np.percentile(x, 99)),
                              ("max", np.max)):
                 out[f"{name}_{label}_ms"] = float(f(v)) if v.size else math.nan
+        # the end-to-end latency's spread, for the lockstep command delay (sim_bridge.
+        # command_delay: its median and 99th percentile)
+        v = np.array(self.e2e_s) * 1e3
+        for q in (1, 10, 25, 75, 90):
+            out[f"e2e_p{q:02d}_ms"] = float(np.percentile(v, q)) if v.size else math.nan
         return out
 
 
