@@ -127,10 +127,11 @@ class VelocityNoise:
     true_rms_m_s: float
     raw_error_rms_m_s: float
     fir_noise_rms_m_s: float
-    t: np.ndarray  # feature stamps [s] of the samples (Fig. 4-like plot)
-    v_true: np.ndarray
-    v_raw: np.ndarray
-    v_fir: np.ndarray
+    # the samples, for a Fig. 4-like plot: feature stamps [s] and velocities [m/s]
+    t: np.ndarray = field(repr=False)
+    v_true: np.ndarray = field(repr=False)
+    v_raw: np.ndarray = field(repr=False)
+    v_fir: np.ndarray = field(repr=False)
 
     @property
     def raw_ratio(self) -> float:
