@@ -150,6 +150,9 @@ def test_a_choice_dimension_sets_its_linked_parameters_with_it():
     from tactile_servo.core.ddmpc import Dataset
 
     assert DDMPC_RATE in SPACES["ddmpc"]
-    for every, (file,) in zip(DDMPC_RATE.choices, zip(*dict(DDMPC_RATE.linked).values())):
+    linked = dict(DDMPC_RATE.linked)
+    for every, file, du_max in zip(DDMPC_RATE.choices, linked["ddmpc_controller.dataset_file"],
+                                   linked["ddmpc_controller.controller.ddmpc.du_max_rad"]):
         rate_hz = Dataset.load(resolve_config_path(file)).rate_hz
         assert rate_hz == pytest.approx(300.0 / every, rel=1e-3), file
+        assert du_max * rate_hz == pytest.approx(2.0, rel=0.01)  # 2 rad/s at every rate
