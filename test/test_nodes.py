@@ -192,11 +192,13 @@ def test_ddmpc_node_never_publishes_nan_and_reports_its_solves(tmp_path):
                 "controller.ddmpc.enforce_time_budget": False},  # a loaded machine: no fallback
                          log_path=tmp_path / "d.log") as proc:
             h.wait_connected()
-            good = [h.send(features(0.01 * k, 0.135, 0.01)) for k in range(1, 7)]
-            bad = [h.send(features(0.07, math.nan, 0.0)),
-                   h.send(features(0.08, 0.13, math.inf)),
-                   h.send(features(0.055, 0.13, 0.0))]  # stamp before the last accepted one
-            lost = h.send(features(0.09, 0.13, 0.0, contact=False))
+            # at the dataset's 150 Hz (the controller refuses data of another rate)
+            dt = 1.0 / 150.0
+            good = [h.send(features(dt * k, 0.135, 0.01)) for k in range(1, 7)]
+            bad = [h.send(features(7 * dt, math.nan, 0.0)),
+                   h.send(features(8 * dt, 0.13, math.inf)),
+                   h.send(features(5.5 * dt, 0.13, 0.0))]  # stamp before the last accepted one
+            lost = h.send(features(9 * dt, 0.13, 0.0, contact=False))
             assert wait_until(lambda: listener.spin_once(0.01) or len(status) >= 3, 10.0,
                               poll_s=0.0), status
             proc.stop()
