@@ -6,8 +6,8 @@ For each driver (in-process, and with ``--graph`` also the node graph) and each 
 (one parameter point) on a local Dask cluster, timed from submission to the last result (the
 cluster's start-up excluded); then, for the largest worker count, the same at half the runs, so
 that the cost per run at two sizes shows whether it grows linearly (``--graph-runs``: another
-size for the graph, whose runs take several times longer; ``--no-in-process``: the graph only). Prints one row per sweep:
-runs, workers, wall time, runs per minute, seconds per run, and the speed-up over one worker.
+size for the graph, whose runs take several times longer; ``--no-in-process``: the graph only).
+Prints one row per sweep: runs, workers, wall time, runs per minute, seconds per run, and the speed-up over one worker.
 """
 from __future__ import annotations
 
@@ -24,15 +24,13 @@ __all__ = ["run", "main"]
 
 def _timed_sweep(experiment: str, runs: int, workers: int, driver: str, out: Path,
                  layout: str = "processes") -> dict:
-    from dask.distributed import Client, LocalCluster
-
     from tactile_servo import sweep
 
     train = load_scenario_set(resolve_config_path("scenarios/bottle_train.yaml"))
     tasks = sweep.make_tasks(str(resolve_config_path(experiment)), train.scenarios(runs), [{}],
                              out, driver, 1800.0, layout=layout)
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    client, cluster = sweep._client(None, workers)  # the sweep's own cluster (127.0.0.1)
+    with cluster, client:
         client.wait_for_workers(workers)
         start = time.monotonic()
         from tqdm import tqdm

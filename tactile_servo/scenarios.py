@@ -39,6 +39,11 @@ from tactile_servo.core.config import ConfigError
 __all__ = ["Draw", "PushDraws", "ScenarioSet", "Scenario", "load_scenario_set"]
 
 
+def value_text(value: Any) -> str:
+    """``value`` as the YAML text a ``--set node.param=value`` override takes."""
+    return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()
+
+
 @dataclass(frozen=True)
 class Draw:
     """One varying parameter: ``uniform`` over [low, high] or a ``choice`` among values."""
@@ -87,8 +92,7 @@ class Scenario:
 
     def sets(self) -> list[str]:
         """The overrides as ``node.param=value`` (YAML values, what ``--set`` takes)."""
-        return [f"{k}={yaml.safe_dump(v, default_flow_style=True).strip().removesuffix('...').strip()}"
-                for k, v in self.values.items()]
+        return [f"{k}={value_text(v)}" for k, v in self.values.items()]
 
 
 @dataclass

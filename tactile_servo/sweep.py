@@ -42,7 +42,7 @@ import numpy as np
 import yaml
 
 from tactile_servo.paths import resolve_config_path
-from tactile_servo.scenarios import Scenario, ScenarioSet, load_scenario_set
+from tactile_servo.scenarios import Scenario, ScenarioSet, load_scenario_set, value_text
 
 __all__ = ["RunTask", "Space", "parse_grid", "parse_space", "expand_point", "grid_points",
            "random_points",
@@ -225,10 +225,6 @@ def objective(rows: list[dict]) -> float:
 
 
 # -- the sweep ---------------------------------------------------------------------------------------
-def _value_text(v) -> str:
-    return yaml.safe_dump(v, default_flow_style=True).strip().removesuffix("...").strip()
-
-
 def make_tasks(experiment: str, scenarios: list[Scenario], points: list[dict], out: Path,
                driver: str, timeout_s: float, first_point: int = 0,
                layout: str = "processes") -> list[RunTask]:
@@ -236,7 +232,7 @@ def make_tasks(experiment: str, scenarios: list[Scenario], points: list[dict], o
     for j, point in enumerate(points, start=first_point):
         for sc in scenarios:
             run_id = f"{sc.id}-p{j:04d}"
-            sets = tuple(sc.sets()) + tuple(f"{k}={_value_text(v)}" for k, v in point.items())
+            sets = tuple(sc.sets()) + tuple(f"{k}={value_text(v)}" for k, v in point.items())
             tasks.append(RunTask(run_id, experiment, sc.sim_seed, sets, str(out / "runs" / run_id),
                                  driver, timeout_s,
                                  {"index": sc.index, "sim_seed": sc.sim_seed, **sc.values},
