@@ -26,10 +26,12 @@ Z99 = 2.3263478740408408  # the standard normal's 99th percentile
 
 @dataclass
 class CommandDelayConfig:
-    delay_s: float = param(0.0, "median time from the sample a joint command answers (its "
+    # defaults: the real-time graph's end-to-end latency on the development machine (issue 12,
+    # docs/measurements.md "Latency"): median 4.3 ms, 99th percentile 6.0 ms
+    delay_s: float = param(0.0043, "median time from the sample a joint command answers (its "
                            "stamp) to when it acts; 0: from the next physics step", unit="s",
                            low=0.0, high=1.0)
-    delay_p99_s: float = param(0.0, "99th percentile of that delay: above delay_s, each "
+    delay_p99_s: float = param(0.0060, "99th percentile of that delay: above delay_s, each "
                                "command's delay is drawn log-normal (seeded); 0: fixed",
                                unit="s", low=0.0, high=5.0)
 

@@ -182,7 +182,10 @@ class SimNode(Node):
         except CommandError as exc:
             self.reject("joint_commands", exc)
             return
-        self.world.set_joint_command(self.command, stamp)
+        # the lockstep command delay stands in for the chain's latency: in real time the chain
+        # has its own, so the command acts on arrival
+        lockstep = self.params.clock.mode == "lockstep"
+        self.world.set_joint_command(self.command, stamp if lockstep else None)
 
     # -- one frame --------------------------------------------------------------------------------
     def publish_frame(self, result) -> float | None:

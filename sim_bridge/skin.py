@@ -169,45 +169,46 @@ class ReadoutConfig:
     gain_mismatch_std: float = param(0.10, "std of the per-tactel relative gain error", low=0.0,
                                      high=0.5)
     # -- effects of a resistive matrix read row by row by several controllers (issue 12); each
-    # is off at 0. Defaults: docs/skin_noise.md (what each number rests on, the calibration)
+    # is off at 0. Defaults calibrated to the paper's Fig. 4: docs/skin_noise.md (what each
+    # number rests on, the calibration)
     row_gain_noise: float = param(
-        0.0, "std of the relative common-mode fluctuation of a row's drive: every tactel of the "
+        0.10, "std of the relative common-mode fluctuation of a row's drive: every tactel of the "
         "row scaled by the same 1 + e", low=0.0, high=0.5)
     row_gain_time_constant_s: float = param(
-        0.0, "correlation time of e (AR(1)); 0: new each frame (white)", unit="s", low=0.0,
+        0.05, "correlation time of e (AR(1)); 0: new each frame (white)", unit="s", low=0.0,
         high=100.0)
-    row_noise_counts: float = param(0.0, "std of the additive noise a row shares (ground "
+    row_noise_counts: float = param(10.0, "std of the additive noise a row shares (ground "
                                     "bounce of its drive), new each frame", unit="counts",
                                     low=0.0, high=1.0e4)
-    column_noise_counts: float = param(0.0, "std of the additive noise a column's amplifier "
+    column_noise_counts: float = param(10.0, "std of the additive noise a column's amplifier "
                                        "adds to all its cells, new each frame", unit="counts",
                                        low=0.0, high=1.0e4)
     ghosting: float = param(
-        0.0, "sneak-path crosstalk of the passive matrix: cell (r, c) gains this times row r's "
+        0.05, "sneak-path crosstalk of the passive matrix: cell (r, c) gains this times row r's "
         "and column c's loaded counts over the frame's total", low=0.0, high=1.0)
     scan_crosstalk: float = param(
-        0.0, "fraction of the previously scanned row's reading (same column, same controller) "
+        0.10, "fraction of the previously scanned row's reading (same column, same controller) "
         "left on the column lines when a row is read (incomplete settling)", low=0.0, high=1.0)
-    controller_gain_std: float = param(0.0, "std of each read-out controller's static gain "
+    controller_gain_std: float = param(0.03, "std of each read-out controller's static gain "
                                        "error (its reference and amplifiers)", low=0.0,
                                        high=0.5)
     controller_gain_drift: float = param(
-        0.0, "std of each controller's slowly varying gain change (AR(1), temperature)",
+        0.02, "std of each controller's slowly varying gain change (AR(1), temperature)",
         low=0.0, high=0.5)
     controller_offset_counts: float = param(
-        0.0, "std of each controller's slowly varying offset on all its tactels (AR(1))",
+        15.0, "std of each controller's slowly varying offset on all its tactels (AR(1))",
         unit="counts", low=0.0, high=1.0e4)
     controller_drift_time_constant_s: float = param(
         1.0, "correlation time of the controllers' gain and offset drift", unit="s", low=1e-3,
         high=1.0e4)
     creep_fraction: float = param(
-        0.0, "share of a tactel's reading that follows the load only slowly (foam creep and "
+        0.6, "share of a tactel's reading that follows the load only slowly (foam creep and "
         "the piezoresistive material's relaxation): reading = (1 - c) f + c z", low=0.0,
         high=1.0)
     creep_rise_time_s: float = param(0.05, "time constant of z towards a rising load", unit="s",
                                      low=1e-4, high=100.0)
     creep_release_time_s: float = param(
-        0.2, "time constant of z towards a falling load (slower than the rise: hysteresis)",
+        0.5, "time constant of z towards a falling load (slower than the rise: hysteresis)",
         unit="s", low=1e-4, high=100.0)
     dead_from_calibration: bool = param(True, "tactels marked dead in the calibration read 0")
     extra_dead_tactels: list[int] = param([], "further tactel ids that read 0 (fault injection)",

@@ -32,15 +32,15 @@ __all__ = ["SPACES", "DDMPC_RATE", "EXPERIMENTS", "tune", "main"]
 
 EXPERIMENTS = {"pid": "experiments/bottle_pid.yaml", "ddmpc": "experiments/bottle_ddmpc.yaml"}
 
-# The DDMPC's control rate: 300 Hz / sample_every, each with the dataset collected at that rate
+# The DDMPC's control rate: 250 Hz / sample_every, each with the dataset collected at that rate
 # (config/experiments/bottle_ddmpc_collect*.yaml): data sampled at another rate describe
 # another discrete-time system, so the rate and its dataset are one choice; the input's rate
 # limit per step scales with the period, so that it stays 2 rad/s at every rate.
 DDMPC_RATE = Space("ddmpc_controller.controller.sample_every", choices=(1, 2, 3), linked=(
-    ("ddmpc_controller.dataset_file", ("datasets/bottle_ddmpc_300hz.npz",
-                                       "datasets/bottle_ddmpc.npz",
-                                       "datasets/bottle_ddmpc_100hz.npz")),
-    ("ddmpc_controller.controller.ddmpc.du_max_rad", (0.00667, 0.0133, 0.02))))
+    ("ddmpc_controller.dataset_file", ("datasets/bottle_ddmpc.npz",
+                                       "datasets/bottle_ddmpc_125hz.npz",
+                                       "datasets/bottle_ddmpc_83hz.npz")),
+    ("ddmpc_controller.controller.ddmpc.du_max_rad", (0.008, 0.016, 0.024))))
 
 # What is searched: the PID's gains and velocity filter; the DDMPC's weights, regularisation,
 # system order n, horizon L, data length N and rate.

@@ -296,8 +296,9 @@ def test_the_shipped_dataset_fits_the_shipped_controller():
     cfg = exp.config("ddmpc_controller", DdmpcServoConfig, "controller.")
     data = Dataset.load(resolve_config_path(exp.params["ddmpc_controller"]["dataset_file"]))
     servo = DdmpcServo(data, cfg)  # refuses data that is not persistently exciting
-    assert data.rate_hz == pytest.approx(300.0 / cfg.sample_every, rel=1e-3)
-    assert data.y.shape[1] == 2 and data.order == 4
+    frame_rate_hz = exp.param("bottle_sim.sim.skin.scan.frame_rate_hz")
+    assert data.rate_hz == pytest.approx(frame_rate_hz / cfg.sample_every, rel=1e-3)
+    assert data.y.shape[1] == 2 and data.order == exp.run.dataset.order
     assert np.all(data.eps_bar > 0) and "bag" in data.source
     assert servo.mpc.cols == cfg.ddmpc.data_length - (cfg.ddmpc.horizon + data.order) + 1
 

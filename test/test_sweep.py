@@ -146,13 +146,18 @@ def test_a_choice_dimension_sets_its_linked_parameters_with_it():
         Space("a.rate", choices=(1, 2), linked=(("a.data", ("x.npz",)),))
     with pytest.raises(ValueError, match="choice"):
         parse_space(["a.rate=choice:1"])
-    # the tuner's rates: each dataset was sampled at 300 Hz / sample_every
+    # the tuner's rates: each dataset was sampled at the frame rate / sample_every
     from tactile_servo.core.ddmpc import Dataset
+    from tactile_servo.experiment_file import load_experiment
+    from tactile_servo.tune import EXPERIMENTS
+
+    exp = load_experiment(resolve_config_path(EXPERIMENTS["ddmpc"]))
+    frame_rate_hz = exp.param("bottle_sim.sim.skin.scan.frame_rate_hz")
 
     assert DDMPC_RATE in SPACES["ddmpc"]
     linked = dict(DDMPC_RATE.linked)
     for every, file, du_max in zip(DDMPC_RATE.choices, linked["ddmpc_controller.dataset_file"],
                                    linked["ddmpc_controller.controller.ddmpc.du_max_rad"]):
         rate_hz = Dataset.load(resolve_config_path(file)).rate_hz
-        assert rate_hz == pytest.approx(300.0 / every, rel=1e-3), file
+        assert rate_hz == pytest.approx(frame_rate_hz / every, rel=1e-3), file
         assert du_max * rate_hz == pytest.approx(2.0, rel=0.01)  # 2 rad/s at every rate

@@ -7,6 +7,7 @@
 # that file is missing, the collection experiment runs first (into <out>/collect).
 experiment:
   ros__parameters:
+    extends: experiments/base/bottle_250hz.yaml
     name: bottle_ddmpc
     controller: ddmpc
     duration_s: 20.0
@@ -50,7 +51,7 @@ ddmpc_controller:
     dataset_file: datasets/bottle_ddmpc.npz
     controller:
       reference_m: 0.13
-      sample_every: 2
+      sample_every: 1  # every frame (250 Hz), as the paper
       position_scale_m: 0.005
       velocity_scale_m_s: 0.03
       ddmpc:
@@ -62,6 +63,6 @@ ddmpc_controller:
         lambda_h: 1000.0
         lambda_sigma: 1000.0
         u_max_rad: 0.25
-        du_max_rad: 0.0133
+        du_max_rad: 0.008  # per step: 2 rad/s at 250 Hz
         steps_per_solve: 1
         time_budget_s: 0.003

@@ -8,6 +8,7 @@
 # says); config/datasets/bottle_ddmpc.npz is that file.
 experiment:
   ros__parameters:
+    extends: experiments/base/bottle_250hz.yaml
     name: bottle_ddmpc_collect
     controller: pid
     duration_s: 12.0
@@ -20,7 +21,7 @@ experiment:
       settling_band_m: 0.005
     dataset:
       enabled: true
-      sample_every: 2
+      sample_every: 1
       order: 4
       outputs: 2
       reference_m: 0.13
@@ -51,8 +52,6 @@ pid_controller:
       kp: 4.0
       ki: 3.0
       kd: 0.6
-    servo:
-      sample_every: 2
     excitation:
       amplitude_rad: 0.005
       hold_s: 0.2

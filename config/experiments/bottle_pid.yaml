@@ -6,6 +6,7 @@
 # every parameter with its meaning); the experiment section is read by the runner only.
 experiment:
   ros__parameters:
+    extends: experiments/base/bottle_250hz.yaml
     name: bottle_pid
     controller: pid
     duration_s: 20.0

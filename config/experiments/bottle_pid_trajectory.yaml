@@ -7,6 +7,7 @@
 #       config/experiments/bottle_ddmpc_trajectory.yaml --seeds 1,2,3 --out runs/fig9
 experiment:
   ros__parameters:
+    extends: experiments/base/bottle_250hz.yaml
     name: bottle_pid_trajectory
     controller: pid
     duration_s: 20.0

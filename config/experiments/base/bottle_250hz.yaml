@@ -1,0 +1,31 @@
+# Base of the bottle experiments (issue 12): the paper's rate. Paper 000's experiments read the
+# skin and control at 250 Hz (section IV); every bottle experiment extends this file
+# (experiment.extends), so the rate is set here once. The nodes' own defaults stay 300 Hz.
+# Physics runs at 1000 Hz (4 steps per frame, as 1200 Hz at 300 Hz frames); the features'
+# filters, the IK's command period and the dead-tactel check (every 5th frame: 50 Hz) follow the
+# frame rate. The controllers' rates are in their experiments (the PID at every frame by
+# default; the DDMPC's sample_every and per-step limit). Not an experiment to run by itself.
+experiment:
+  ros__parameters:
+    name: bottle_250hz
+
+bottle_sim:
+  ros__parameters:
+    sim:
+      world:
+        physics:
+          rate_hz: 1000.0
+      skin:
+        scan:
+          frame_rate_hz: 250.0
+
+tactile_features:
+  ros__parameters:
+    features:
+      dead_detect_every: 5
+    velocity:
+      nominal_rate_hz: 250.0
+
+forearm_ik:
+  ros__parameters:
+    command_period_s: 0.004

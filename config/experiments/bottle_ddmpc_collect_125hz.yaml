@@ -1,0 +1,16 @@
+# Experiment bottle_ddmpc_collect_125hz: the DDMPC's data at 125 Hz (every 2 frames of 250 Hz):
+# bottle_ddmpc_collect.yaml with the PID and the data cut at that rate, so that the DDMPC's
+# control rate can be tuned (tactile-servo tune ddmpc: its rate choice links the dataset).
+#   tactile-servo experiment config/experiments/bottle_ddmpc_collect_125hz.yaml --out runs/collect_125hz
+# writes runs/collect_125hz/dataset.npz; config/datasets/bottle_ddmpc_125hz.npz is that file.
+experiment:
+  ros__parameters:
+    extends: experiments/bottle_ddmpc_collect.yaml
+    name: bottle_ddmpc_collect_125hz
+    dataset:
+      sample_every: 2
+
+pid_controller:
+  ros__parameters:
+    servo:
+      sample_every: 2
