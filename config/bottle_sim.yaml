@@ -105,6 +105,42 @@ bottle_sim:
           drift_time_constant_s: 0.05
           # std of the per-tactel relative gain error; allowed [0, 0.5]
           gain_mismatch_std: 0.1
+          # std of the relative common-mode fluctuation of a row's drive: every tactel of the row
+          # scaled by the same 1 + e; allowed [0, 0.5]
+          row_gain_noise: 0.1
+          # correlation time of e (AR(1)); 0: new each frame (white) [s]; allowed [0, 100] s
+          row_gain_time_constant_s: 0.05
+          # std of the additive noise a row shares (ground bounce of its drive), new each frame
+          # [counts]; allowed [0, 10000] counts
+          row_noise_counts: 10.0
+          # std of the additive noise a column's amplifier adds to all its cells, new each frame
+          # [counts]; allowed [0, 10000] counts
+          column_noise_counts: 10.0
+          # sneak-path crosstalk of the passive matrix: cell (r, c) gains this times row r's and
+          # column c's loaded counts over the frame's total; allowed [0, 1]
+          ghosting: 0.05
+          # fraction of the previously scanned row's reading (same column, same controller) left on
+          # the column lines when a row is read (incomplete settling); allowed [0, 1]
+          scan_crosstalk: 0.1
+          # std of each read-out controller's static gain error (its reference and amplifiers);
+          # allowed [0, 0.5]
+          controller_gain_std: 0.03
+          # std of each controller's slowly varying gain change (AR(1), temperature); allowed [0,
+          # 0.5]
+          controller_gain_drift: 0.02
+          # std of each controller's slowly varying offset on all its tactels (AR(1)) [counts];
+          # allowed [0, 10000] counts
+          controller_offset_counts: 15.0
+          # correlation time of the controllers' gain and offset drift [s]; allowed [0.001, 10000] s
+          controller_drift_time_constant_s: 1.0
+          # share of a tactel's reading that follows the load only slowly (foam creep and the
+          # piezoresistive material's relaxation): reading = (1 - c) f + c z; allowed [0, 1]
+          creep_fraction: 0.6
+          # time constant of z towards a rising load [s]; allowed [0.0001, 100] s
+          creep_rise_time_s: 0.05
+          # time constant of z towards a falling load (slower than the rise: hysteresis) [s];
+          # allowed [0.0001, 100] s
+          creep_release_time_s: 0.5
           # tactels marked dead in the calibration read 0; allowed true or false
           dead_from_calibration: true
           # further tactel ids that read 0 (fault injection); allowed [0, inf]
@@ -142,3 +178,10 @@ bottle_sim:
         lift_s: 0.5
         # height above its resting place while lifted [m]; allowed [0.001, 1] m
         lift_height_m: 0.03
+      command_delay:
+        # median time from the sample a joint command answers (its stamp) to when it acts; 0: from
+        # the next physics step [s]; allowed [0, 1] s
+        delay_s: 0.0043
+        # 99th percentile of that delay: above delay_s, each command's delay is drawn log-normal
+        # (seeded); 0: fixed [s]; allowed [0, 5] s
+        delay_p99_s: 0.006

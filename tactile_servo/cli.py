@@ -95,6 +95,12 @@ def _bench_graph(args) -> int:
     return bench_graph.main(args)
 
 
+def _bench_realtime(args) -> int:
+    from tactile_servo import bench_realtime
+
+    return bench_realtime.main(args)
+
+
 def _bench_skin_noise(args) -> int:
     from sim_bridge import skin_noise
 
@@ -172,6 +178,17 @@ def build_parser() -> argparse.ArgumentParser:
     bg.add_argument("--lockstep-duration", type=float, default=20.0,
                     help="sim seconds per lockstep run (default 20)")
     bg.set_defaults(func=_bench_graph)
+    br = bench_sub.add_parser("realtime", help="experiments in real time on several seeds: "
+                              "falls, RMS error, the loop's end-to-end latency")
+    br.add_argument("experiments", nargs="*", default=["config/experiments/bottle_pid.yaml",
+                                                       "config/experiments/bottle_ddmpc.yaml"])
+    br.add_argument("--seeds", type=lambda text: [int(v) for v in text.split(",")],
+                    default=[1, 2, 3, 4, 5],
+                    help="comma-separated (default 1,2,3,4,5)")
+    br.add_argument("--duration", type=float, default=None, help="sim seconds (default: the "
+                    "experiment's)")
+    br.add_argument("--json", help="write the rows and the summary to this JSON file")
+    br.set_defaults(func=_bench_realtime)
 
     tune = sub.add_parser("tune", help="controller tuning on training scenarios")
     tune_sub = tune.add_subparsers(dest="tune", required=True)
@@ -291,7 +308,8 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--out", required=True, help="dataset file (.npz)")
     ds.add_argument("--sample-every", type=int, default=2,
                     help="feature samples per control instant (the controller's sample_every)")
-    ds.add_argument("--order", type=int, default=4, help="system order n")
+    ds.add_argument("--order", type=int, default=0,
+                    help="system order n (0: from the data's Hankel singular values)")
     ds.add_argument("--outputs", type=int, default=2, choices=(1, 2), help="p: 2 = (c, c_dot)")
     ds.add_argument("--reference", type=float, default=0.13, help="c_ref [m]")
     ds.add_argument("--start", type=float, default=0.0, help="window start, sim time [s]")

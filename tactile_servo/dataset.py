@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from tactile_servo.core.ddmpc import Dataset, DatasetError, persistency_rank
+from tactile_servo.core.system_order import estimate_order
 
 __all__ = ["DatasetSpec", "pairs_from_series", "pairs_from_run", "pairs_from_bag",
            "estimate_noise_bound", "dataset_from_run", "dataset_from_bag"]
@@ -23,7 +24,7 @@ __all__ = ["DatasetSpec", "pairs_from_series", "pairs_from_run", "pairs_from_bag
 @dataclass
 class DatasetSpec:
     sample_every: int = 2  # feature samples per control instant (the controllers' sample_every)
-    order: int = 4  # n
+    order: int = 0  # n; 0: estimated from the data (core.system_order)
     outputs: int = 2  # p: 2 = (c, c_dot), 1 = c
     reference_m: float = 0.13
     start_s: float = 0.0  # window of the run used, sim time
@@ -91,13 +92,24 @@ def dataset_from_bag(bag: str | Path, spec: DatasetSpec, horizon: int) -> Datase
 
 def dataset_from_run(series, spec: DatasetSpec, horizon: int, source: str) -> Dataset:
     """The dataset of a collection run's series; refuses data that is not persistently exciting
-    of order ``horizon + 2 n`` (Definition 1, what the controller needs)."""
+    of order ``horizon + 2 n`` (Definition 1, what the controller needs). With ``spec.order``
+    0 the order is estimated (:func:`tactile_servo.core.system_order.estimate_order`, the noise
+    level ``eps_bar / 3`` per output)."""
     u, y, stamps = pairs_from_run(series, spec, source)
-    rank, needed = persistency_rank(u, horizon + 2 * spec.order)
+    eps_bar = estimate_noise_bound(y)
+    order, how = spec.order, "set"
+    if order == 0:
+        est = estimate_order(u, y, noise_std=eps_bar / 3.0)
+        order = est.order
+        how = ("from the Hankel singular values "
+               + " ".join(f"{v:.3g}" for v in est.singular_values[:8])
+               + " (noise floor " + " ".join(f"{v:.3g}" for v in est.floor[:8]) + ")")
+    rank, needed = persistency_rank(u, horizon + 2 * order)
     if rank < needed:
         raise DatasetError(f"{source}: inputs not persistently exciting of order "
-                           f"{horizon + 2 * spec.order}: Hankel rank {rank}, needed {needed}")
+                           f"{horizon + 2 * order}: Hankel rank {rank}, needed {needed}")
     rate = round(1.0 / float(np.median(np.diff(stamps))), 2)  # stamps are whole ns
-    return Dataset(u, y, rate, spec.order, estimate_noise_bound(y),
+    return Dataset(u, y, rate, order, eps_bar,
                    f"{source} t = {stamps[0]:.3f}..{stamps[-1]:.3f} s, "
-                   f"every {spec.sample_every} feature samples, c_ref {spec.reference_m} m")
+                   f"every {spec.sample_every} feature samples, c_ref {spec.reference_m} m, "
+                   f"order {order} {how}")

@@ -43,7 +43,9 @@ class DatasetCutConfig:
     enabled: bool = param(False, "after the run, write DIR/dataset.npz from its bag")
     sample_every: int = param(2, "feature samples per control instant", low=1, high=100,
                               integer=True)
-    order: int = param(4, "system order n", low=1, high=100, integer=True)
+    order: int = param(0, "system order n; 0: from the data (the singular values of their "
+                       "Hankel matrices, tactile_servo.core.system_order)", low=0, high=100,
+                       integer=True)
     outputs: int = param(2, "p: 2 = (c, c_dot), 1 = c", choices=(1, 2), integer=True)
     reference_m: float = param(0.13, "c_ref subtracted from c", unit="m", low=0.0, high=1.0)
     start_s: float = param(0.0, "window start (sim time)", unit="s", low=0.0)

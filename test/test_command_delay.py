@@ -7,7 +7,7 @@ from tactile_servo.core.config import ConfigError
 
 
 def test_a_command_acts_from_the_first_step_at_or_after_its_stamp_plus_the_delay():
-    d = DelayedCommands(CommandDelayConfig(delay_s=0.004), seed=1)
+    d = DelayedCommands(CommandDelayConfig(delay_s=0.004, delay_p99_s=0.0), seed=1)  # fixed
     assert d.push(1.0, np.array([1.0])) == pytest.approx(1.004)
     d.push(1.001, np.array([2.0]))
     assert d.due(1.0035) == []

@@ -298,7 +298,8 @@ def test_the_shipped_dataset_fits_the_shipped_controller():
     servo = DdmpcServo(data, cfg)  # refuses data that is not persistently exciting
     frame_rate_hz = exp.param("bottle_sim.sim.skin.scan.frame_rate_hz")
     assert data.rate_hz == pytest.approx(frame_rate_hz / cfg.sample_every, rel=1e-3)
-    assert data.y.shape[1] == 2 and data.order == exp.run.dataset.order
+    assert data.y.shape[1] == 2 and data.order >= 1
+    assert "from the Hankel singular values" in data.source  # n chosen from the data
     assert np.all(data.eps_bar > 0) and "bag" in data.source
     assert servo.mpc.cols == cfg.ddmpc.data_length - (cfg.ddmpc.horizon + data.order) + 1
 

@@ -22,7 +22,7 @@ experiment:
     dataset:
       enabled: true
       sample_every: 1
-      order: 4
+      order: 0  # n from the data: the Hankel singular values (core/system_order.py)
       outputs: 2
       reference_m: 0.13
       start_s: 1.0

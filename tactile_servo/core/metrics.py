@@ -9,9 +9,9 @@ All errors use the ground truth (never the noisy features). Definitions (also in
 * ``command_total_variation_rad``: ``sum |alpha_k - alpha_k-1|`` over the run;
 * ``command_rms_rate_rad_s``: RMS of ``(alpha_k - alpha_k-1) / dt``;
 * ``command_total_variation_common_rate_rad``: the total variation of ``alpha`` sampled (zero-order
-  hold) at ``common_rate_hz`` (50 Hz: a whole fraction of 300, 150 and 100 Hz), so that
-  controllers running at different rates are compared on the same samples (one that holds its
-  input at 150 Hz does not look gentler than one at 300 Hz for it);
+  hold) at ``common_rate_hz`` (50 Hz: below every control rate used, a whole fraction of 250 and
+  300 Hz), so that controllers running at different rates are compared on the same samples (one
+  that holds its input at 125 Hz does not look gentler than one at 250 Hz for it);
 * ``oscillation_rms_m``: RMS of ``c - c_ref`` in the quiet windows: from ``quiet_start_s`` on,
   leaving out ``quiet_after_push_s`` after each push (what remains is the controller's own
   oscillation and noise response, not its push recovery); NaN if no quiet sample is left;
