@@ -172,10 +172,10 @@ class ReadoutConfig:
     # is off at 0. Defaults calibrated to the paper's Fig. 4: docs/skin_noise.md (what each
     # number rests on, the calibration)
     row_gain_noise: float = param(
-        0.30, "std of the relative common-mode fluctuation of a row's drive: every tactel of the "
+        0.25, "std of the relative common-mode fluctuation of a row's drive: every tactel of the "
         "row scaled by the same 1 + e", low=0.0, high=0.5)
     row_gain_time_constant_s: float = param(
-        0.02, "correlation time of e (AR(1)); 0: new each frame (white)", unit="s", low=0.0,
+        0.025, "correlation time of e (AR(1)); 0: new each frame (white)", unit="s", low=0.0,
         high=100.0)
     row_noise_counts: float = param(10.0, "std of the additive noise a row shares (ground "
                                     "bounce of its drive), new each frame", unit="counts",
@@ -202,13 +202,13 @@ class ReadoutConfig:
         1.0, "correlation time of the controllers' gain and offset drift", unit="s", low=1e-3,
         high=1.0e4)
     creep_fraction: float = param(
-        0.2, "share of a tactel's reading that follows the load only slowly (foam creep and "
+        0.3, "share of a tactel's reading that follows the load only slowly (foam creep and "
         "the piezoresistive material's relaxation): reading = (1 - c) f + c z", low=0.0,
         high=1.0)
     creep_rise_time_s: float = param(0.05, "time constant of z towards a rising load", unit="s",
                                      low=1e-4, high=100.0)
     creep_release_time_s: float = param(
-        0.2, "time constant of z towards a falling load (slower than the rise: hysteresis)",
+        0.3, "time constant of z towards a falling load (slower than the rise: hysteresis)",
         unit="s", low=1e-4, high=100.0)
     dead_from_calibration: bool = param(True, "tactels marked dead in the calibration read 0")
     extra_dead_tactels: list[int] = param([], "further tactel ids that read 0 (fault injection)",

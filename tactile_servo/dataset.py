@@ -94,12 +94,12 @@ def dataset_from_run(series, spec: DatasetSpec, horizon: int, source: str) -> Da
     """The dataset of a collection run's series; refuses data that is not persistently exciting
     of order ``horizon + 2 n`` (Definition 1, what the controller needs). With ``spec.order``
     0 the order is estimated (:func:`tactile_servo.core.system_order.estimate_order`, the noise
-    level ``eps_bar / 3`` per output)."""
+    level ``eps_bar / 3`` per output, at least one state per output)."""
     u, y, stamps = pairs_from_run(series, spec, source)
     eps_bar = estimate_noise_bound(y)
     order, how = spec.order, "set"
     if order == 0:
-        est = estimate_order(u, y, noise_std=eps_bar / 3.0)
+        est = estimate_order(u, y, noise_std=eps_bar / 3.0, min_order=y.shape[1])
         order = est.order
         how = ("from the Hankel singular values "
                + " ".join(f"{v:.3g}" for v in est.singular_values[:8])

@@ -36,14 +36,15 @@ EXPERIMENTS = {"pid": "experiments/bottle_pid.yaml", "ddmpc": "experiments/bottl
 # (config/experiments/bottle_ddmpc_collect*.yaml): data sampled at another rate describe
 # another discrete-time system, so the rate and its dataset are one choice; the input's rate
 # limit per step scales with the period, so that it stays 2 rad/s at every rate.
-DDMPC_RATE = Space("ddmpc_controller.controller.sample_every", choices=(1, 2, 3), linked=(
+# (83 Hz is not offered: the collection PID lost the bottle within the data window at that rate.)
+DDMPC_RATE = Space("ddmpc_controller.controller.sample_every", choices=(1, 2), linked=(
     ("ddmpc_controller.dataset_file", ("datasets/bottle_ddmpc.npz",
-                                       "datasets/bottle_ddmpc_125hz.npz",
-                                       "datasets/bottle_ddmpc_83hz.npz")),
-    ("ddmpc_controller.controller.ddmpc.du_max_rad", (0.008, 0.016, 0.024))))
+                                       "datasets/bottle_ddmpc_125hz.npz")),
+    ("ddmpc_controller.controller.ddmpc.du_max_rad", (0.008, 0.016))))
 
 # What is searched: the PID's gains and velocity filter; the DDMPC's weights, regularisation,
-# system order n, horizon L, data length N and rate.
+# horizon L, data length N and rate. The system order n is not: it is chosen from the data (the
+# dataset's, from its Hankel singular values; tactile_servo.core.system_order).
 SPACES: dict[str, list[Space]] = {
     "pid": parse_space(["pid_controller.pid.kp=1.0:10.0", "pid_controller.pid.ki=0.0:6.0",
                         "pid_controller.pid.kd=0.1:1.5:log",
@@ -52,7 +53,6 @@ SPACES: dict[str, list[Space]] = {
                           "ddmpc_controller.controller.ddmpc.r_input=1.0:100.0:log",
                           "ddmpc_controller.controller.ddmpc.lambda_h=100.0:10000.0:log",
                           "ddmpc_controller.controller.ddmpc.lambda_sigma=100.0:100000.0:log",
-                          "ddmpc_controller.controller.order=2:8:int",
                           "ddmpc_controller.controller.ddmpc.horizon=20:60:int",
                           "ddmpc_controller.controller.ddmpc.data_length=120:200:int"])
     + [DDMPC_RATE],

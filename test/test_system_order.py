@@ -37,6 +37,19 @@ def test_with_noise_the_order_is_found_when_the_modes_stand_out(order):
     assert est.order == order, est
 
 
+def test_coloured_noise_lifts_the_floor_bound_and_the_gap_still_finds_the_order():
+    """Order 2 with noise low-passed by a 15-tap moving average (a filtered velocity): the white
+    floor lets more singular values through, the gap rule from min_order = 2 picks 2."""
+    u, y, std = simulate(2, 1500, 0.0, seed=3)
+    rng = np.random.default_rng(4)
+    coloured = np.stack([np.convolve(rng.standard_normal(len(y) + 14), np.ones(15) / 15,
+                                     mode="valid") for _ in range(2)], axis=1)
+    y = y + 0.05 * y.std(axis=0) * coloured / coloured.std(axis=0)
+    white_std = np.diff(y, 2, axis=0).std(axis=0) / np.sqrt(6.0)  # as the dataset cut measures
+    est = estimate_order(u, y, noise_std=white_std, min_order=2)
+    assert est.order == 2, est
+
+
 def test_a_mode_buried_in_noise_is_not_claimed():
     """Order 3 with 20 % noise: the third mode's singular value is within the noise floor, so
     the data support fewer states (and never more than the truth)."""

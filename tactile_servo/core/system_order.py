@@ -13,10 +13,17 @@ projection of the future outputs along the future inputs onto the past data
     = \\Gamma_s X_f
 
 is the extended observability matrix times the states (van Overschee and De Moor, N4SID): rank
-``n`` noise-free. With noise every singular value is lifted; the floor is what the same
-projection makes of the inputs and white noise of the measured noise level alone, and ``n`` is
-the number of leading singular values above ``floor_factor`` times the floor's: a mode whose
-singular value is within the noise cannot be identified from these data, whatever its true order.
+``n`` noise-free. With noise every singular value is lifted. Two rules bound ``n``:
+
+* the **noise floor**: what the same projection makes of the inputs and white noise of the
+  measured noise level alone; only the leading singular values above ``floor_factor`` times the
+  floor's can be states (a mode within the noise cannot be identified from these data). Coloured
+  noise (a filtered velocity, a sensor's lag) lifts more singular values above a white floor, so
+  this bound alone overestimates;
+* the **gap**: among the orders the floor allows, ``n`` is where ``sigma_n / sigma_{n+1}`` is
+  largest, from ``min_order`` on: with ``p`` outputs that are not multiples of one another
+  (a position and a velocity) the state has at least ``p`` dimensions, and a dominant first
+  mode (``sigma_1 / sigma_2`` large) says nothing about the others.
 """
 from __future__ import annotations
 
@@ -65,13 +72,14 @@ def _projection_singular_values(u: np.ndarray, y: np.ndarray, s: int) -> np.ndar
 
 
 def estimate_order(u: np.ndarray, y: np.ndarray, noise_std: np.ndarray, block_rows: int = 10,
-                   max_order: int = 10, floor_factor: float = 2.0,
+                   max_order: int = 10, min_order: int = 1, floor_factor: float = 2.0,
                    seed: int = 0) -> OrderEstimate:
     """The order of the system behind ``u`` (N, m) and ``y`` (N, p), see the module docstring.
 
     ``noise_std`` (p,): the outputs' measurement noise. The noise floor is the singular values
     of the same projection applied to ``u`` and white noise of that std alone (seeded); ``n``
-    is the number of leading singular values above ``floor_factor`` times the floor's.
+    is the largest gap from ``min_order`` up to the number of leading singular values above
+    ``floor_factor`` times the floor's.
     Each channel is scaled by the RMS of its data first (the order does not depend on units);
     the data are deviations from an equilibrium and are not centred (a mean removed from LTI
     data is an affine term: one more singular value).
@@ -96,5 +104,8 @@ def estimate_order(u: np.ndarray, y: np.ndarray, noise_std: np.ndarray, block_ro
     noise = np.random.default_rng(seed).standard_normal(y.shape) * noise_std
     floor = _projection_singular_values(u / u_scale, noise / y_scale, s)
     above = sv[:max_order] > np.maximum(floor_factor * floor[:max_order], 1e-9 * sv[0])
-    n = int(np.argmin(above)) if not above.all() else max_order
+    allowed = int(np.argmin(above)) if not above.all() else max_order
+    lo, hi = min_order, max(allowed, min_order)
+    ratios = sv[lo - 1:hi] / np.maximum(sv[lo:hi + 1], 1e-300)  # sigma_i / sigma_i+1, i = lo..hi
+    n = lo + int(np.argmax(ratios))
     return OrderEstimate(n, sv, floor, s)
