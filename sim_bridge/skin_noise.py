@@ -26,7 +26,8 @@ from tactile_servo.core.stamps import wire_stamp
 from tactile_servo.pipeline import (ForearmIkParams, TactileFeaturesParams,
                                     calibration_from_points, feature_pipeline)
 
-__all__ = ["RollingMotion", "rolling_series", "rolling_velocity_noise"]
+__all__ = ["RollingMotion", "EFFECTS", "effects_off_sets", "rolling_series",
+           "rolling_velocity_noise"]
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,12 @@ EFFECTS: dict[str, tuple[str, ...]] = {
     "controller gain and offset": ("controller_gain_std", "controller_gain_drift",
                                    "controller_offset_counts"),
 }
+
+
+def effects_off_sets(node: str = "bottle_sim") -> list[str]:
+    """``--set`` overrides that switch every read-out effect of issue 12 off: the skin before it
+    (white per-tactel noise, drift and gain mismatch only)."""
+    return [f"{node}.sim.skin.readout.{n}=0.0" for names in EFFECTS.values() for n in names]
 
 
 def effect_table(sim: SimulationConfig, features: TactileFeaturesParams, ik: ForearmIkParams,

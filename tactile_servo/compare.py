@@ -28,7 +28,7 @@ from tactile_servo.paths import resolve_config_path
 __all__ = ["compare", "main"]
 
 METRICS = ("bottle_fell", "time_on_skin_s", "rms_position_error_m", "max_abs_position_error_m",
-           "oscillation_rms_m", "command_total_variation_rad",
+           "oscillation_rms_m", "steady_error_m", "command_total_variation_rad",
            "command_total_variation_common_rate_rad", "realtime_factor")
 
 
@@ -63,6 +63,7 @@ def _markdown(names: list[str], summary: dict, seeds: list[int], sets=(),
     units = {"rms_position_error_m": ("RMS position error [mm]", 1e3),
              "max_abs_position_error_m": ("max position error [mm]", 1e3),
              "oscillation_rms_m": ("oscillation (RMS in quiet windows) [mm]", 1e3),
+             "steady_error_m": ("steady error (mean in quiet windows) [mm]", 1e3),
              "command_total_variation_rad": ("command total variation [rad]", 1.0),
              "command_total_variation_common_rate_rad": ("command TV at 50 Hz [rad]", 1.0),
              "time_on_skin_s": ("time on the skin [s]", 1.0),

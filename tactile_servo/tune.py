@@ -3,10 +3,11 @@
 Each controller's parameters are searched with the same engine (:mod:`tactile_servo.sweep`:
 Optuna's TPE, ask-and-tell, the runs on Dask), the same run budget, the same training scenarios
 (``config/scenarios/bottle_train.yaml``, the first ``--count``) and the same objective
-(:func:`tactile_servo.sweep.objective`: falls first, then the mean RMS position error; the
-command's total variation is reported beside it). The search spaces (:data:`SPACES`) are the
-gains and filter of the PID and the weights, regularisation, order, horizons and control rate of
-the DDMPC (the rate with the dataset collected at it: :data:`DDMPC_RATE`).
+(:func:`tactile_servo.sweep.objective`: falls first, then how soon they fell, then the mean RMS
+position error; the command's total variation is reported beside it). The search spaces
+(:data:`SPACES`) are the gains and filter of the PID and the weights, regularisation, horizons
+and control rate of the DDMPC (the rate with the dataset collected at it: :data:`DDMPC_RATE`;
+the order is the dataset's, chosen from the data).
 
 Writes, under ``--out DIR``: the sweep (``DIR/sweep.csv`` and the runs), ``DIR/pareto.png`` (RMS
 position error against command total variation of every point, its Pareto front marked), and the
@@ -72,6 +73,8 @@ def point_summary(rows: list[dict], j: int) -> dict:
     ok = [r["metrics"] for r in mine if r["status"] == "ok"]
     return {"point": j, "runs": len(mine), "failed_runs": len(mine) - len(ok),
             "falls": sum(bool(m["bottle_fell"]) for m in ok),
+            "mean_time_on_skin_s": float(np.mean([m["time_on_skin_s"] for m in ok]))
+            if ok else None,
             "mean_rms_position_error_m": float(np.mean([m["rms_position_error_m"] for m in ok]))
             if ok else None,
             "mean_command_total_variation_rad": float(np.mean(
@@ -138,8 +141,9 @@ def tune(controller: str, out: str | Path, *, budget: int, count: int, search_se
               "count": count, "budget_runs": budget, "runs": len(result.rows),
               "search": "optuna TPE (ask-and-tell), seed " + str(search_seed),
               "space": [asdict(s) for s in SPACES[controller]],
-              "objective": "falls (and failed runs) first, then the mean RMS position error [m]; "
-                           "command total variation reported",
+              "objective": "falls (and failed runs) first, then how soon the fallen runs fell, "
+                           "then the mean RMS position error of the kept runs "
+                           "(tactile_servo.sweep.objective); command total variation reported",
               "best": {"values": result.points[best], **summaries[best]},
               "points": [{"values": p, **s} for p, s in zip(result.points, summaries)]}
     (out / "tuning.json").write_text(json.dumps(record, indent=2))
@@ -168,6 +172,7 @@ def write_tuned(path: Path, experiment: str, values: dict, record: dict) -> None
               f"{record['controller']}` found\n# on {record['count']} training scenarios of "
               f"{record['scenarios']}, budget {record['budget_runs']} runs ({record['search']});"
               f"\n# objective: {record['objective']}.\n# Best point: {best['falls']} falls, mean "
+              f"time on the skin {best['mean_time_on_skin_s']} s, mean "
               f"RMS {best['mean_rms_position_error_m']}, mean TV "
               f"{best['mean_command_total_variation_rad']}. Record: {path.stem}.json\n")
     path.write_text(header + yaml.safe_dump(doc, sort_keys=False))
@@ -179,6 +184,7 @@ def main(args) -> int:
                   scheduler=args.scheduler, write=args.write)
     b = record["best"]
     print(f"best of {len(record['points'])} points ({record['runs']} runs): {b['values']}; "
-          f"falls {b['falls']}, mean RMS {b['mean_rms_position_error_m']}, mean TV "
+          f"falls {b['falls']}, mean time on skin {b['mean_time_on_skin_s']} s, mean RMS "
+          f"{b['mean_rms_position_error_m']}, mean TV "
           f"{b['mean_command_total_variation_rad']}; {args.out}/tuning.json, pareto.png")
     return 0

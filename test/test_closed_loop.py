@@ -16,37 +16,41 @@ METRIC_KEYS = {"controller", "seed", "duration_s", "bottle_fell", "time_on_skin_
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
-def test_pid_keeps_the_bottle_on_for_20_s_with_noise_and_three_pushes(tmp_path, seed):
+def test_pid_keeps_the_bottle_on_for_20_s_on_the_earlier_skin_with_three_pushes(tmp_path, seed):
+    """The PID's graph on the skin before issue 12 (white per-tactel noise and drift): on the
+    default skin, as noisy as paper 000's, the PID loses the bottle (README "Results")."""
+    from sim_bridge.skin_noise import effects_off_sets
+
     metrics = run_experiment("config/experiments/bottle_pid.yaml", tmp_path, seed=seed,
-                             progress=False)
+                             sets=effects_off_sets(), progress=False)
     assert METRIC_KEYS <= set(metrics)
     assert metrics["duration_s"] == 20.0 and len(metrics["settling_time_s"]) == 3
     assert not metrics["bottle_fell"], metrics
     assert metrics["time_on_skin_s"] == 20.0
     assert json.loads((tmp_path / "metrics.json").read_text())["seed"] == seed
     assert (tmp_path / "run.png").stat().st_size > 10_000
-    # every topic of the graph is in the bag, 300 Hz topics complete (lockstep loses nothing)
+    # every topic of the graph is in the bag, 250 Hz topics complete (lockstep loses nothing)
     with Reader(tmp_path / "bag") as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert EXPECTED_TOPICS <= set(counts)
     for topic in EXPECTED_TOPICS - {"/skin/layout"}:
-        assert counts[topic] == 6000, (topic, counts[topic])
+        assert counts[topic] == 5000, (topic, counts[topic])
     assert counts["/skin/layout"] == 1
     assert "0 command timeouts" in (tmp_path / "logs" / "bottle_sim.log").read_text()
 
 
-def test_ddmpc_keeps_the_bottle_on_for_20_s_with_noise_and_three_pushes(tmp_path):
+def test_ddmpc_keeps_the_bottle_on_for_20_s_on_the_noisy_skin_with_three_pushes(tmp_path):
     metrics = run_experiment("config/experiments/bottle_ddmpc.yaml", tmp_path, seed=1,
                              progress=False)
     assert METRIC_KEYS <= set(metrics)
     assert not metrics["bottle_fell"], metrics
     assert metrics["time_on_skin_s"] == 20.0
     counts = metrics["message_counts"]
-    assert counts["/controller/forearm_tilt"] == 6000  # a command for every frame (held)
-    # 150 Hz control: 3000 instants, the first n - 1 = 3 only fill the history
-    assert counts["/controller/ddmpc_status"] == 2997, counts
+    assert counts["/controller/forearm_tilt"] == 5000  # a command for every frame
+    # 250 Hz control (every frame): 5000 instants, the first n - 1 = 3 only fill the history
+    assert counts["/controller/ddmpc_status"] == 4997, counts
     # the prediction at every 10th solve (prediction_every), all of them solved
-    assert counts["/controller/predicted_contact"] == counts["/controller/planned_tilt"] == 300
+    assert counts["/controller/predicted_contact"] == counts["/controller/planned_tilt"] == 500
     stats = metrics["ddmpc"]
     # lockstep: the time budget is reported, not enforced, so every step is a solved QP
     assert stats["fallbacks"] == {}, stats
@@ -56,12 +60,12 @@ def test_ddmpc_keeps_the_bottle_on_for_20_s_with_noise_and_three_pushes(tmp_path
     from tactile_servo.analysis.bottle import series_from_bag
     from tactile_servo.dataset import DatasetSpec, pairs_from_bag
 
-    u, y, stamps = pairs_from_bag(tmp_path / "bag", DatasetSpec(sample_every=2))
+    u, y, stamps = pairs_from_bag(tmp_path / "bag", DatasetSpec(sample_every=1))
     alpha_at = {round(r["t"], 9): float(r["alpha_rad"])
                 for r in series_from_bag(tmp_path / "bag").ddmpc_status}
     pairs = [(u[i, 0], alpha_at[round(stamps[i - 1], 9)]) for i in range(1, len(stamps))
              if round(stamps[i - 1], 9) in alpha_at]
-    assert len(stamps) == 2999 and len(pairs) >= 2990
+    assert len(stamps) == 4999 and len(pairs) >= 4990
     got, expected = np.array(pairs).T
     assert np.allclose(got, expected, rtol=1e-8, atol=1e-12)
 
@@ -121,7 +125,7 @@ def test_in_process_equals_graph(tmp_path, name):
 
     loop = sim_loop_status(tmp_path / "graph" / "bag")
     assert loop["final"] == "true", loop  # the figures after the loop, recorded
-    assert loop["frames"] == loop["answered_frames"] == "900", loop
+    assert loop["frames"] == loop["answered_frames"] == "750", loop
     assert loop["missed_deadlines"] == "0" and loop["late_frames"] == "0", loop
     assert 0.0 < float(loop["answer_p50_ms"]) <= float(loop["answer_max_ms"]), loop
 
@@ -141,7 +145,7 @@ def test_single_process_layout_equals_in_process(tmp_path):
     _same(single, in_process, *TOLERANCE["bottle_pid"])
     counts = single["message_counts"]
     for topic in EXPECTED_TOPICS - {"/skin/layout"}:
-        assert counts[topic] == 900, (topic, counts)
+        assert counts[topic] == 750, (topic, counts)
     log = (tmp_path / "single" / "logs" / "graph_container.log").read_text()
     assert "0 command timeouts" in log
 
@@ -216,8 +220,9 @@ def test_sensor_faults_in_the_graph_equal_in_process_and_show_in_the_bag(tmp_pat
     assert kinds == [("skin_pause", "start"), ("skin_pause", "end"), ("noise_burst", "start"),
                      ("noise_burst", "end"), ("tactels_die", "start"), ("lift", "start"),
                      ("lift", "end")]
-    # 30 frames fewer: the pause swallowed them (the simulator did not wait for their answers)
-    assert graph["message_counts"]["/skin/frame"] == 1050 - 30
+    # 25 frames fewer (100 ms at 250 Hz): the pause swallowed them (the simulator did not wait
+    # for their answers)
+    assert graph["message_counts"]["/skin/frame"] == 875 - 25
     states = _node_states(tmp_path / "graph" / "bag")
     pid = [msg for name, _, msg in states if name == "pid_controller: state"]
     features = [msg for name, _, msg in states if name == "tactile_features: state"]

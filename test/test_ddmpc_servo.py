@@ -110,6 +110,26 @@ def test_under_a_persistent_forcing_only_the_incremental_form_leaves_no_steady_e
     assert finals["incremental"] < 0.1e-3, finals
 
 
+def test_under_a_persistent_forcing_the_moving_equilibrium_leaves_no_steady_error():
+    """The absolute form with u^s moved by the integral of the position error (the form the
+    bottle can use: the incremental one drifts there): the same forcing, the same weights, no
+    steady error; u^s settles where the regularised plan needs it (not the physical 0.031
+    rad: lambda_h shrinks h, the equilibrium input makes up for it)."""
+    rng = np.random.default_rng(4)
+    cfg = servo_config()
+    cfg.ddmpc.lambda_h, cfg.ddmpc.q_velocity = 100.0, 1.0
+    cfg.equilibrium_gain, cfg.equilibrium_limit_rad = 30.0, 0.2
+    servo = DdmpcServo(collect(rng), cfg)
+    plant = LinearBottle(x0=(0.005, 0.0, 0.0), forcing_m_s2=0.2)
+    alphas, ys = run_servo(servo, plant, 900, rng)  # 6 s
+    assert np.all(np.abs(np.diff(alphas)) <= cfg.ddmpc.du_max_rad + 1e-12)
+    assert np.abs(ys[-150:, 0]).mean() < 0.1e-3
+    assert alphas[-1] == pytest.approx(0.2 / 6.54, rel=0.05)
+    assert 0.0 < servo.u_s[0] < cfg.equilibrium_limit_rad
+    servo.reset()
+    assert servo.u_s[0] == cfg.alpha_rest_rad and servo.mpc.u_s[0] == cfg.alpha_rest_rad
+
+
 def test_without_feedback_the_same_plant_runs_away():
     """The check above can fail: the stand-in is unstable when alpha is held at 0."""
     plant = LinearBottle(x0=(0.01, 0.001, 0.0))

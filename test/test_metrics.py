@@ -64,6 +64,11 @@ def test_oscillation_leaves_out_the_push_recoveries_and_overshoot_is_the_swing_p
     assert 0.019 <= m.overshoot_m[0] <= 0.021  # the 20 mm swing, give or take the sine
     # the second push moved nothing: its overshoot is the oscillation's own swing
     assert m.overshoot_m[1] == pytest.approx(0.001, abs=1e-4)
+    assert abs(m.steady_error_m) < 1e-4  # a sine about the reference: no steady error
+    biased = metrics(0.13 + 0.002 + e)
+    assert biased.steady_error_m == pytest.approx(0.002, abs=1e-4)
+    assert biased.oscillation_rms_m == pytest.approx(np.hypot(0.002, 0.001 / np.sqrt(2)),
+                                                     rel=0.02)
 
 
 def test_total_variation_at_a_common_rate_does_not_favour_a_held_input():

@@ -192,8 +192,8 @@ def test_ddmpc_node_never_publishes_nan_and_reports_its_solves(tmp_path):
                 "controller.ddmpc.enforce_time_budget": False},  # a loaded machine: no fallback
                          log_path=tmp_path / "d.log") as proc:
             h.wait_connected()
-            # at the dataset's 150 Hz (the controller refuses data of another rate)
-            dt = 1.0 / 150.0
+            # at the dataset's 250 Hz (the controller refuses data of another rate)
+            dt = 1.0 / 250.0
             good = [h.send(features(dt * k, 0.135, 0.01)) for k in range(1, 7)]
             bad = [h.send(features(7 * dt, math.nan, 0.0)),
                    h.send(features(8 * dt, 0.13, math.inf)),

@@ -21,8 +21,7 @@ def test_the_velocity_is_not_usable_even_after_the_fir(default_skin):
 def test_the_skin_before_the_read_out_effects_was_far_less_noisy():
     """The check above can fail: with the matrix, controller and creep effects off the FIR's
     output is usable (the skin before issue 12: about 0.06)."""
-    from sim_bridge.skin_noise import EFFECTS
+    from sim_bridge.skin_noise import effects_off_sets
 
-    off = [f"bottle_sim.sim.skin.readout.{n}=0.0" for names in EFFECTS.values() for n in names]
-    vn = rolling_velocity_noise(*configs(off))
+    vn = rolling_velocity_noise(*configs(effects_off_sets()))
     assert vn.fir_ratio < 0.15 and vn.raw_ratio < 1.0, vn

@@ -161,3 +161,20 @@ def test_a_choice_dimension_sets_its_linked_parameters_with_it():
         rate_hz = Dataset.load(resolve_config_path(file)).rate_hz
         assert rate_hz == pytest.approx(frame_rate_hz / every, rel=1e-3), file
         assert du_max * rate_hz == pytest.approx(2.0, rel=0.01)  # 2 rad/s at every rate
+
+
+def test_the_objective_ranks_falls_first_then_how_long_the_bottle_stayed_then_the_error():
+    from tactile_servo.sweep import objective
+
+    def run(fell, on_s=20.0, rms=0.002, status="ok"):
+        return {"status": status, "metrics": {"bottle_fell": fell, "time_on_skin_s": on_s,
+                                              "duration_s": 20.0, "rms_position_error_m": rms}}
+
+    kept_small, kept_large = [run(False, rms=0.001)] * 2, [run(False, rms=0.004)] * 2
+    assert objective(kept_small) < objective(kept_large) < 1.0
+    one_fall = [run(False), run(True, on_s=19.0)]
+    assert 1.0 < objective(one_fall) < 2.0 and objective(kept_large) < objective(one_fall)
+    # every run falls: the later the falls, the better; a failed run counts as at once
+    early, late = [run(True, on_s=2.0)] * 2, [run(True, on_s=15.0)] * 2
+    assert 2.0 < objective(late) < objective(early) < 3.0
+    assert objective([run(True, on_s=2.0), run(False, status="error")]) > objective(early)

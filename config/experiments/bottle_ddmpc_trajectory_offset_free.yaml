@@ -1,8 +1,9 @@
-# Experiment bottle_ddmpc_trajectory_offset_free: Fig. 9's trajectory with the offset-free DDMPC
-# (beyond the paper: the incremental input, ddmpc_controller.controller.input_form; see
-# tactile_servo/core/ddmpc_servo.py). The forearm's motion is a persistent forcing that the
-# paper's formulation answers with a steady position error; the incremental form holds the tilt
-# that cancels it.
+# Experiment bottle_ddmpc_trajectory_offset_free: Fig. 9's trajectory with an offset-free DDMPC
+# (beyond the paper): the equilibrium input u^s of the paper's formulation follows the integral
+# of the position error (ddmpc_controller.controller.equilibrium_gain; see
+# tactile_servo/core/ddmpc_servo.py), so a persistent forcing by the forearm's motion moves the
+# equilibrium instead of leaving a steady position error. (The incremental input form drops the
+# bottle on the noisy skin: docs/skin_noise.md.)
 #   tactile-servo compare config/experiments/bottle_ddmpc_trajectory.yaml \
 #       config/experiments/bottle_ddmpc_trajectory_offset_free.yaml --seeds 1,2,3 --out runs/fig9_offset
 experiment:
@@ -14,9 +15,5 @@ experiment:
 ddmpc_controller:
   ros__parameters:
     controller:
-      input_form: incremental
-      ddmpc:
-        # the incremental form's predictions shrink towards zero under a heavy lambda_h (the
-        # linear stand-in drifted at 1000): test_ddmpc_servo.py
-        lambda_h: 100.0
-        q_velocity: 1.0
+      equilibrium_gain: 10.0
+      equilibrium_limit_rad: 0.05

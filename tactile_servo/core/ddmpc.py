@@ -338,6 +338,7 @@ class Ddmpc:
         w_free = q * lam / (q + lam) if lam > 0 else np.zeros(p)
         P = 2.0 * cfg.lambda_h * self.eps_bar * np.eye(c)
         g0 = np.zeros(c)
+        g_input = np.zeros(c)  # the linear term's coefficient of u^s
         self._init_y_rows = []  # (row, p-vector weight) for the per-step linear term
         for j in range(n + L):
             k = j - n
@@ -348,12 +349,13 @@ class Ddmpc:
                 continue
             a_u = self.Hu[j]
             P += 2.0 * cfg.r_input * np.outer(a_u, a_u)
-            g0 += -2.0 * cfg.r_input * a_u * self.u_s[0]
+            g_input += -2.0 * cfg.r_input * a_u
             weight = np.full(p, lam) if k >= L - n else w_free
             P += 2.0 * (Y.T * weight) @ Y
             g0 += -2.0 * (Y.T * weight) @ self.y_s
         self.P = 0.5 * (P + P.T)
-        self.g0 = g0
+        self._g0_outputs, self._g_input = g0, g_input
+        self.g0 = g0 + g_input * self.u_s[0]
         self._init_gain = -2.0 * lam * np.vstack(self._init_y_rows).T  # (c, n p)
         # equalities: past inputs (n rows, rhs changes each step), terminal inputs = u^s
         self.A = np.vstack([self.Hu[:n], self.Hu[L:L + n]])
@@ -459,6 +461,13 @@ class Ddmpc:
         """Drop the inputs still queued from the last solve (their initial condition is gone,
         e.g. after a lost contact); the next step solves afresh."""
         self._plan = []
+
+    def set_equilibrium_input(self, u_s: float) -> None:
+        """Move the equilibrium input ``u^s`` (stage cost and terminal constraint (9)); the
+        Hessian and the constraint matrices do not depend on it, so nothing is refactored."""
+        self.u_s = np.array([float(u_s)])
+        self.g0 = self._g0_outputs + self._g_input * self.u_s[0]
+        self.b[self.n:] = self.u_s[0]
 
     def set_last_input(self, u: float) -> None:
         """Tell the controller the input actually in force (rate limits start from it)."""

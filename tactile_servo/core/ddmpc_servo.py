@@ -22,6 +22,14 @@ Wraps :class:`tactile_servo.core.ddmpc.Ddmpc` with what the node needs around th
   reference trajectory of Fig. 9) the loop settles with no steady position error, which the
   absolute form's terminal constraint ``u = u^s`` forbids. Its box is the rate limit
   (``|du| <= du_max_rad``), ``r_input`` weighs ``du``, and the tilt is clipped to ``u_max_rad``.
+  On the noisy bottle it drifts and drops the bottle within 1-3 s whatever its weights: the tilt
+  is an integrator state the past window of ``n + 1`` changes does not contain, and 20 ms of
+  noisy outputs do not pin it (docs/skin_noise.md);
+* **moving equilibrium** (beyond the paper, ``equilibrium_gain`` > 0): the absolute form with
+  ``u^s`` (stage cost and terminal constraint (9)) moved by the integral of the position error,
+  ``u^s <- u^s + k (c - c_ref) T`` within ``equilibrium_limit_rad`` of ``alpha_rest``: the
+  disturbance-estimate form of offset-free MPC. A persistent forcing shifts the equilibrium the
+  loop settles at instead of leaving a steady position error; the QP's matrices do not change.
 """
 from __future__ import annotations
 
@@ -84,6 +92,12 @@ class DdmpcServoConfig:
                                       unit="m/s", low=1e-6, high=10.0)
     alpha_rest_rad: float = param(0.0, "equilibrium input u^s, also the command without contact",
                                   unit="rad", low=-1.5, high=1.5)
+    equilibrium_gain: float = param(
+        0.0, "offset-free (beyond the paper): u^s follows the integral of the position error, "
+        "u^s += k (c - c_ref) dt, so that a persistent forcing is met by a shifted equilibrium; "
+        "0: u^s = alpha_rest (the paper)", unit="rad/(m s)", low=0.0, high=1000.0)
+    equilibrium_limit_rad: float = param(0.05, "|u^s - alpha_rest| at most this", unit="rad",
+                                         low=0.0, high=1.0)
     ddmpc: DdmpcConfig = field(default_factory=DdmpcConfig)
     online: OnlineDataConfig = field(default_factory=OnlineDataConfig)
     solver_faults: SolverFaultConfig = field(default_factory=SolverFaultConfig)
@@ -135,6 +149,12 @@ class DdmpcServo(TiltServo):
         self._instants = 0
         self.swaps = 0
         self._rate_checked = False
+        self._set_equilibrium(cfg.alpha_rest_rad)
+
+    def _set_equilibrium(self, u_s: float) -> None:
+        self.u_s = np.array([u_s])
+        if not self.incremental:
+            self.mpc.set_equilibrium_input(u_s)
 
     def interrupt(self) -> None:
         """After a gap: the past window (the initial condition) and the plans made from it are
@@ -183,6 +203,12 @@ class DdmpcServo(TiltServo):
             self.mpc.set_last_input(self._qp_input())  # the next plan's limits start here
             return ServoOutput(self.alpha, True, None)
         self._history.append((self._qp_input(), y))
+        if cfg.equilibrium_gain > 0.0 and not self.incremental:
+            lim = cfg.equilibrium_limit_rad
+            # the integral of the position error over this control period
+            shift = (self.u_s[0] - cfg.alpha_rest_rad
+                     + cfg.equilibrium_gain * (sample.position_m - cfg.reference_m) / self.rate_hz)
+            self._set_equilibrium(cfg.alpha_rest_rad + float(np.clip(shift, -lim, lim)))
         if cfg.online.enabled:
             self._window.append((self._applied, y))
         swapped = self._maybe_swap()

@@ -15,6 +15,8 @@ All errors use the ground truth (never the noisy features). Definitions (also in
 * ``oscillation_rms_m``: RMS of ``c - c_ref`` in the quiet windows: from ``quiet_start_s`` on,
   leaving out ``quiet_after_push_s`` after each push (what remains is the controller's own
   oscillation and noise response, not its push recovery); NaN if no quiet sample is left;
+* ``steady_error_m``: the mean of ``c - c_ref`` in the same quiet windows: a steady error (what
+  a persistent forcing leaves with the paper's DDMPC), NaN without quiet samples;
 * ``overshoot_m`` per push: how far ``c - c_ref`` swings past zero, to the opposite side of its
   first excursion after the push, before the next push (0 if it never crosses); null if the
   bottle fell in that window;
@@ -50,6 +52,7 @@ class RunMetrics:
     command_total_variation_common_rate_rad: float = float("nan")
     oscillation_rms_m: float = float("nan")
     overshoot_m: list[float | None] = None
+    steady_error_m: float = float("nan")
 
     def __post_init__(self):
         if self.overshoot_m is None:
@@ -108,6 +111,7 @@ def compute_metrics(*, controller: str, seed: int, t: np.ndarray, c_true: np.nda
         quiet &= ~((t >= push) & (t < push + quiet_after_push_s))
     e_quiet = c_true[quiet] - reference_m
     oscillation = float(np.sqrt(np.mean(e_quiet**2))) if len(e_quiet) else float("nan")
+    steady = float(np.mean(e_quiet)) if len(e_quiet) else float("nan")
     overshoot: list[float | None] = []
     for start, end in zip(disturbance_times_s, ends):
         window = (t >= start) & (t <= end)
@@ -119,7 +123,7 @@ def compute_metrics(*, controller: str, seed: int, t: np.ndarray, c_true: np.nda
                       rate, float(duration_s / wall_time_s) if wall_time_s > 0 else float("nan"),
                       settling, list(disturbance_times_s),
                       total_variation_at_rate(t_cmd, alpha, common_rate_hz), oscillation,
-                      overshoot)
+                      overshoot, steady)
 
 
 def _overshoot(e: np.ndarray) -> float:
