@@ -24,12 +24,21 @@ ddmpc_controller:
       # system order n, the past window's length (eq. 6); 0: the dataset's (what its collection
       # stated); allowed [0, 50]
       order: 0
+      # the QP's input: absolute (the paper's, u = alpha) or incremental (du = alpha_k - alpha_k-1:
+      # offset-free under a persistent forcing); allowed one of 'absolute', 'incremental'
+      input_form: "absolute"
       # normalisation of the position output in the QP [m]; allowed [1e-06, 1] m
       position_scale_m: 0.005
       # normalisation of the velocity output in the QP [m/s]; allowed [1e-06, 10] m/s
       velocity_scale_m_s: 0.03
       # equilibrium input u^s, also the command without contact [rad]; allowed [-1.5, 1.5] rad
       alpha_rest_rad: 0.0
+      # offset-free (beyond the paper): u^s follows the integral of the position error, u^s += k (c
+      # - c_ref) dt, so that a persistent forcing is met by a shifted equilibrium; 0: u^s =
+      # alpha_rest (the paper) [rad/(m s)]; allowed [0, 1000] rad/(m s)
+      equilibrium_gain: 0.0
+      # |u^s - alpha_rest| at most this [rad]; allowed [0, 1] rad
+      equilibrium_limit_rad: 0.05
       ddmpc:
         # prediction horizon L (samples); allowed [1, 2000]
         horizon: 50

@@ -73,7 +73,8 @@ def test_an_experiment_that_extends_another_gets_its_sections_under_its_own(tmp_
     base = load_experiment(resolve_config_path("experiments/bottle_ddmpc.yaml"))
     variant = load_experiment(resolve_config_path(
         "experiments/faults/bottle_ddmpc_sensor_faults.yaml"))
-    assert variant.files == [base.path, variant.path]  # the nodes' --params-file order
+    assert variant.files == [*base.files, variant.path]  # the nodes' --params-file order
+    assert base.files[0].name == "bottle_250hz.yaml"  # the base of the bottle experiments
     assert variant.name == "bottle_ddmpc_sensor_faults" and variant.nodes == base.nodes
     assert variant.run.lockstep_sets == base.run.lockstep_sets
     assert variant.param("bottle_sim.sim.world.disturbance.times_s") == [5.0, 10.0, 15.0]

@@ -85,6 +85,9 @@ def test_dying_tactels_are_the_most_loaded_and_read_zero_from_then_on():
 
 def test_a_lift_takes_the_bottle_off_and_puts_it_back_where_it_was():
     sim = sim_with(lift_at_s=[0.2], lift_s=0.2, lift_height_m=0.03)
+    # without the foam's creep, whose slowly released share would read as load for a while
+    # after the lift (test_skin_model checks the creep itself)
+    sim.skin.config.readout.creep_fraction = 0.0
     try:
         for _ in range(60):
             r = sim.step_frame()

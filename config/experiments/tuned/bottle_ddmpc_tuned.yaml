@@ -1,7 +1,7 @@
 # bottle_ddmpc_tuned: experiments/bottle_ddmpc.yaml with the values `tactile-servo tune ddmpc` found
 # on 6 training scenarios of scenarios/bottle_train.yaml, budget 240 runs (optuna TPE (ask-and-tell), seed 0);
-# objective: falls (and failed runs) first, then the mean RMS position error [m]; command total variation reported.
-# Best point: 0 falls, mean RMS 0.0012208312358042955, mean TV 1.270490250578646. Record: bottle_ddmpc_tuned.json
+# objective: falls (and failed runs) first, then how soon the fallen runs fell, then the mean RMS position error of the kept runs (tactile_servo.sweep.objective); command total variation reported.
+# Best point: 0 falls, mean time on the skin 20.0 s, mean RMS 0.003748219075656457, mean TV 2.6726319779679444. Record: bottle_ddmpc_tuned.json
 experiment:
   ros__parameters:
     extends: experiments/bottle_ddmpc.yaml
@@ -11,13 +11,12 @@ ddmpc_controller:
   ros__parameters:
     controller:
       ddmpc:
-        q_velocity: 0.099747
-        r_input: 23.95089
-        lambda_h: 741.439002
-        lambda_sigma: 62924.360056
-        horizon: 52
-        data_length: 182
-        du_max_rad: 0.0133
-      order: 2
+        q_velocity: 0.013877
+        r_input: 58.016716
+        lambda_h: 3383.581845
+        lambda_sigma: 86305.860191
+        horizon: 53
+        data_length: 132
+        du_max_rad: 0.016
       sample_every: 2
-    dataset_file: datasets/bottle_ddmpc.npz
+    dataset_file: datasets/bottle_ddmpc_125hz.npz
