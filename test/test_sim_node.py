@@ -55,8 +55,11 @@ def test_frames_layout_truth_and_clock_reach_another_process(tmp_path):
     assert len(d["truth_t"]) == 300 and np.all(np.abs(d["truth_c"] - 0.13) < 0.01)
     assert len(listener.joints) == 300
     assert listener.clock[-1] == pytest.approx(1.0) and len(listener.clock) == 300
-    # the frame is the contact's: its force sits at the true position
+    # the frame is the contact's: its force sits at the true position (the loaded tactels' centre,
+    # as the features take it: the read-out's line and controller offsets load every tactel a
+    # little, which pulls an unthresholded centre towards the middle of the sheet)
     frame = d["frames"][-1][d["layout_mask"]]
+    frame = np.where(frame > 0.02, frame, 0.0)  # the features' default threshold_n
     cop = (frame @ d["layout_xy"][:, 0]) / frame.sum()
     assert abs(cop - d["truth_c"][-1]) < 2e-3
 
