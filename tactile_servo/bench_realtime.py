@@ -73,11 +73,12 @@ def main(args) -> int:
 
     isolate_ros_environment()
     rows = run(args.experiments, args.seeds, args.duration)
-    for name, s in summary(rows).items():
+    per_experiment = summary(rows)
+    for name, s in per_experiment.items():
         print(f"{name}: {s['falls']}/{s['runs']} falls; e2e median over runs: "
               + ", ".join(f"{p} {s[f'e2e_{p}_ms']:.2f}" for p in PERCENTILES) + " ms")
     if args.json:
-        Path(args.json).write_text(json.dumps({"rows": rows, "summary": summary(rows)},
+        Path(args.json).write_text(json.dumps({"rows": rows, "summary": per_experiment},
                                               indent=2))
         print(f"wrote {args.json}")
     return 0

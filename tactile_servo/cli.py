@@ -95,6 +95,11 @@ def _bench_graph(args) -> int:
     return bench_graph.main(args)
 
 
+def seed_list(text: str) -> list[int]:
+    """A ``--seeds`` value: comma-separated integers."""
+    return [int(v) for v in text.split(",")]
+
+
 def _bench_realtime(args) -> int:
     from tactile_servo import bench_realtime
 
@@ -182,8 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
                               "falls, RMS error, the loop's end-to-end latency")
     br.add_argument("experiments", nargs="*", default=["config/experiments/bottle_pid.yaml",
                                                        "config/experiments/bottle_ddmpc.yaml"])
-    br.add_argument("--seeds", type=lambda text: [int(v) for v in text.split(",")],
-                    default=[1, 2, 3, 4, 5],
+    br.add_argument("--seeds", type=seed_list, default="1,2,3,4,5",
                     help="comma-separated (default 1,2,3,4,5)")
     br.add_argument("--duration", type=float, default=None, help="sim seconds (default: the "
                     "experiment's)")
@@ -254,7 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     cmp_ = sub.add_parser("compare", help="run experiments on the same seeds, tabulate, plot")
     cmp_.add_argument("experiments", nargs="+", help="experiment files (config/experiments/...)")
-    cmp_.add_argument("--seeds", default="1,2,3,4,5")
+    cmp_.add_argument("--seeds", type=seed_list, default="1,2,3,4,5")
     cmp_.add_argument("--out", required=True, help="DIR/<experiment>/seed-<k>/, tables, figures")
     cmp_.add_argument("--overwrite", action="store_true")
     cmp_.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",

@@ -265,7 +265,7 @@ def _scenario_figure(out: Path, names: list[str], runs: dict) -> None:
 
 
 def main(args) -> int:
-    seeds = [int(s) for s in args.seeds.split(",")]
+    seeds = args.seeds
     try:
         if args.scenarios:
             result = compare_on_scenarios(args.experiments, args.scenarios, args.count,

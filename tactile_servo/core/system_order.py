@@ -31,6 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tactile_servo.core.ddmpc import hankel
+
 __all__ = ["OrderEstimate", "estimate_order"]
 
 
@@ -49,11 +51,6 @@ class OrderEstimate:
                 f"{self.block_rows}, singular_values=[{sv}, ...])")
 
 
-def _block_hankel(x: np.ndarray, start: int, rows: int, cols: int) -> np.ndarray:
-    """Block Hankel matrix: block row i is ``x[start + i : start + i + cols].T``."""
-    return np.vstack([x[start + i:start + i + cols].T for i in range(rows)])
-
-
 def _remove_row_space(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a Pi_b^perp``: ``a`` minus its projection onto the row space of ``b``."""
     coef, *_ = np.linalg.lstsq(b.T, a.T, rcond=None)
@@ -62,8 +59,9 @@ def _remove_row_space(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _projection_singular_values(u: np.ndarray, y: np.ndarray, s: int) -> np.ndarray:
     cols = len(u) - 2 * s + 1
-    u_past, u_future = _block_hankel(u, 0, s, cols), _block_hankel(u, s, s, cols)
-    y_past, y_future = _block_hankel(y, 0, s, cols), _block_hankel(y, s, s, cols)
+    # s past and s future block rows, the same cols columns each
+    u_past, u_future = hankel(u[:-s], s), hankel(u[s:], s)
+    y_past, y_future = hankel(y[:-s], s), hankel(y[s:], s)
     w_past = np.vstack([u_past, y_past])
     yf_perp = _remove_row_space(y_future, u_future)
     wp_perp = _remove_row_space(w_past, u_future)
