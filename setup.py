@@ -32,6 +32,7 @@ NODES = {
     "pad_teacher": "tactile_servo.nodes.pad_teacher:main",
     "pad_ik": "tactile_servo.nodes.pad_ik:main",
     "bag_recorder": "tactile_servo.nodes.bag_recorder:main",
+    "bag_replay": "tactile_servo.nodes.bag_replay:main",
 }
 
 setup(

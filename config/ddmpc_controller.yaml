@@ -16,7 +16,8 @@ ddmpc_controller:
       # [s]; allowed [0, 60] s
       max_gap_s: 0.05
     controller:
-      # desired contact position c_ref along the forearm [m]; allowed [0, 1] m
+      # desired contact position c_ref along the forearm [m] (live: settable while running); allowed
+      # [0, 1] m
       reference_m: 0.13
       # control every k-th feature sample (300 Hz / 2 = 150 Hz); the dataset must be sampled at the
       # same rate; allowed [1, 100]
@@ -35,9 +36,10 @@ ddmpc_controller:
       alpha_rest_rad: 0.0
       # offset-free (beyond the paper): u^s follows the integral of the position error, u^s += k (c
       # - c_ref) dt, so that a persistent forcing is met by a shifted equilibrium; 0: u^s =
-      # alpha_rest (the paper) [rad/(m s)]; allowed [0, 1000] rad/(m s)
+      # alpha_rest (the paper) [rad/(m s)] (live: settable while running); allowed [0, 1000] rad/(m
+      # s)
       equilibrium_gain: 0.0
-      # |u^s - alpha_rest| at most this [rad]; allowed [0, 1] rad
+      # |u^s - alpha_rest| at most this [rad] (live: settable while running); allowed [0, 1] rad
       equilibrium_limit_rad: 0.05
       ddmpc:
         # prediction horizon L (samples); allowed [1, 2000]

@@ -8,17 +8,19 @@ pid_controller:
       # [s]; allowed [0, 60] s
       max_gap_s: 0.05
     pid:
-      # desired contact position c_ref along the forearm [m]; allowed [0, 1] m
+      # desired contact position c_ref along the forearm [m] (live: settable while running); allowed
+      # [0, 1] m
       reference_m: 0.13
-      # proportional gain [rad/m]; allowed [0, 1000] rad/m
+      # proportional gain [rad/m] (live: settable while running); allowed [0, 1000] rad/m
       kp: 3.0
-      # integral gain [rad/(m s)]; allowed [0, 10000] rad/(m s)
+      # integral gain [rad/(m s)] (live: settable while running); allowed [0, 10000] rad/(m s)
       ki: 0.0
-      # derivative gain on the tactile velocity [rad s/m]; allowed [0, 1000] rad s/m
+      # derivative gain on the tactile velocity [rad s/m] (live: settable while running); allowed
+      # [0, 1000] rad s/m
       kd: 1.0
-      # output saturation |alpha| [rad]; allowed [0, 1.5] rad
+      # output saturation |alpha| [rad] (live: settable while running); allowed [0, 1.5] rad
       alpha_limit_rad: 0.25
-      # output rate limit [rad/s]; allowed [0, 100] rad/s
+      # output rate limit [rad/s] (live: settable while running); allowed [0, 100] rad/s
       alpha_rate_limit_rad_s: 2.0
       # command without contact [rad]; allowed [-1.5, 1.5] rad
       alpha_rest_rad: 0.0

@@ -35,6 +35,7 @@ from tactile_servo.core.commands import CommandError
 from tactile_servo.core.config import ConfigError
 from tactile_servo.ros.messages import SKIN_FRAME, image_32fc1, layout_cloud, to_time
 from tactile_servo.ros.node_main import spin_node
+from tactile_servo.ros.params import subscribe
 
 __all__ = ["BottleSimParams", "BottleSimNode", "main"]
 
@@ -61,7 +62,7 @@ class BottleSimNode(SimNode):
         self.pub_joints = self.create_publisher(JointState, "joint_states", RELIABLE)
         self.pub_truth = self.create_publisher(Odometry, "sim/contact_truth", RELIABLE)
         self.attach_world(self.sim, self.params.sim.world.arm.initial_positions_rad)
-        self.create_subscription(Vector3Stamped, "sim/bottle_impulse", self.on_impulse, RELIABLE)
+        subscribe(self, Vector3Stamped, "sim/bottle_impulse", self.on_impulse, RELIABLE)
 
         cal = self.sim.calibration
         rows, cols = cal.layout.cell_index

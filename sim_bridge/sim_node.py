@@ -46,9 +46,10 @@ from sensor_msgs.msg import JointState
 from sim_bridge.world import SimWorld
 from tactile_servo.core.commands import CommandError, JointLimits, merge_joint_command
 from tactile_servo.core.config import ConfigError, param
+from tactile_servo.experiment_file import LOOP_SUFFIX
 from tactile_servo.ros.messages import from_time, to_time
 from tactile_servo.ros.node_status import key_values
-from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
 from tactile_servo.ros.throttle import RejectLog
 
 __all__ = ["ClockConfig", "SimNode", "LoopTiming", "run_sim_node", "RELIABLE", "LATCHED"]
@@ -166,8 +167,7 @@ class SimNode(Node):
         self.world = world
         self.limits = JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper)
         self.command = np.asarray(initial_command, dtype=float).copy()
-        sub = self.create_subscription(JointState, "joint_commands", self.on_joint_command,
-                                       RELIABLE)
+        sub = subscribe(self, JointState, "joint_commands", self.on_joint_command, RELIABLE)
         self.command_topic = sub.topic_name
 
     def reject(self, topic: str, error: CommandError) -> None:
@@ -231,7 +231,7 @@ class SimNode(Node):
         values = {**self.timing.summary(), "sim_time_s": self.world.time_s, "final": final,
                   "clock_mode": self.params.clock.mode, "command_timeouts": self.command_timeouts,
                   "fault_events": self.fault_events, **self.rejects.counts()}
-        status = DiagnosticStatus(name=f"{self.get_name()}: loop", hardware_id=self.get_name())
+        status = DiagnosticStatus(name=self.get_name() + LOOP_SUFFIX, hardware_id=self.get_name())
         late = self.timing.missed_deadlines or self.timing.late_frames or self.command_timeouts
         status.level = DiagnosticStatus.WARN if late else DiagnosticStatus.OK
         status.message = "deadlines missed or frames late" if late else "on time"

@@ -16,6 +16,7 @@ file to its last complete record; :func:`repair_bag` rewrites it with summary an
 """
 from __future__ import annotations
 
+import importlib
 import os
 import re
 import struct
@@ -26,10 +27,12 @@ from typing import Iterator
 
 import yaml
 from mcap.exceptions import EndOfFile, McapError
-from mcap.reader import NonSeekingReader
+from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import CompressionType, Writer
 
-__all__ = ["message_definition", "BagWriter", "BagMessage", "read_messages", "repair_bag",
+__all__ = ["message_class", "leading_stamp", "stamp_ns", "message_definition", "BagWriter", "BagMessage", "BagTopic",
+           "read_messages", "bag_files", "bag_topics",
+           "repair_bag",
            "write_metadata", "qos_yaml", "qos_from_yaml"]
 
 MCAP_NAME = "bag_0.mcap"
@@ -63,6 +66,28 @@ def _dependencies(package: str, text: str) -> list[tuple[str, str]]:
             pkg, _, name = base.rpartition("/")
             deps.append((pkg or package, name))
     return deps
+
+
+def message_class(type_name: str) -> type:
+    """The installed Python class of ``pkg/msg/Type`` (ImportError or AttributeError if the
+    type is not installed)."""
+    package, _, name = type_name.replace("/msg/", "/").partition("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+def leading_stamp(type_name: str) -> bool:
+    """Whether messages of the type begin with a ``builtin_interfaces/Time`` (a
+    ``std_msgs/Header`` first, or a ``rosgraph_msgs/Clock``): :func:`stamp_ns` reads it."""
+    fields = list(message_class(type_name).get_fields_and_field_types().values())
+    return bool(fields) and fields[0] in ("std_msgs/Header", "builtin_interfaces/Time")
+
+
+def stamp_ns(data: bytes) -> int:
+    """The leading stamp of a CDR message (see :func:`leading_stamp`) in ns, read from the
+    bytes: sec (int32) and nanosec (uint32) right after the 4-byte encapsulation header, whose
+    second byte says the byte order (odd: little endian)."""
+    sec, nsec = struct.unpack_from("<iI" if data[1] & 1 else ">iI", data, 4)
+    return sec * 1_000_000_000 + nsec
 
 
 def message_definition(type_name: str) -> str:
@@ -197,13 +222,82 @@ class BagMessage:
     channel_metadata: dict  # offered_qos_profiles, topic_type_hash (as written)
 
 
-def read_messages(folder_or_file: str | Path) -> Iterator[BagMessage]:
-    """Every message of a bag in file order, up to the last complete record (works on a file
-    whose writer was killed)."""
+def bag_files(folder_or_file: str | Path) -> list[Path]:
+    """The MCAP files of a bag: a file as is; a rosbag2 folder's files in the order its
+    ``metadata.yaml`` lists them (a split recording has several), else its ``*.mcap``."""
     path = Path(folder_or_file)
-    if path.is_dir():
-        path = path / MCAP_NAME
+    if not path.is_dir():
+        return [path]
+    meta = path / "metadata.yaml"
+    if meta.is_file():
+        info = (yaml.safe_load(meta.read_text()) or {}).get("rosbag2_bagfile_information", {})
+        files = [path / f for f in info.get("relative_file_paths", [])]
+        if files and all(f.is_file() for f in files):
+            return files
+    files = sorted(path.glob("*.mcap"))
+    if not files:
+        raise FileNotFoundError(f"{path}: no .mcap file")
+    return files
+
+
+@dataclass(frozen=True)
+class BagTopic:
+    type: str
+    qos: QosProfiles  # the recorded publishers' profiles
+    count: int
+
+
+def bag_topics(folder_or_file: str | Path) -> dict[str, BagTopic]:
+    """Every topic of a bag with its type, recorded QoS and message count: from the files'
+    summaries, or by reading a file without one (a killed recording)."""
+    topics: dict[str, BagTopic] = {}
+
+    def add(topic: str, type_name: str, metadata: dict, count: int) -> None:
+        old = topics.get(topic)
+        qos = old.qos if old else qos_from_yaml(metadata.get("offered_qos_profiles", ""))
+        topics[topic] = BagTopic(type_name, qos, (old.count if old else 0) + count)
+
+    for path in bag_files(folder_or_file):
+        with open(path, "rb") as f:
+            try:
+                summary = make_reader(f).get_summary()
+            except (EndOfFile, McapError, struct.error, ValueError):
+                summary = None
+        if summary is not None and summary.statistics is not None:
+            counts = summary.statistics.channel_message_counts
+            for cid, channel in summary.channels.items():
+                add(channel.topic, summary.schemas[channel.schema_id].name,
+                    dict(channel.metadata), counts.get(cid, 0))
+            continue
+        for m in _read_file(path, False):
+            add(m.topic, m.type, m.channel_metadata, 1)
+    return topics
+
+
+def read_messages(folder_or_file: str | Path, log_time_order: bool = False
+                  ) -> Iterator[BagMessage]:
+    """Every message of a bag, in file order (default: read as it streams, up to the last
+    complete record, so a file whose writer was killed reads to where it died) or, with
+    ``log_time_order``, by log time within each file (needs the file's summary: a file without
+    one is read in file order)."""
+    for path in bag_files(folder_or_file):
+        yield from _read_file(path, log_time_order)
+
+
+def _read_file(path: Path, log_time_order: bool) -> Iterator[BagMessage]:
     with open(path, "rb") as f:
+        if log_time_order:
+            try:
+                reader = make_reader(f)
+                summary = reader.get_summary()
+            except (EndOfFile, McapError, struct.error, ValueError):
+                summary = None  # no usable summary: stream it
+            if summary is not None:
+                for schema, channel, message in reader.iter_messages(log_time_order=True):
+                    yield BagMessage(channel.topic, schema.name, message.log_time,
+                                     message.data, dict(channel.metadata))
+                return
+            f.seek(0)
         reader = NonSeekingReader(f, validate_crcs=False)
         try:
             # file order: log-time order would read to the end before yielding anything

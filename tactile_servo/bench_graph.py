@@ -35,19 +35,12 @@ FIELDS = ("layout", "executor", "load", "duration_s", "skin_rate_hz", "control_r
 
 def sim_loop_status(bag: Path) -> dict[str, str]:
     """The simulator's last loop status on /diagnostics (cumulative figures)."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.serialization import deserialize_message
+    from tactile_servo.analysis import BagInfo, decoded_messages
 
-    from tactile_servo.bag import read_messages
-
-    last: dict[str, str] = {}
-    for m in read_messages(bag):
-        if m.topic != "/diagnostics":
-            continue
-        for status in deserialize_message(m.data, DiagnosticArray).status:
-            if status.name.endswith(": loop"):
-                last = {kv.key: kv.value for kv in status.values}
-    return last
+    info = BagInfo()
+    for _ in decoded_messages(bag, set(), info):
+        pass
+    return info.loop
 
 
 class CpuLoad:

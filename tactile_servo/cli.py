@@ -54,6 +54,18 @@ def _params(args) -> int:
     return 0
 
 
+def _analyze(args) -> int:
+    from tactile_servo.analysis import report
+
+    return report.main(args)
+
+
+def _replay(args) -> int:
+    from tactile_servo import replay
+
+    return replay.main(args)
+
+
 def _experiment(args) -> int:
     from tactile_servo import experiment
 
@@ -255,6 +267,27 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--overwrite", action="store_true",
                      help="replace the bag, metrics and plot of a previous run in --out")
     exp.set_defaults(func=_experiment)
+
+    an = sub.add_parser("analyze", help="metrics, figures and an HTML report from a bag alone")
+    an.add_argument("bag", help="a rosbag2 MCAP folder (or its .mcap file) the runner wrote")
+    an.add_argument("--out", required=True, help="folder for metrics.json, PNGs, report.html")
+    an.add_argument("--experiment", help="for a bag without a run description: the "
+                    "experiment file it was recorded with")
+    an.add_argument("--seed", type=int, help="with --experiment: the run's seed")
+    an.set_defaults(func=_analyze)
+
+    rp = sub.add_parser("replay", help="re-run nodes of the graph on a bag's recorded inputs "
+                        "in lockstep; compare their outputs with the recorded ones")
+    rp.add_argument("bag", help="a rosbag2 MCAP folder the runner wrote")
+    rp.add_argument("--nodes", required=True, help="comma-separated nodes of the recorded "
+                    "experiment (not the simulator or the recorder), e.g. tactile_features")
+    rp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                    help="parameter override for a replayed node (YAML value), repeatable")
+    rp.add_argument("--out", required=True, help="folder for the new bag, replay.json, report")
+    rp.add_argument("--answer-timeout", type=float, default=2.0, metavar="S",
+                    help="longest wait for the outputs an input had in the recording "
+                         "(default 2 s)")
+    rp.set_defaults(func=_replay)
 
     cmp_ = sub.add_parser("compare", help="run experiments on the same seeds, tabulate, plot")
     cmp_.add_argument("experiments", nargs="+", help="experiment files (config/experiments/...)")

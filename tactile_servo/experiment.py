@@ -9,7 +9,9 @@ Start-up order: every node but the simulator first; once the runner sees the gra
 (``experiment.wait_for_edges``) it starts the simulator (``experiment.simulator``), which holds
 sim time at 0 until the topics of ``experiment.start_when_subscribed`` have their readers. The run ends when the simulator reaches
 the duration; every child is stopped (SIGINT, then SIGTERM, SIGKILL), also on Ctrl-C.
-Afterwards the bag is read back: ``metrics.json`` and PNG plots go to the output folder.
+Afterwards the bag is read back as ``tactile-servo analyze`` reads it (the runner records the
+run's description with it): ``metrics.json``, PNG plots and ``report.html`` go to the output
+folder.
 """
 from __future__ import annotations
 
@@ -21,9 +23,10 @@ from pathlib import Path
 
 import yaml
 
-from tactile_servo.experiment_file import Experiment, load_experiment, parse_sets
+from tactile_servo.experiment_file import Experiment, load_experiment, nest_params, parse_sets
 from tactile_servo.graph import NodeProcess, isolate_ros_environment, wait_until
 from tactile_servo.paths import resolve_config_path
+from tactile_servo.run_description import RunDescription
 
 
 def run_overrides(exp: Experiment, *, seed: int, duration_s: float, realtime: bool,
@@ -54,16 +57,7 @@ LAYOUTS = ("processes", "single-process", "chain")
 def overrides_file(overrides: dict[str, dict], path: Path) -> Path:
     """The overrides as a ROS 2 parameter file (one section per node, dotted names nested), for
     a process that runs several nodes: ``-p`` would reach all of them."""
-    doc = {}
-    for node, params in overrides.items():
-        tree: dict = {}
-        for dotted, value in params.items():
-            *parents, leaf = dotted.split(".")
-            branch = tree
-            for key in parents:
-                branch = branch.setdefault(key, {})
-            branch[leaf] = list(value) if isinstance(value, tuple) else value
-        doc[node] = {"ros__parameters": tree}
+    doc = {node: {"ros__parameters": nest_params(params)} for node, params in overrides.items()}
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
 
@@ -105,8 +99,10 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
     edges = {topic: (1, 1) for topic in run.wait_for_edges}  # topic -> (publishers, subscribers)
     sim = run.simulator
     procs: dict[str, NodeProcess] = {}
-    wall_start = time.monotonic()
+    description = RunDescription.of(exp, seed=seed, duration_s=duration, realtime=realtime,
+                                    layout=layout, overrides=overrides)
     with GraphWatch() as watch:
+        watch.publish_description(description.to_yaml())
         try:
             def container(nodes: list[str], log_name: str, *extra_args: str) -> NodeProcess:
                 overrides_path = overrides_file(overrides, out / "logs" / "overrides.yaml")
@@ -134,7 +130,6 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
                     wait_for_recorder(watch, exp, procs, bag)
                 procs[sim] = NodeProcess(sim, exp.files, overrides[sim],
                                          log_path=out / "logs" / f"{sim}.log")
-            wall_start = time.monotonic()
             watch.follow_clock(duration, progress)
             faults = ProcessFaults(exp, watch, procs, overrides, out / "logs")
             while procs[sim].poll() is None:
@@ -144,7 +139,6 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
                         if p.poll() is not None and n != sim and n not in faults.down]
                 if dead:
                     _fail(procs, f"node(s) {dead} exited during the run")
-            wall = time.monotonic() - wall_start
             sim_code = procs[sim].wait()
             if run.recorder and run.recorder not in faults.down:
                 # the simulator's final loop status goes out as it stops: stop the recorder only
@@ -157,21 +151,16 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
     if sim_code != 0 or any(c != 0 for n, c in codes.items() if n not in faults.down):
         raise RuntimeError(f"nodes exited with {codes}; logs in {out / 'logs'}:\n"
                            + procs[sim].output()[-2000:])
-    from tactile_servo.analysis import analyse_series, scenario_module
-
     if run.recorder in faults.down:  # killed: the bag has no summary, its end is where it died
         from tactile_servo.bag import repair_bag
 
         repair_bag(bag)
-    series = scenario_module(exp).series_from_bag(bag)
-    metrics = analyse_series(series, exp, out, seed=seed, duration_s=duration, wall_time_s=wall,
-                             overrides=overrides)
-    metrics["layout"] = layout
-    if run.recorder in faults.down:
-        metrics["bag_ends_s"] = series.end_s
-    if faults.events:
+    from tactile_servo.analysis.report import analyze_bag
+
+    metrics = analyze_bag(bag, out)  # what `tactile-servo analyze` makes of the bag alone
+    if faults.events:  # the bag has those before a killed recorder's end; the runner knows all
         metrics["process_faults"] = faults.events
-    finish_run(exp, metrics, series, bag.as_posix(), out, overrides)
+        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics
 
 

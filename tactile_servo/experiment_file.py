@@ -20,9 +20,10 @@ import yaml
 from tactile_servo.core.config import ConfigError, flatten, from_flat, param
 from tactile_servo.paths import resolve_config_path
 
-__all__ = ["ExperimentConfig", "ProcessFault", "RUNNER_FAULTS", "AnalysisConfig", "DatasetCutConfig",
+__all__ = ["ExperimentConfig", "ProcessFault", "RUNNER_FAULTS", "LOOP_SUFFIX", "AnalysisConfig", "DatasetCutConfig",
            "DemonstrationCutConfig", "Experiment",
-           "load_experiment", "flatten_params", "parse_sets"]
+           "load_experiment", "experiment_from_document", "flatten_params", "nest_params",
+           "parse_sets"]
 
 
 @dataclass
@@ -67,6 +68,7 @@ class DemonstrationCutConfig:
 
 # the /diagnostics status name under which the runner reports the nodes it killed or restarted
 RUNNER_FAULTS = "experiment_runner: process faults"
+LOOP_SUFFIX = ": loop"  # the simulator's loop status on /diagnostics: "<simulator>: loop"
 
 
 @dataclass(frozen=True)
@@ -161,12 +163,33 @@ def flatten_params(tree: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def nest_params(dotted: dict[str, Any]) -> dict:
+    """Dotted names -> nested dicts (the inverse of :func:`flatten_params`; tuples as lists)."""
+    tree: dict = {}
+    for name, value in dotted.items():
+        *parents, leaf = name.split(".")
+        branch = tree
+        for key in parents:
+            branch = branch.setdefault(key, {})
+        branch[leaf] = list(value) if isinstance(value, tuple) else value
+    return tree
+
+
 @dataclass
 class Experiment:
     path: Path
     run: ExperimentConfig
     params: dict[str, dict[str, Any]] = field(default_factory=dict)  # node -> dotted -> value
     files: list[Path] = field(default_factory=list)  # params files, base first (``extends``)
+    section: dict[str, Any] = field(default_factory=dict)  # the experiment section, dotted
+
+    def document(self) -> dict:
+        """The experiment as one self-contained file (``extends`` resolved, base values under
+        this file's): what a bag carries, so that it is analysed without the files."""
+        doc = {"experiment": {"ros__parameters": nest_params(self.section)}}
+        for node, values in self.params.items():
+            doc[node] = {"ros__parameters": nest_params(values)}
+        return doc
 
     @property
     def name(self) -> str:
@@ -221,12 +244,7 @@ def _read_file(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict, lis
     if path in seen:
         raise ConfigError(f"{path}: experiment.extends", str(path), "a file that does not "
                                                                     "extend itself")
-    doc = yaml.safe_load(path.read_text())
-    if not isinstance(doc, dict) or "experiment" not in doc:
-        raise ConfigError(f"{path}: experiment", None, "an 'experiment:' section")
-    section = flatten_params((doc["experiment"] or {}).get("ros__parameters", {}))
-    params = {node: flatten_params((sec or {}).get("ros__parameters", {}))
-              for node, sec in doc.items() if node != "experiment"}
+    section, params = _sections(yaml.safe_load(path.read_text()), path)
     base = section.pop("extends", "")
     if not base:
         return section, params, [path]
@@ -240,12 +258,36 @@ def _read_file(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict, lis
     return {**base_section, **section}, base_params, files + [path]
 
 
+def _sections(doc: Any, path: Path) -> tuple[dict, dict]:
+    """(experiment section, node params), dotted, of one parsed file."""
+    if not isinstance(doc, dict) or "experiment" not in doc:
+        raise ConfigError(f"{path}: experiment", None, "an 'experiment:' section")
+    section = flatten_params((doc["experiment"] or {}).get("ros__parameters", {}))
+    params = {node: flatten_params((sec or {}).get("ros__parameters", {}))
+              for node, sec in doc.items() if node != "experiment"}
+    return section, params
+
+
+def experiment_from_document(doc: dict, path: str | Path) -> Experiment:
+    """An experiment from :meth:`Experiment.document` (e.g. read from a bag); ``path`` is where
+    it came from (messages only). It may not ``extend`` another file."""
+    section, params = _sections(doc, Path(path))
+    if section.get("extends"):
+        raise ConfigError(f"{path}: experiment.extends", section["extends"],
+                          "nothing: a self-contained experiment document")
+    return _experiment(Path(path), section, params, [])
+
+
 def load_experiment(path: str | Path) -> Experiment:
     """An experiment file. ``experiment.extends: experiments/OTHER.yaml`` makes it a variant:
     the other file's sections underneath, this file's values over them (the nodes get both as
     ``--params-file``, in that order, which ROS merges the same way)."""
     path = Path(path)
     section, params, files = _read_file(path)
+    return _experiment(path, section, params, files)
+
+
+def _experiment(path: Path, section: dict, params: dict, files: list[Path]) -> Experiment:
     known = {i.name for i in flatten(ExperimentConfig)}
     unknown = sorted(set(section) - known)
     if unknown:  # a typo would silently keep a default
@@ -259,4 +301,4 @@ def load_experiment(path: str | Path) -> Experiment:
     if unknown_nodes:
         raise ConfigError(f"{path}: {unknown_nodes[0]}", None,
                           f"a node listed in experiment.nodes {run.nodes}")
-    return Experiment(path, run, params, files)
+    return Experiment(path, run, params, files, section)

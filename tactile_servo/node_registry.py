@@ -36,6 +36,8 @@ NODES: dict[str, NodeEntry] = {
     "pad_ik": NodeEntry("tactile_servo.nodes.pad_ik", "PadIkNode", "PadIkParams"),
     "bag_recorder": NodeEntry("tactile_servo.nodes.bag_recorder", "BagRecorderNode",
                               "BagRecorderParams"),
+    "bag_replay": NodeEntry("tactile_servo.nodes.bag_replay", "BagReplayNode",
+                            "BagReplayParams"),
 }
 
 

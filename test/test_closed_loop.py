@@ -102,28 +102,44 @@ def _same(graph: dict, in_process: dict, rel: float, settle_s: float):
 TOLERANCE = {"bottle_pid": (0.0, 0.0), "bottle_ddmpc": (0.0, 0.0)}
 
 
+PUSH = ["bottle_sim.sim.world.disturbance.times_s=[1.0]",
+        "bottle_sim.sim.world.disturbance.impulses_n_s=[0.03]"]
+
+
+@pytest.fixture(scope="module")
+def graph_run(tmp_path_factory):
+    """``graph_run(name)``: (output folder, metrics) of a 3 s lockstep graph run of
+    ``config/experiments/<name>.yaml`` with a push, seed 2; each made once for the module."""
+    runs = {}
+
+    def run(name: str):
+        if name not in runs:
+            out = tmp_path_factory.mktemp(name) / "graph"
+            runs[name] = out, run_experiment(f"config/experiments/{name}.yaml", out, seed=2,
+                                             duration_s=3.0, sets=PUSH, progress=False)
+        return runs[name]
+
+    return run
+
+
 @pytest.mark.parametrize("name", ["bottle_pid", "bottle_ddmpc"])
-def test_in_process_equals_graph(tmp_path, name):
+def test_in_process_equals_graph(tmp_path, graph_run, name):
     """One pipeline, two drivers: the in-process loop (no ROS) gives the graph's metrics, to
     the last digit, on a run with a push (so tuning and sweeps in process are trustworthy).
     The graph's bag is also read message by message by two independent readers."""
     from sim_bridge.in_process import run_in_process
 
-    path = f"config/experiments/{name}.yaml"
-    sets = ["bottle_sim.sim.world.disturbance.times_s=[1.0]",
-            "bottle_sim.sim.world.disturbance.impulses_n_s=[0.03]"]
-    graph = run_experiment(path, tmp_path / "graph", seed=2, duration_s=3.0, sets=sets,
-                           progress=False)
-    in_process = run_in_process(path, tmp_path / "in_process", seed=2, duration_s=3.0,
-                                sets=sets)
+    out, graph = graph_run(name)
+    in_process = run_in_process(f"config/experiments/{name}.yaml", tmp_path / "in_process",
+                                seed=2, duration_s=3.0, sets=PUSH)
     assert graph["layout"] == "processes" and in_process["layout"] == "in-process"
     assert not graph["bottle_fell"] and graph["max_abs_position_error_m"] > 0.005  # pushed
     _same(graph, in_process, *TOLERANCE[name])
-    _bag_reads_with_rosbags_and_mcap_ros2(tmp_path / "graph" / "bag")
+    _bag_reads_with_rosbags_and_mcap_ros2(out / "bag")
     # the simulator's loop timing on /diagnostics: lockstep answers every frame in time
     from tactile_servo.bench_graph import sim_loop_status
 
-    loop = sim_loop_status(tmp_path / "graph" / "bag")
+    loop = sim_loop_status(out / "bag")
     assert loop["final"] == "true", loop  # the figures after the loop, recorded
     assert loop["frames"] == loop["answered_frames"] == "750", loop
     assert loop["missed_deadlines"] == "0" and loop["late_frames"] == "0", loop
@@ -136,11 +152,9 @@ def test_single_process_layout_equals_in_process(tmp_path):
     from sim_bridge.in_process import run_in_process
 
     path = "config/experiments/bottle_pid.yaml"
-    sets = ["bottle_sim.sim.world.disturbance.times_s=[1.0]",
-            "bottle_sim.sim.world.disturbance.impulses_n_s=[0.03]"]
-    single = run_experiment(path, tmp_path / "single", seed=2, duration_s=3.0, sets=sets,
+    single = run_experiment(path, tmp_path / "single", seed=2, duration_s=3.0, sets=PUSH,
                             progress=False, layout="single-process")
-    in_process = run_in_process(path, None, seed=2, duration_s=3.0, sets=sets)
+    in_process = run_in_process(path, None, seed=2, duration_s=3.0, sets=PUSH)
     assert single["layout"] == "single-process"
     _same(single, in_process, *TOLERANCE["bottle_pid"])
     counts = single["message_counts"]
@@ -304,3 +318,77 @@ def test_pad_teach_and_follow_through_the_graph_equal_in_process(tmp_path):
     assert counts["/pad/image"] == counts["/controller/jacobian_status"] == \
         counts["/pad/cmd_twist"] == counts["/joint_commands"] == 600, counts
     _bag_reads_with_rosbags_and_mcap_ros2(tmp_path / "graph" / "bag")
+    _same_from_bag_alone(tmp_path / "graph", tmp_path / "analyzed")  # the pad's report
+
+
+def _same_from_bag_alone(run_dir, target):
+    """``tactile-servo analyze`` on a copy of the run's bag, away from its run folder (no
+    logs, no metrics, no experiment file needed): the live metrics.json, every value."""
+    import shutil
+
+    from tactile_servo.analysis.report import REPORT_NAME, analyze_bag
+
+    copy = target / "copied_bag"
+    shutil.copytree(run_dir / "bag", copy)
+    analyze_bag(copy, target / "report")
+    live = json.loads((run_dir / "metrics.json").read_text())
+    assert json.loads((target / "report" / "metrics.json").read_text()) == live
+    page = (target / "report" / REPORT_NAME).read_text()
+    assert page.count("data:image/png;base64,") == len(list(run_dir.glob("*.png"))) > 0
+    assert "cut short" not in page
+    return page
+
+
+@pytest.mark.parametrize("name", ["bottle_pid", "bottle_ddmpc"])
+def test_metrics_from_the_bag_alone_equal_the_live_ones(tmp_path, graph_run, name):
+    out, _ = graph_run(name)
+    page = _same_from_bag_alone(out, tmp_path)
+    figures = {p.name for p in (tmp_path / "report").glob("*.png")}
+    expected = {"run.png", "velocity_noise.png"} | ({"ddmpc_status.png"}
+                                                   if name == "bottle_ddmpc" else set())
+    assert figures == expected
+    assert "rms_position_error_m" in page and "bottle_fell" in page
+
+
+def test_a_bag_cut_short_is_analysed_as_far_as_it_goes(tmp_path, graph_run):
+    """The bag file cut at 60 % of its bytes, as a killed recorder leaves it (no summary, no
+    metadata.yaml): the analysis covers what is there and says where it ends."""
+    from tactile_servo.analysis.report import analyze_bag
+
+    out, live = graph_run("bottle_pid")
+    data = (out / "bag" / "bag_0.mcap").read_bytes()
+    (tmp_path / "bag").mkdir()
+    (tmp_path / "bag" / "bag_0.mcap").write_bytes(data[:int(0.6 * len(data))])
+    metrics = analyze_bag(tmp_path / "bag", tmp_path / "report")
+    assert 0.5 < metrics["bag_ends_s"] < 2.5, metrics["bag_ends_s"]
+    assert metrics["message_counts"]["/skin/frame"] < live["message_counts"]["/skin/frame"]
+    page = (tmp_path / "report" / "report.html").read_text()
+    assert f"ends at sim time {metrics['bag_ends_s']:.3f} s of 3 s" in page
+
+
+def test_replaying_nodes_on_a_bag_gives_their_recorded_outputs_until_a_parameter_changes(
+        tmp_path, graph_run):
+    """tactile-servo replay: the features on the recorded frames, and the PID with the IK in
+    open loop on the recorded features, give the recorded messages exactly; another FIR
+    cut-off changes the velocity and nothing else of the features; the new bag is analysed."""
+    from tactile_servo.replay import replay_nodes
+
+    out, _ = graph_run("bottle_pid")
+    same = replay_nodes(out / "bag", ["tactile_features"], tmp_path / "features",
+                        progress=False)
+    assert same["inputs"] == ["/skin/frame", "/skin/layout"]
+    assert same["topics"]["/tactile/features"] == {"recorded": 750, "replayed": 750,
+                                                   "equal": 750, "max_abs_difference": {}}
+    assert same["answer_timeouts"] == {}
+    loop = replay_nodes(out / "bag", ["pid_controller", "forearm_ik"], tmp_path / "pid",
+                        progress=False)
+    assert loop["inputs"] == ["/tactile/features"]
+    for topic in ("/controller/forearm_tilt", "/joint_commands"):
+        assert loop["topics"][topic]["equal"] == loop["topics"][topic]["recorded"] == 750
+    other = replay_nodes(out / "bag", ["tactile_features"], tmp_path / "fir5",
+                         ["tactile_features.velocity.fir_cutoff_hz=5.0"], progress=False)
+    features = other["topics"]["/tactile/features"]
+    assert features["replayed"] == 750 and features["equal"] < 10
+    assert list(features["max_abs_difference"]) == ["twist.twist.linear.x"], features
+    assert other["metrics"]["message_counts"]["/tactile/features"] == 750
+    assert (tmp_path / "fir5" / "report.html").is_file()

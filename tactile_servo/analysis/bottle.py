@@ -12,18 +12,18 @@ from pathlib import Path
 import numpy as np
 
 from tactile_servo.core.metrics import compute_metrics
-from tactile_servo.experiment_file import RUNNER_FAULTS, Experiment
+from tactile_servo.experiment_file import Experiment
 
 __all__ = ["BottleSeries", "SeriesRecorder", "VelocityNoise", "velocity_noise", "series_from_bag",
-           "score", "plot", "plot_velocity_noise", "ddmpc_solver_stats", "TRUTH_TOPIC", "FEATURES_TOPIC", "TILT_TOPIC",
-           "COMMAND_TOPIC", "DDMPC_STATUS_TOPIC"]
+           "score", "plot", "plot_run", "plot_velocity_noise", "plot_ddmpc_status",
+           "ddmpc_solver_stats", "TRUTH_TOPIC", "FEATURES_TOPIC", "TILT_TOPIC", "COMMAND_TOPIC",
+           "DDMPC_STATUS_TOPIC"]
 
 TRUTH_TOPIC = "/sim/contact_truth"
 FEATURES_TOPIC = "/tactile/features"
 TILT_TOPIC = "/controller/forearm_tilt"
 COMMAND_TOPIC = "/joint_commands"
 DDMPC_STATUS_TOPIC = "/controller/ddmpc_status"
-DIAGNOSTICS_TOPIC = "/diagnostics"
 FAULTS_SUFFIX = ": faults"  # the simulator's status for injected faults (sim_bridge.sim_node)
 
 
@@ -81,15 +81,18 @@ class SeriesRecorder:
                             dict(self.counts), sorted(self.fault_events))
 
 
-def series_from_bag(bag: str | Path) -> BottleSeries:
-    """The run's series from its bag, in one pass."""
-    from tactile_servo.analysis import decoded_messages
+def series_from_bag(bag: str | Path, info=None) -> BottleSeries:
+    """The run's series from its bag, in one pass (``info``: a
+    :class:`~tactile_servo.analysis.BagInfo` to fill on the way)."""
+    from tactile_servo.analysis import DIAGNOSTICS_TOPIC, BagInfo, decoded_messages
     from tactile_servo.ros.messages import from_time, read_features_message
 
+    info = BagInfo() if info is None else info
     rec = SeriesRecorder()
+    rec.counts = info.counts
     wanted = {TRUTH_TOPIC, FEATURES_TOPIC, TILT_TOPIC, COMMAND_TOPIC, DDMPC_STATUS_TOPIC,
               DIAGNOSTICS_TOPIC}
-    for topic, msg in decoded_messages(bag, wanted, rec.counts):
+    for topic, msg in decoded_messages(bag, wanted, info):
         t = from_time(msg.header.stamp)
         if topic == FEATURES_TOPIC:
             f = read_features_message(msg)
@@ -106,13 +109,12 @@ def series_from_bag(bag: str | Path) -> BottleSeries:
                 v = {kv.key: kv.value for kv in status.values}
                 if status.name.endswith(FAULTS_SUFFIX):
                     rec.fault_events.append((float(v["time_s"]), v["kind"], v["edge"]))
-                elif status.name == RUNNER_FAULTS:
-                    rec.fault_events.append((float(v["sim_time_s"]), f"{v['node']} {v['event']}",
-                                             "event"))
         else:
             values = {kv.key: kv.value for kv in msg.status[0].values}
             values["t"] = t
             rec.ddmpc_status.append(values)
+    rec.fault_events += [(e["sim_time_s"], f"{e['node']} {e['event']}", "event")
+                         for e in info.process_faults]
     return rec.series()
 
 
@@ -290,6 +292,57 @@ def score(s: BottleSeries, exp: Experiment, *, seed: int, duration_s: float,
 
 def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path,
          overrides: dict | None = None) -> None:
+    """``run.png`` (Figs. 7-9-like: position error, velocity, alpha, joint commands over time),
+    ``velocity_noise.png`` (Fig. 4-like, with the run's FIR) and, for a DDMPC run,
+    ``ddmpc_status.png`` (the solver over time)."""
+    plot_run(s, exp, seed, out, overrides)
+    from tactile_servo.pipeline import TactileFeaturesParams
+
+    v = exp.config("tactile_features", TactileFeaturesParams, sets=overrides).velocity
+    try:
+        vn = velocity_noise(s, v.fir_order, v.fir_cutoff_hz, v.nominal_rate_hz)
+    except ValueError:
+        vn = None  # never long enough in contact for the filter: no figure
+    if vn is not None:
+        plot_velocity_noise(vn, out / "velocity_noise.png",
+                            f"{exp.name}, seed {seed}: tactile velocity (Fig. 4-like)")
+    if s.ddmpc_status:
+        plot_ddmpc_status(s.ddmpc_status, out / "ddmpc_status.png", f"{exp.name}, seed {seed}")
+
+
+def plot_ddmpc_status(rows: list[dict], path: Path, title: str) -> None:
+    """The DDMPC's solver per control instant: solve time, iterations, and the instants whose
+    step was not a solution (by status)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = np.array([r["t"] for r in rows])
+    fig, axes = plt.subplots(3, 1, figsize=(11, 6), sharex=True, constrained_layout=True)
+    axes[0].plot(t, [float(r["solve_time_ms"]) for r in rows], "C0.", ms=2)
+    axes[0].set_ylabel("solve time [ms]")
+    axes[1].plot(t, [int(r["iterations"]) for r in rows], "C2.", ms=2)
+    axes[1].set_ylabel("iterations")
+    statuses = sorted({r["status"] for r in rows})
+    level = {name: i for i, name in enumerate(statuses)}
+    ok = np.array([r["ok"] == "true" for r in rows])
+    y = np.array([level[r["status"]] for r in rows])
+    axes[2].plot(t[ok], y[ok], "C0|", ms=6, label="solution")
+    axes[2].plot(t[~ok], y[~ok], "C3|", ms=8, label="fallback")
+    axes[2].set_yticks(range(len(statuses)), statuses, fontsize=7)
+    axes[2].set_ylabel("status")
+    axes[2].set_xlabel("sim time [s]")
+    axes[2].legend(fontsize=8, loc="upper right")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].set_title(f"{title}: DDMPC solver status")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def plot_run(s: BottleSeries, exp: Experiment, seed: int, out: Path,
+             overrides: dict | None = None) -> None:
     """``run.png``, Fig. 7-like: position error, velocity, alpha, joint commands over time."""
     import matplotlib
 

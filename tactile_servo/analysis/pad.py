@@ -92,14 +92,17 @@ class PadSeriesRecorder:
                          sorted(self.status, key=lambda r: r["t"]), dict(self.counts))
 
 
-def series_from_bag(bag: str | Path) -> PadSeries:
-    """The run's series from its bag, in one pass."""
-    from tactile_servo.analysis import decoded_messages
+def series_from_bag(bag: str | Path, info=None) -> PadSeries:
+    """The run's series from its bag, in one pass (``info``: a
+    :class:`~tactile_servo.analysis.BagInfo` to fill on the way)."""
+    from tactile_servo.analysis import BagInfo, decoded_messages
     from tactile_servo.ros.messages import from_time, image_to_array
 
+    info = BagInfo() if info is None else info
     rec = PadSeriesRecorder()
+    rec.counts = info.counts
     wanted = {IMAGE_TOPIC, JOINTS_TOPIC, CONTACT_TOPIC, TWIST_TOPIC, STATUS_TOPIC}
-    for topic, msg in decoded_messages(bag, wanted, rec.counts):
+    for topic, msg in decoded_messages(bag, wanted, info):
         t = from_time(msg.header.stamp)
         if topic == IMAGE_TOPIC:
             rec.images.append((t, image_to_array(msg).copy()))

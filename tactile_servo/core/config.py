@@ -18,7 +18,8 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any, Iterator
 
-__all__ = ["ConfigError", "param", "validate", "flatten", "from_flat", "ParamInfo", "to_ros_yaml"]
+__all__ = ["ConfigError", "param", "validate", "flatten", "from_flat", "ParamInfo", "to_ros_yaml",
+           "live_names", "check_live_change"]
 
 
 class ConfigError(ValueError):
@@ -34,13 +35,16 @@ class ConfigError(ValueError):
 
 
 def param(default: Any, doc: str, *, unit: str = "", low: float | None = None,
-          high: float | None = None, choices: tuple | None = None, integer: bool = False):
+          high: float | None = None, choices: tuple | None = None, integer: bool = False,
+          live: bool = False):
     """A dataclass field with unit, range/choices and description.
 
-    ``low``/``high`` are inclusive bounds, applied element-wise to list values.
+    ``low``/``high`` are inclusive bounds, applied element-wise to list values. ``live``: safe
+    to change while running (a gain, a reference, a limit the algorithm reads at every step);
+    the others are structural and read-only once a node runs.
     """
     meta = {"doc": doc, "unit": unit, "low": low, "high": high, "choices": choices,
-            "integer": integer}
+            "integer": integer, "live": live}
     if isinstance(default, list):
         return field(default_factory=lambda d=tuple(default): list(d), metadata=meta)
     return field(default=default, metadata=meta)
@@ -59,6 +63,7 @@ class ParamInfo:
     high: float | None
     choices: tuple | None
     integer: bool
+    live: bool = False
 
     def allowed(self) -> str:
         if self.type is bool:
@@ -74,7 +79,8 @@ class ParamInfo:
 
     def description(self) -> str:
         unit = f" [{self.unit}]" if self.unit else ""
-        return f"{self.doc}{unit}"
+        live = " (live: settable while running)" if self.live else ""
+        return f"{self.doc}{unit}{live}"
 
 
 def _field_type(cls: type, f: dataclasses.Field) -> type:
@@ -98,7 +104,23 @@ def flatten(obj_or_cls: Any, prefix: str = "") -> Iterator[ParamInfo]:
         if "doc" not in m:
             raise TypeError(f"{cls.__name__}.{f.name} must be declared with param()")
         yield ParamInfo(name, value, _field_type(cls, f), m["doc"], m["unit"], m["low"], m["high"],
-                        m["choices"], m["integer"])
+                        m["choices"], m["integer"], m.get("live", False))
+
+
+def live_names(obj_or_cls: Any) -> list[str]:
+    """The dotted names of a config's parameters that may change while running."""
+    return [i.name for i in flatten(obj_or_cls) if i.live]
+
+
+def check_live_change(old: Any, new: Any) -> Any:
+    """``new`` if it differs from ``old`` only in live parameters; ConfigError naming the first
+    structural parameter that changed otherwise."""
+    before = {i.name: i.value for i in flatten(old)}
+    for info in flatten(new):
+        if not info.live and info.value != before[info.name]:
+            raise ConfigError(info.name, info.value, f"{before[info.name]!r} only: structural, "
+                              f"read-only while running")
+    return new
 
 
 def _element_type(info: ParamInfo) -> type:

@@ -39,7 +39,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from tactile_servo.core.config import ConfigError, param
+from tactile_servo.core.config import ConfigError, check_live_change, param
 from tactile_servo.core.ddmpc import Dataset, DatasetError, Ddmpc, DdmpcConfig, StepStatus, hankel
 from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
 from tactile_servo.core.servo import FeatureSample, ServoOutput, TiltServo
@@ -77,7 +77,7 @@ class SolverFaultConfig:
 @dataclass
 class DdmpcServoConfig:
     reference_m: float = param(0.13, "desired contact position c_ref along the forearm",
-                               unit="m", low=0.0, high=1.0)
+                               unit="m", low=0.0, high=1.0, live=True)
     sample_every: int = param(2, "control every k-th feature sample (300 Hz / 2 = 150 Hz); "
                               "the dataset must be sampled at the same rate", low=1, high=100,
                               integer=True)
@@ -95,11 +95,16 @@ class DdmpcServoConfig:
     equilibrium_gain: float = param(
         0.0, "offset-free (beyond the paper): u^s follows the integral of the position error, "
         "u^s += k (c - c_ref) dt, so that a persistent forcing is met by a shifted equilibrium; "
-        "0: u^s = alpha_rest (the paper)", unit="rad/(m s)", low=0.0, high=1000.0)
+        "0: u^s = alpha_rest (the paper)", unit="rad/(m s)", low=0.0, high=1000.0, live=True)
     equilibrium_limit_rad: float = param(0.05, "|u^s - alpha_rest| at most this", unit="rad",
-                                         low=0.0, high=1.0)
+                                         low=0.0, high=1.0, live=True)
     ddmpc: DdmpcConfig = field(default_factory=DdmpcConfig)
     online: OnlineDataConfig = field(default_factory=OnlineDataConfig)
+
+    def check(self):
+        if self.input_form == "incremental" and self.equilibrium_gain > 0.0:
+            raise ConfigError("equilibrium_gain", self.equilibrium_gain,
+                              "0 with input_form incremental (already offset-free)")
     solver_faults: SolverFaultConfig = field(default_factory=SolverFaultConfig)
 
 
@@ -155,6 +160,12 @@ class DdmpcServo(TiltServo):
         self.u_s = np.array([u_s])
         if not self.incremental:
             self.mpc.set_equilibrium_input(u_s)
+
+    def retune(self, config: DdmpcServoConfig) -> None:
+        """A new reference or equilibrium rule (the live parameters of
+        :class:`DdmpcServoConfig`), used from the next control instant on; ConfigError if a
+        structural one (the QP's weights, the order, the rate) differs."""
+        self.config = check_live_change(self.config, config)
 
     def interrupt(self) -> None:
         """After a gap: the past window (the initial condition) and the plans made from it are

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tactile_servo.core.config import param
+from tactile_servo.core.config import check_live_change, param
 from tactile_servo.core.excitation import ExcitationConfig, PrbsExcitation
 from tactile_servo.core.servo import FIRST_SAMPLE_PERIOD_S, FeatureSample, ServoOutput, TiltServo
 
@@ -26,15 +26,15 @@ __all__ = ["PidConfig", "IncrementalPid", "PidServoConfig", "PidServo"]
 @dataclass
 class PidConfig:
     reference_m: float = param(0.13, "desired contact position c_ref along the forearm",
-                               unit="m", low=0.0, high=1.0)
-    kp: float = param(3.0, "proportional gain", unit="rad/m", low=0.0, high=1000.0)
-    ki: float = param(0.0, "integral gain", unit="rad/(m s)", low=0.0, high=10000.0)
+                               unit="m", low=0.0, high=1.0, live=True)
+    kp: float = param(3.0, "proportional gain", unit="rad/m", low=0.0, high=1000.0, live=True)
+    ki: float = param(0.0, "integral gain", unit="rad/(m s)", low=0.0, high=10000.0, live=True)
     kd: float = param(1.0, "derivative gain on the tactile velocity", unit="rad s/m", low=0.0,
-                      high=1000.0)
+                      high=1000.0, live=True)
     alpha_limit_rad: float = param(0.25, "output saturation |alpha|", unit="rad", low=0.0,
-                                   high=1.5)
+                                   high=1.5, live=True)
     alpha_rate_limit_rad_s: float = param(2.0, "output rate limit", unit="rad/s", low=0.0,
-                                          high=100.0)
+                                          high=100.0, live=True)
     alpha_rest_rad: float = param(0.0, "command without contact", unit="rad", low=-1.5,
                                   high=1.5)
 
@@ -105,6 +105,11 @@ class PidServo(TiltServo):
         self._count = 0
         self._last_sample_s: float | None = None
         self._first_s: float | None = None
+
+    def retune(self, pid: PidConfig) -> None:
+        """New gains, reference or limits (the live parameters of :class:`PidConfig`), used
+        from the next control instant on; ConfigError if a structural one differs."""
+        self.pid.config = check_live_change(self.pid.config, pid)
 
     def interrupt(self) -> None:
         """After a gap: the increments start afresh (the first-sample rule), the command stays."""

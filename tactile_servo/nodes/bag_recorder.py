@@ -9,7 +9,6 @@ A chunk is flushed at least every ``flush_period_s``, so a SIGKILL loses at most
 """
 from __future__ import annotations
 
-import importlib
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +17,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from tactile_servo.bag import BagWriter
+from tactile_servo.bag import BagWriter, message_class
+from tactile_servo.ros.bag_qos import offered_qos_profiles, type_hash
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
@@ -37,36 +37,6 @@ class BagRecorderParams:
     def check(self):
         if not self.output_dir:
             raise ConfigError("output_dir", self.output_dir, "a folder path")
-
-
-def _message_class(type_name: str):
-    package, _, name = type_name.replace("/msg/", "/").partition("/")
-    return getattr(importlib.import_module(f"{package}.msg"), name)
-
-
-def _duration(d) -> dict:
-    sec, nsec = divmod(int(d.nanoseconds), 1_000_000_000)
-    return {"sec": sec, "nsec": nsec}
-
-
-def offered_qos_profiles(infos) -> list[dict]:
-    """The publishers' QoS profiles as rosbag2 (metadata version 9) writes them."""
-    return [{"history": q.history.name.lower(), "depth": int(q.depth),
-             "reliability": q.reliability.name.lower(),
-             "durability": q.durability.name.lower(), "deadline": _duration(q.deadline),
-             "lifespan": _duration(q.lifespan), "liveliness": q.liveliness.name.lower(),
-             "liveliness_lease_duration": _duration(q.liveliness_lease_duration),
-             "avoid_ros_namespace_conventions": bool(q.avoid_ros_namespace_conventions)}
-            for q in (i.qos_profile for i in infos)]
-
-
-def type_hash(infos) -> str:
-    """``RIHS01_...`` of the topic's type, as the publishers announce it ('' if none does)."""
-    for i in infos:
-        text = str(i.topic_type_hash)
-        if text.startswith("RIHS"):
-            return text
-    return ""
 
 
 class BagRecorderNode(Node):
@@ -97,7 +67,7 @@ class BagRecorderNode(Node):
                 continue
             type_name = types[0]
             try:
-                cls = _message_class(type_name)
+                cls = message_class(type_name)
                 self.writer.add_topic(topic, type_name, offered_qos_profiles(infos),
                                       type_hash(infos))
             except (ImportError, AttributeError, FileNotFoundError) as exc:

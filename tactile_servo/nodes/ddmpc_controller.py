@@ -57,6 +57,9 @@ class DdmpcControllerNode(TiltControllerNode):
         self._solves = 0
         self.start(servo)
 
+    def retune(self, params: DdmpcControllerParams) -> None:
+        self.servo.retune(params.controller)
+
     def on_output(self, msg, sample: FeatureSample, out: ServoOutput) -> None:
         if out.step is not None:
             self.publish_step(msg.header.stamp, sample.stamp_s, out)

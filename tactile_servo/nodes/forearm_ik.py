@@ -37,7 +37,7 @@ from tactile_servo.pipeline import ForearmIkParams
 from tactile_servo.ros.messages import from_time
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.node_status import OK, WARN, NodeStatus
-from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
 from tactile_servo.ros.throttle import RejectLog
 from tactile_servo.ros.tilt_controller import TILT_JOINT
 
@@ -53,8 +53,8 @@ class ForearmIkNode(Node):
         self.rejects = RejectLog(self.get_logger())
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(JointState, "joint_commands", qos)
-        self.create_subscription(JointState, "controller/forearm_tilt", self.on_tilt, qos)
-        self.create_subscription(PoseStamped, "forearm/reference", self.on_reference, qos)
+        subscribe(self, JointState, "controller/forearm_tilt", self.on_tilt, qos)
+        subscribe(self, PoseStamped, "forearm/reference", self.on_reference, qos)
         self.halted = False
         self.halts = 0
         self.status = NodeStatus(self, self.rejects, lambda: {

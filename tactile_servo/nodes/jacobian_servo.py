@@ -32,7 +32,7 @@ from tactile_servo.pipeline import JacobianServoParams, jacobian_servo, jacobian
 from tactile_servo.ros.messages import ImageError, from_time, image_to_array
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.node_status import ERROR, OK, WARN, NodeStatus, key_values
-from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
 from tactile_servo.ros.throttle import RejectLog
 
 __all__ = ["JacobianServoNode", "JacobianServoParams", "main", "twist_message"]
@@ -67,7 +67,7 @@ class JacobianServoNode(Node):
         self.status = NodeStatus(self, self.rejects, lambda: {
             "step": self.servo.sequencer.index, "steps_total": demo.steps,
             "jacobian_resets": self.servo.estimator.resets})
-        self.create_subscription(Image, "pad/image", self.on_image, qos)
+        subscribe(self, Image, "pad/image", self.on_image, qos)
         self.get_logger().info(
             f"demonstration {self.params.demonstration_file}: {demo.steps} steps of "
             f"{self.shape[0]}x{self.shape[1]} at {demo.rate_hz:g} Hz ({demo.source}); "

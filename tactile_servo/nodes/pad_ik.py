@@ -29,7 +29,7 @@ from tactile_servo.pipeline import PadIkParams
 from tactile_servo.ros.messages import from_time
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.node_status import OK, WARN, NodeStatus
-from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
 from tactile_servo.ros.throttle import RejectLog
 
 __all__ = ["PadIkNode", "PadIkParams", "main", "read_pad_twist"]
@@ -64,8 +64,8 @@ class PadIkNode(Node):
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(JointState, "joint_commands", qos)
         # joint_states first: in one executor its first message is taken before a twist
-        self.create_subscription(JointState, "joint_states", self.on_joint_states, qos)
-        self.create_subscription(TwistStamped, "pad/cmd_twist", self.on_twist, qos)
+        subscribe(self, JointState, "joint_states", self.on_joint_states, qos)
+        subscribe(self, TwistStamped, "pad/cmd_twist", self.on_twist, qos)
 
     def on_joint_states(self, msg: JointState) -> None:
         if self.commander.started:

@@ -20,7 +20,7 @@ from tactile_servo.pipeline import PadTeacherParams
 from tactile_servo.ros.messages import from_time
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.node_status import OK, NodeStatus
-from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
 from tactile_servo.ros.throttle import RejectLog
 
 __all__ = ["PadTeacherNode", "PadTeacherParams", "main"]
@@ -35,7 +35,7 @@ class PadTeacherNode(Node):
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(TwistStamped, "pad/cmd_twist", qos)
         self.status = NodeStatus(self, RejectLog(self.get_logger()), lambda: {})
-        self.create_subscription(Image, "pad/image", self.on_image, qos)
+        subscribe(self, Image, "pad/image", self.on_image, qos)
         m = self.motion
         self.get_logger().info(f"teaching: traverse from {m.traverse_start_s:.3f} s to "
                                f"{m.traverse_end_s:.3f} s after the first frame")

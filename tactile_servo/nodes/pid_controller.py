@@ -25,6 +25,9 @@ class PidControllerNode(TiltControllerNode):
         super().__init__("pid_controller", PidControllerParams, **kwargs)
         self.start(pid_servo(self.params))
 
+    def retune(self, params: PidControllerParams) -> None:
+        self.servo.retune(params.pid)
+
 
 def main(args=None) -> int:
     return spin_node(PidControllerNode, "pid_controller", args)

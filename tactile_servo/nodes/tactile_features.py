@@ -36,7 +36,7 @@ from tactile_servo.ros.messages import (contact_info_message, features_message, 
                                         image_to_array, read_layout_cloud)
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.node_status import OK, WARN, NodeStatus
-from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
 from tactile_servo.ros.throttle import RejectLog
 
 __all__ = ["TactileFeaturesNode", "TactileFeaturesParams", "calibration_from_layout", "main"]
@@ -66,8 +66,8 @@ class TactileFeaturesNode(Node):
         self.pub_info = self.create_publisher(JointState, "tactile/contact_info", qos)
         self.status = NodeStatus(self, self.rejects, self.status_values)
         self.status.set(WARN, "waiting for skin/layout")
-        self.create_subscription(PointCloud2, "skin/layout", self.on_layout, latched)
-        self.create_subscription(Image, "skin/frame", self.on_frame, qos)
+        subscribe(self, PointCloud2, "skin/layout", self.on_layout, latched)
+        subscribe(self, Image, "skin/frame", self.on_frame, qos)
 
     def status_values(self) -> dict:
         values = {"frames_dropped_before_layout": self.dropped_before_layout}

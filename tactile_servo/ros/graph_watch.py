@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import rclpy
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
 from tqdm import tqdm
 
-from tactile_servo.experiment_file import RUNNER_FAULTS
+from tactile_servo.experiment_file import LOOP_SUFFIX, RUNNER_FAULTS
 from tactile_servo.ros.messages import from_time
+from tactile_servo.run_description import DESCRIPTION_TOPIC
 
 __all__ = ["GraphWatch"]
 
@@ -31,6 +33,13 @@ class GraphWatch:
         self.executor.spin_once(timeout_sec=timeout_s)
         return False
 
+    def publish_description(self, text: str) -> None:
+        """The run's description (YAML), latched: the recorder gets it whenever it subscribes."""
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._description_pub = self.node.create_publisher(String, DESCRIPTION_TOPIC, qos)
+        self._description_pub.publish(String(data=text))
+
     def connected(self, topic: str, publishers: int, subscribers: int) -> bool:
         name = topic if topic.startswith("/") else "/" + topic
         return (self.node.count_publishers(name) >= publishers
@@ -44,9 +53,10 @@ class GraphWatch:
         for topic, _ in self.node.get_topic_names_and_types():
             if topic in exclude or (only and topic not in only):
                 continue
-            if not [i for i in self.node.get_publishers_info_by_topic(topic)
+            if topic != DESCRIPTION_TOPIC and not [
+                    i for i in self.node.get_publishers_info_by_topic(topic)
                     if i.node_name != self.node.get_name()]:
-                continue  # only this runner's own topics: nothing to wait for
+                continue  # only this runner's own topics (but its description): nothing to wait for
             if not any(i.node_name == recorder
                        for i in self.node.get_subscriptions_info_by_topic(topic)):
                 missing.append(topic)
@@ -85,7 +95,7 @@ class GraphWatch:
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if not status.name.endswith(": loop"):
+            if not status.name.endswith(LOOP_SUFFIX):
                 continue
             values = {kv.key: kv.value for kv in status.values}
             self.final_loop_seen |= values.get("final") == "true"

@@ -13,6 +13,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from tactile_servo.core.config import ConfigError
+from tactile_servo.ros.params import reject_unknown_parameters
 
 __all__ = ["spin_node", "spin_nodes"]
 
@@ -73,6 +74,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], name: str, args=None,
     try:
         for factory in factories:
             nodes.append(factory())
+            reject_unknown_parameters(nodes[-1], qos_declared=True)
         started = True
         executor = EventsExecutor()
         for node in nodes:

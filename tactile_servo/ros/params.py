@@ -2,18 +2,21 @@
 from __future__ import annotations
 
 import typing
-from typing import Any
+from typing import Any, Callable
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType)
+                                ParameterType, SetParametersResult)
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException, ParameterUninitializedException)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
+from rclpy.qos_overriding_options import QoSOverridingOptions, QoSPolicyKind
 
 from tactile_servo.core.config import ConfigError, ParamInfo, flatten, from_flat
 
-__all__ = ["declare_config", "reject_unknown_parameters", "ConfigError"]
+__all__ = ["declare_config", "reject_unknown_parameters", "accept_live_parameters", "subscribe",
+           "ConfigError"]
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
@@ -30,7 +33,8 @@ def _descriptor(info: ParamInfo) -> ParameterDescriptor:
     else:
         elem = info.type
         ptype = _TYPES[elem]
-    d = ParameterDescriptor(description=info.description(), type=ptype, read_only=True,
+    d = ParameterDescriptor(description=info.description(), type=ptype,
+                            read_only=not info.live,
                             additional_constraints=f"allowed: {info.allowed()}")
     # Doubles also take integer literals from YAML (``rate_hz: 1200``): dynamic typing lets
     # them through and from_flat() converts and range-checks them.
@@ -92,12 +96,63 @@ def _type_text(info: ParamInfo) -> str:
     return f"a {info.type.__name__} {info.allowed()}"
 
 
-def reject_unknown_parameters(node: Node) -> None:
+QOS_OVERRIDES = "qos_overrides."  # rclpy's QoS override parameters (declared per subscription)
+_OVERRIDABLE = QoSOverridingOptions([QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH,
+                                     QoSPolicyKind.RELIABILITY, QoSPolicyKind.DURABILITY])
+
+
+def reject_unknown_parameters(node: Node, qos_declared: bool = False) -> None:
     """Raise ConfigError for a parameter given on the command line or in a params file that the
-    node never declared (ROS would silently ignore the typo)."""
+    node never declared (ROS would silently ignore the typo). ``qos_declared``: the node has
+    made its subscriptions, so ``qos_overrides.*`` are checked too (before, they are not yet
+    declared)."""
     declared = set(node._parameters)  # noqa: SLF001
-    unknown = sorted(set(node._parameter_overrides) - declared)  # noqa: SLF001
+    unknown = sorted(n for n in set(node._parameter_overrides) - declared  # noqa: SLF001
+                     if qos_declared or not n.startswith(QOS_OVERRIDES))
     if unknown:
         raise ConfigError(unknown[0], _override(node, unknown[0]),
                           f"a parameter of node '{node.get_name()}' (unknown parameter; "
                           f"{len(unknown)} unknown in all: {', '.join(unknown[:5])})")
+
+
+def subscribe(node: Node, msg_type: type, topic: str, callback: Callable, qos: QoSProfile,
+              **kwargs):
+    """``create_subscription`` whose QoS (history, depth, reliability, durability) a user can
+    override: ``qos_overrides./<topic>.subscription.reliability: best_effort`` connects a
+    best-effort driver; ``qos`` stays the default (reliable, for lockstep and recording)."""
+    try:
+        return node.create_subscription(msg_type, topic, callback, qos,
+                                        qos_overriding_options=_OVERRIDABLE, **kwargs)
+    except (InvalidParameterTypeException, InvalidParameterValueException, ParameterException,
+            RuntimeError, ValueError, KeyError) as exc:  # rclpy: RuntimeError on a bad policy
+        name = f"{QOS_OVERRIDES}{node.resolve_topic_name(topic)}.subscription"
+        raise ConfigError(name, None, f"history keep_last/keep_all, depth >= 0, reliability "
+                                      f"reliable/best_effort, durability volatile/"
+                                      f"transient_local ({exc})") from exc
+
+
+def accept_live_parameters(node: Node, cls: type, current: Callable[[], Any],
+                           apply: Callable[[Any], None], prefix: str = "") -> None:
+    """Let ``set_parameters`` change the live parameters of config ``cls`` (the others are
+    declared read-only, so ROS refuses them). A change is validated as at start-up (ranges,
+    the config's own checks, with every other value as it is now); a refused one keeps the old
+    values and says why. ``apply`` gets the new config: it takes effect at the next step."""
+
+    def on_set(parameters: list[Parameter]) -> SetParametersResult:
+        names = {prefix + i.name: i.name for i in flatten(cls)}
+        mine = [p for p in parameters if p.name in names]
+        if not mine:
+            return SetParametersResult(successful=True)
+        values = {i.name: i.value for i in flatten(current())}
+        for p in mine:
+            values[names[p.name]] = p.value
+        try:
+            new = from_flat(cls, values)
+        except ConfigError as exc:
+            node.get_logger().warning(f"refused: {exc}")
+            return SetParametersResult(successful=False, reason=str(exc.with_prefix(prefix)))
+        apply(new)
+        node.get_logger().info("set " + ", ".join(f"{p.name} = {p.value!r}" for p in mine))
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(on_set)

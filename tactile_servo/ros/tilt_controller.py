@@ -6,7 +6,9 @@ its :class:`~tactile_servo.core.servo.TiltServo`, exactly as the in-process loop
 message with NaN/inf values or a stamp that does not increase is rejected (error naming the
 field, at most once per second per field) and the last command is published again, so the
 lockstep simulator always gets its answer and the IK never sees NaN. Subclasses build the servo
-and may publish more from each :class:`~tactile_servo.core.servo.ServoOutput`.
+and may publish more from each :class:`~tactile_servo.core.servo.ServoOutput`. Live parameters
+(gains, reference, limits) can be changed with ``set_parameters``: validated as at start-up,
+they take effect at the next control instant (callbacks run between feature messages).
 """
 from __future__ import annotations
 
@@ -20,7 +22,8 @@ from tactile_servo.core.servo import FeatureSample, ServoOutput, TiltServo, upda
 from tactile_servo.pipeline import feature_gate
 from tactile_servo.ros.messages import read_features_message
 from tactile_servo.ros.node_status import OK, WARN, NodeStatus
-from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.params import (accept_live_parameters, declare_config,
+                                     reject_unknown_parameters, subscribe)
 from tactile_servo.ros.throttle import RejectLog
 
 __all__ = ["TILT_JOINT", "tilt_message", "TiltControllerNode"]
@@ -52,12 +55,22 @@ class TiltControllerNode(Node):
         self.fallbacks = 0
 
     def start(self, servo: TiltServo) -> None:
-        """Take the servo and subscribe (the subclass is ready for messages)."""
+        """Take the servo and subscribe (the subclass is ready for messages); from then on the
+        live parameters can be set while running."""
         self.servo = servo
+        accept_live_parameters(self, type(self.params), lambda: self.params, self._retune)
         self.status = NodeStatus(self, self.rejects, lambda: {
             "input_gaps": self.gate.gaps, "fallbacks": self.fallbacks,
             "alpha_rad": float(self.servo.alpha)})
-        self.create_subscription(Odometry, "tactile/features", self.on_features, self.qos)
+        subscribe(self, Odometry, "tactile/features", self.on_features, self.qos)
+
+    def _retune(self, params) -> None:
+        self.retune(params)
+        self.params = params
+
+    def retune(self, params) -> None:
+        """Hand the servo its new live parameters (subclasses: the part their servo takes)."""
+        raise NotImplementedError
 
     @staticmethod
     def state(sample: FeatureSample, out: ServoOutput) -> tuple[int, str]:

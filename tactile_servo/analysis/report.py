@@ -1,0 +1,118 @@
+"""``tactile-servo analyze BAG --out DIR``: a run's metrics, figures and HTML report from its bag.
+
+The bag alone is enough: the runner records the run's description
+(:mod:`tactile_servo.run_description`) with it, and the simulator's loop status (on
+/diagnostics) gives the wall time the run took. The graph runner scores its own runs with
+:func:`analyze_bag` too, so a report made later from a copied bag equals the live one. A bag
+cut short (a crash; no final loop status) is analysed as far as it goes: ``bag_ends_s`` in the
+metrics, and the report says so.
+"""
+from __future__ import annotations
+
+import base64
+import html
+import json
+import sys
+from pathlib import Path
+
+from tactile_servo.analysis import BagInfo, analyse_series, read_description, scenario_module
+from tactile_servo.run_description import RunDescription
+
+__all__ = ["analyze_bag", "write_report", "REPORT_NAME", "main"]
+
+REPORT_NAME = "report.html"
+
+
+def analyze_bag(bag: str | Path, out: str | Path | None,
+                description: RunDescription | None = None) -> dict:
+    """Metrics (and, with ``out``, ``metrics.json``, the scenario's figures and
+    ``report.html``) of the run recorded in ``bag``. ``description`` replaces the bag's own
+    (for a bag recorded without one)."""
+    from tactile_servo.experiment import finish_run
+
+    bag = Path(bag)
+    desc = description or read_description(bag)
+    exp = desc.experiment()
+    info = BagInfo()
+    series = scenario_module(exp).series_from_bag(bag, info)
+    # the simulator's loop wall time (cumulative in every loop status: the last one recorded)
+    wall = float(info.loop.get("loop_wall_s", 0.0))
+    out = Path(out) if out is not None else None
+    metrics = analyse_series(series, exp, out, seed=desc.seed, duration_s=desc.duration_s,
+                             wall_time_s=wall, overrides=desc.overrides)
+    metrics["layout"] = desc.layout
+    if not info.complete:
+        metrics["bag_ends_s"] = series.end_s
+    if info.process_faults:
+        metrics["process_faults"] = info.process_faults
+    if out is not None:
+        finish_run(exp, metrics, series, bag.as_posix(), out, desc.overrides)
+        write_report(out, metrics, desc, bag, info.complete)
+    return metrics
+
+
+def _rows(metrics: dict, prefix: str = "") -> list[tuple[str, str]]:
+    """The metrics as (dotted name, value) rows; message counts stay one row each."""
+    rows = []
+    for key, value in metrics.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict) and value:
+            rows += _rows(value, name + ".")
+        elif isinstance(value, float):
+            rows.append((name, f"{value:.6g}"))
+        else:
+            rows.append((name, json.dumps(value)))
+    return rows
+
+
+def write_report(out: Path, metrics: dict, desc: RunDescription, bag: Path,
+                 complete: bool) -> Path:
+    """One self-contained HTML page: the run, the figures in ``out`` (embedded), the metrics."""
+    esc = html.escape
+    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{esc(str(metrics.get('experiment', '')))}"
+             f" seed {desc.seed}</title><style>body{{font-family:sans-serif;max-width:1150px;"
+             "margin:1em auto}table{border-collapse:collapse}td{border-bottom:1px solid #ddd;"
+             "padding:2px 8px;font-family:monospace;font-size:90%}.warn{background:#fee;"
+             "padding:.5em;border:1px solid #c33}img{max-width:100%}</style></head><body>",
+             f"<h1>{esc(str(metrics.get('experiment', '')))}, seed {desc.seed}</h1>",
+             f"<p>Experiment <code>{esc(desc.experiment_path)}</code>, "
+             f"{'real time' if desc.realtime else 'lockstep'}, layout {esc(desc.layout)}, "
+             f"{desc.duration_s:g} s of sim time asked for; bag <code>{esc(str(bag))}</code>.</p>"]
+    if not complete:
+        parts.append(f"<p class='warn'>The bag was cut short: it ends at sim time "
+                     f"{metrics.get('bag_ends_s', 0.0):.3f} s of {desc.duration_s:g} s (no final "
+                     f"loop status). Everything below covers the run up to there.</p>")
+    sets = {n: v for n, v in desc.overrides.items() if v}
+    if sets:
+        parts.append("<h2>Overrides</h2><pre>" + esc(json.dumps(sets, indent=1)) + "</pre>")
+    for png in sorted(out.glob("*.png")):
+        data = base64.b64encode(png.read_bytes()).decode()
+        parts.append(f"<h2>{esc(png.stem)}</h2><img alt='{esc(png.name)}' "
+                     f"src='data:image/png;base64,{data}'>")
+    parts.append("<h2>Metrics</h2><table>" + "".join(
+        f"<tr><td>{esc(k)}</td><td>{esc(v)}</td></tr>" for k, v in _rows(metrics)) + "</table>")
+    parts.append("</body></html>\n")
+    path = out / REPORT_NAME
+    path.write_text("\n".join(parts))
+    return path
+
+
+def main(args) -> int:
+    description = None
+    if args.experiment:
+        from tactile_servo.experiment_file import load_experiment
+        from tactile_servo.paths import resolve_config_path
+
+        exp = load_experiment(resolve_config_path(args.experiment))
+        description = RunDescription.of(exp, seed=exp.run.seed if args.seed is None else
+                                        args.seed, duration_s=exp.run.duration_s,
+                                        realtime=False, layout="unknown", overrides={})
+    out = Path(args.out)
+    metrics = analyze_bag(args.bag, out, description)
+    if "bag_ends_s" in metrics:
+        print(f"the bag was cut short: it ends at sim time {metrics['bag_ends_s']:.3f} s",
+              file=sys.stderr)
+    print(json.dumps({k: v for k, v in metrics.items() if not isinstance(v, (dict, list))},
+                     indent=2))
+    print(f"wrote {out / 'metrics.json'}, {out / REPORT_NAME} and plots in {out}")
+    return 0

@@ -1,0 +1,79 @@
+"""QoS profiles as rosbag2 records them (metadata version 9) and back: the recorder writes a
+topic's publishers' profiles, the replay publishes with them."""
+from __future__ import annotations
+
+from rclpy.duration import Duration
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
+                       ReliabilityPolicy)
+
+__all__ = ["offered_qos_profiles", "type_hash", "qos_from_offered"]
+
+
+def _duration(d) -> dict:
+    sec, nsec = divmod(int(d.nanoseconds), 1_000_000_000)
+    return {"sec": sec, "nsec": nsec}
+
+
+def offered_qos_profiles(infos) -> list[dict]:
+    """The publishers' QoS profiles (``TopicEndpointInfo``) as rosbag2 writes them."""
+    return [{"history": q.history.name.lower(), "depth": int(q.depth),
+             "reliability": q.reliability.name.lower(),
+             "durability": q.durability.name.lower(), "deadline": _duration(q.deadline),
+             "lifespan": _duration(q.lifespan), "liveliness": q.liveliness.name.lower(),
+             "liveliness_lease_duration": _duration(q.liveliness_lease_duration),
+             "avoid_ros_namespace_conventions": bool(q.avoid_ros_namespace_conventions)}
+            for q in (i.qos_profile for i in infos)]
+
+
+def type_hash(infos) -> str:
+    """``RIHS01_...`` of the topic's type, as the publishers announce it ('' if none does)."""
+    for i in infos:
+        text = str(i.topic_type_hash)
+        if text.startswith("RIHS"):
+            return text
+    return ""
+
+
+def _policy(enum, value, default):
+    if isinstance(value, int):  # rosbag2 before Jazzy wrote the enums' numbers
+        try:
+            return enum(value)
+        except ValueError:
+            return default
+    name = str(value or "").upper()
+    return enum[name] if name in enum.__members__ else default
+
+
+def _from_duration(d) -> Duration:
+    if not isinstance(d, dict):
+        return Duration()
+    return Duration(seconds=int(d.get("sec", 0)), nanoseconds=int(d.get("nsec", 0)))
+
+
+def qos_from_offered(profiles: list[dict], depth: int = 100) -> QoSProfile:
+    """A publisher profile that every recorded publisher's subscribers accept: reliable
+    unless a recorded publisher was best effort, transient local if every one was (latched
+    topics stay latched), keep-last ``depth`` (recorded depths are often 0: the graph does
+    not report them). Deadline, lifespan and liveliness of the first profile."""
+    if not profiles:
+        return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+    reliability = [_policy(ReliabilityPolicy, p.get("reliability"), ReliabilityPolicy.RELIABLE)
+                   for p in profiles]
+    durability = [_policy(DurabilityPolicy, p.get("durability"), DurabilityPolicy.VOLATILE)
+                  for p in profiles]
+    first = profiles[0]
+    profile = QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=max(depth, int(first.get("depth") or 0)),
+        reliability=ReliabilityPolicy.BEST_EFFORT if ReliabilityPolicy.BEST_EFFORT in
+        reliability else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if all(
+            d == DurabilityPolicy.TRANSIENT_LOCAL for d in durability)
+        else DurabilityPolicy.VOLATILE,
+        liveliness=_policy(LivelinessPolicy, first.get("liveliness"),
+                           LivelinessPolicy.SYSTEM_DEFAULT))
+    for name in ("deadline", "lifespan", "liveliness_lease_duration"):
+        d = _from_duration(first.get(name))
+        # rosbag2 writes "infinite" as the largest values; keep the default then
+        if 0 < d.nanoseconds < 2**62:
+            setattr(profile, name, d)
+    return profile

@@ -1,0 +1,111 @@
+"""bag_replay: a bag played into a recorder gives the same messages back."""
+import numpy as np
+import pytest
+from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image, PointCloud2
+
+from tactile_servo.bag import BagWriter, bag_topics, message_class, read_messages
+from tactile_servo.graph import NodeProcess
+from tactile_servo.ros.messages import image_32fc1, to_time
+
+QOS = {"reliable": [{"history": "keep_last", "depth": 0, "reliability": "reliable",
+                     "durability": "volatile"}],
+       "latched": [{"history": "keep_last", "depth": 0, "reliability": "reliable",
+                    "durability": "transient_local"}],
+       "best_effort": [{"history": "keep_last", "depth": 0, "reliability": "best_effort",
+                        "durability": "volatile"}]}
+
+
+def synthetic_bag(folder, n=40, period_s=0.01):
+    """Frames, latched layout, best-effort odometry and /clock, ``period_s`` apart."""
+    w = BagWriter(folder)
+    w.add_topic("/skin/layout", "sensor_msgs/msg/PointCloud2", QOS["latched"])
+    w.add_topic("/skin/frame", "sensor_msgs/msg/Image", QOS["reliable"])
+    w.add_topic("/tactile/features", "nav_msgs/msg/Odometry", QOS["best_effort"])
+    w.add_topic("/clock", "rosgraph_msgs/msg/Clock", QOS["reliable"])
+    cloud = PointCloud2(height=1, width=3, point_step=4, row_step=12, data=bytes(range(12)))
+    w.write("/skin/layout", serialize_message(cloud), 1)
+    rng = np.random.default_rng(3)
+    for k in range(n):
+        t = 1.0 + k * period_s
+        ns = int(round(t * 1e9))
+        img = image_32fc1(rng.random((4, 5)).astype(np.float32))
+        img.header.stamp = to_time(t)
+        w.write("/clock", serialize_message(Clock(clock=to_time(t))), ns)
+        w.write("/skin/frame", serialize_message(img), ns)
+        odo = Odometry()
+        odo.header.stamp = to_time(t)
+        odo.pose.pose.position.x = float(k)
+        w.write("/tactile/features", serialize_message(odo), ns + 1000)
+    w.close()
+    return folder
+
+
+def by_topic(bag) -> dict[str, list]:
+    """Each topic's messages, deserialised: the middleware may pad a message's CDR to 4 bytes
+    (the encapsulation header says so), so equal messages need not be equal bytes."""
+    out: dict[str, list] = {}
+    for m in read_messages(bag):
+        out.setdefault(m.topic, []).append(deserialize_message(m.data, message_class(m.type)))
+    return out
+
+
+def replay_into_recorder(tmp_path, bag, rate, topics):
+    copy = tmp_path / "replayed"
+    with NodeProcess("bag_recorder", overrides={"output_dir": str(copy), "topics": topics},
+                     log_path=tmp_path / "recorder.log") as recorder:
+        player = NodeProcess("bag_replay", overrides={
+            "bag": str(bag), "rate": rate, "wait_for_subscribers": topics},
+            log_path=tmp_path / "replay.log")
+        assert player.wait(timeout=120) == 0, player.output()
+        recorder.stop()
+    return copy
+
+
+@pytest.mark.parametrize("rate", [1.0, 0.0])
+def test_replay_then_record_gives_the_same_messages(tmp_path, rate):
+    """Content and order on every topic (ROS orders messages per topic, not across topics),
+    the recorded QoS kept (a latched topic stays latched, best effort stays best effort), read
+    back with the project's reader and with rosbags."""
+    from rosbags.highlevel import AnyReader
+
+    bag = synthetic_bag(tmp_path / "original")
+    topics = sorted(bag_topics(bag))
+    copy = replay_into_recorder(tmp_path, bag, rate, topics)
+    assert by_topic(copy) == by_topic(bag)
+    recorded = bag_topics(copy)
+    assert recorded["/skin/layout"].qos[0]["durability"] == "transient_local"
+    assert recorded["/tactile/features"].qos[0]["reliability"] == "best_effort"
+    assert recorded["/skin/frame"].qos[0]["reliability"] == "reliable"
+    with AnyReader([copy]) as reader:
+        frames = [reader.deserialize(raw, c.msgtype) for c, _, raw in
+                  reader.messages([c for c in reader.connections if c.topic == "/skin/frame"])]
+    assert len(frames) == 40 and frames[0].encoding == "32FC1"
+
+
+def test_replay_selects_remaps_and_skips(tmp_path):
+    bag = synthetic_bag(tmp_path / "original", n=20)
+    copy = tmp_path / "replayed"
+    with NodeProcess("bag_recorder", overrides={"output_dir": str(copy),
+                                                "topics": ["/skin/frame_again"]},
+                     log_path=tmp_path / "recorder.log") as recorder:
+        player = NodeProcess("bag_replay", overrides={
+            "bag": str(bag), "rate": 0.0, "topics": ["/skin/frame"],
+            "remap": ["/skin/frame:=/skin/frame_again"], "start_offset_s": 0.1 - 1e-4,
+            "wait_for_subscribers": ["/skin/frame"]}, log_path=tmp_path / "replay.log")
+        assert player.wait(timeout=120) == 0, player.output()
+        recorder.stop()
+    got = by_topic(copy)
+    assert list(got) == ["/skin/frame_again"]
+    # from 0.1 s after the first played message (frames 10 ms apart)
+    frames = by_topic(bag)["/skin/frame"]
+    assert got["/skin/frame_again"] == frames[10:]
+
+
+def test_replay_refuses_a_missing_bag_naming_the_parameter(tmp_path):
+    proc = NodeProcess("bag_replay", overrides={"bag": str(tmp_path / "none")},
+                       log_path=tmp_path / "replay.log")
+    assert proc.wait(timeout=30) == 2
+    assert "'bag'" in proc.output()
