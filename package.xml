@@ -24,6 +24,9 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <!-- tf2_msgs: optional (scene_publisher publishes /tf with it; without it the Foxglove
+       bridge writes the TFMessage bytes itself) -->
   <!-- Python libraries (rosdep keys; install_requires in setup.py says the same for pip) -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
@@ -33,12 +36,14 @@
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>proxsuite</exec_depend>
   <exec_depend>python3-pybullet</exec_depend>
-  <!-- mcap (the bag writer) and daqp (a QP solver of the DDMPC) have no rosdep key we could
-       verify: `pip install .` brings them (setup.py install_requires). -->
+  <!-- mcap (the bag writer), daqp (a QP solver of the DDMPC) and foxglove-sdk (the live view's
+       WebSocket server) have no rosdep key we could verify: `pip install .` brings them
+       (setup.py install_requires). -->
 
   <test_depend>python3-pytest</test_depend>
   <!-- rosbags, mcap-ros2-support (independent bag readers), osqp, cvxpy (independent QP
-       solvers), colcon-common-extensions: the pip extra `test`; no verified rosdep keys. -->
+       solvers), websockets (a Foxglove client), colcon-common-extensions: the pip extra
+       `test`; no verified rosdep keys. -->
 
   <export>
     <build_type>ament_python</build_type>

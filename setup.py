@@ -33,6 +33,8 @@ NODES = {
     "pad_ik": "tactile_servo.nodes.pad_ik:main",
     "bag_recorder": "tactile_servo.nodes.bag_recorder:main",
     "bag_replay": "tactile_servo.nodes.bag_replay:main",
+    "scene_publisher": "tactile_servo.nodes.scene_publisher:main",
+    "foxglove_bridge": "tactile_servo.nodes.foxglove_bridge:main",
 }
 
 setup(
@@ -59,6 +61,7 @@ setup(
         "tqdm",
         "dask[distributed]>=2024.1",  # sweeps: runs as tasks on a local or remote cluster
         "optuna>=3.0",  # sweeps: the Bayesian search (ask-and-tell)
+        "foxglove-sdk>=0.30",  # the live view: foxglove_bridge's WebSocket server
     ],
     extras_require={
         # ROS 2 Jazzy from PyPI wheels; machines with an apt ROS install skip this extra.
@@ -71,6 +74,7 @@ setup(
             "pytest>=7",
             "rosbags>=0.9.19",  # independent bag readers: the interoperability tests
             "mcap-ros2-support>=0.5",
+            "websockets>=15",  # a Foxglove WebSocket client for the bridge's test
             "colcon-common-extensions",
             "osqp>=1.0",  # an independent QP solver to check the DDMPC's against
             "cvxpy>=1.4",  # the straightforward DDMPC formulation (bench ddmpc, its test)

@@ -20,6 +20,7 @@ import importlib
 import os
 import re
 import struct
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,7 +31,7 @@ from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import CompressionType, Writer
 
-__all__ = ["message_class", "leading_stamp", "stamp_ns", "message_definition", "BagWriter", "BagMessage", "BagTopic",
+__all__ = ["qos_profile", "message_class", "leading_stamp", "stamp_ns", "message_definition", "BagWriter", "BagMessage", "BagTopic",
            "read_messages", "bag_files", "bag_topics",
            "repair_bag",
            "write_metadata", "qos_yaml", "qos_from_yaml"]
@@ -42,8 +43,9 @@ _SEPARATOR = "=" * 80
 
 
 def _share_dirs() -> list[Path]:
-    return [Path(p) / "share" for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)
-            if p]
+    """``share/`` of the ament prefixes, then of this Python's (where the ROS wheels put it)."""
+    prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    return [Path(p) / "share" for p in [*prefixes, sys.prefix]]
 
 
 def _msg_file(package: str, name: str) -> Path:
@@ -51,7 +53,8 @@ def _msg_file(package: str, name: str) -> Path:
         path = share / package / "msg" / f"{name}.msg"
         if path.is_file():
             return path
-    raise FileNotFoundError(f"no definition of {package}/msg/{name} under AMENT_PREFIX_PATH")
+    raise FileNotFoundError(f"no definition of {package}/msg/{name} under AMENT_PREFIX_PATH or "
+                            f"{sys.prefix}")
 
 
 def _dependencies(package: str, text: str) -> list[tuple[str, str]]:
@@ -90,11 +93,12 @@ def stamp_ns(data: bytes) -> int:
     return sec * 1_000_000_000 + nsec
 
 
-def message_definition(type_name: str) -> str:
+def message_definition(type_name: str, text: str | None = None) -> str:
     """The concatenated ``ros2msg`` definition of ``pkg/msg/Type`` (as rosbag2 stores it): its
-    own text, then every nested type once as ``=====...\\nMSG: pkg/Type\\n<text>``."""
+    own text, then every nested type once as ``=====...\\nMSG: pkg/Type\\n<text>``. ``text``:
+    the type's own ``.msg`` text, for a type that is not installed (its nested ones must be)."""
     package, _, name = type_name.replace("/msg/", "/").partition("/")
-    root = _msg_file(package, name).read_text()
+    root = text if text is not None else _msg_file(package, name).read_text()
     parts, seen, todo = [root.rstrip("\n")], set(), _dependencies(package, root)
     while todo:
         pkg, dep = todo.pop(0)
@@ -108,6 +112,17 @@ def message_definition(type_name: str) -> str:
 
 
 QosProfiles = list  # offered QoS profiles, rosbag2 v9 form: [{"history": "keep_last", ...}]
+_INFINITE = {"sec": 2147483647, "nsec": 4294967295}  # what rosbag2 writes for "no deadline"
+
+
+def qos_profile(reliability: str = "reliable", durability: str = "volatile",
+                depth: int = 100) -> dict:
+    """One offered QoS profile in rosbag2's form, every key (readers such as ``rosbags``
+    require them all), for topics a tool writes itself."""
+    return {"history": "keep_last", "depth": depth, "reliability": reliability,
+            "durability": durability, "deadline": dict(_INFINITE), "lifespan": dict(_INFINITE),
+            "liveliness": "automatic", "liveliness_lease_duration": dict(_INFINITE),
+            "avoid_ros_namespace_conventions": False}
 
 
 @dataclass
@@ -143,13 +158,15 @@ class BagWriter:
         self._schemas: dict[str, int] = {}  # one schema per message type
 
     def add_topic(self, topic: str, type_name: str, qos: QosProfiles = (),
-                  type_hash: str = "") -> None:
-        """A channel for ``topic`` with its publishers' QoS profiles and the type's hash."""
+                  type_hash: str = "", definition: str | None = None) -> None:
+        """A channel for ``topic`` with its publishers' QoS profiles and the type's hash;
+        ``definition``: the type's ``ros2msg`` schema, for a type that is not installed."""
         if topic in self.topics:
             return
         if type_name not in self._schemas:
-            self._schemas[type_name] = self._writer.register_schema(
-                type_name, "ros2msg", message_definition(type_name).encode())
+            text = definition if definition is not None else message_definition(type_name)
+            self._schemas[type_name] = self._writer.register_schema(type_name, "ros2msg",
+                                                                    text.encode())
         qos = [dict(q) for q in qos]
         metadata = {"offered_qos_profiles": qos_yaml(qos), "topic_type_hash": type_hash}
         channel = self._writer.register_channel(topic, "cdr", self._schemas[type_name], metadata)

@@ -66,6 +66,12 @@ def _replay(args) -> int:
     return replay.main(args)
 
 
+def _add_tf(args) -> int:
+    from tactile_servo import add_tf
+
+    return add_tf.main(args)
+
+
 def _experiment(args) -> int:
     from tactile_servo import experiment
 
@@ -275,6 +281,15 @@ def build_parser() -> argparse.ArgumentParser:
                     "experiment file it was recorded with")
     an.add_argument("--seed", type=int, help="with --experiment: the run's seed")
     an.set_defaults(func=_analyze)
+
+    at = sub.add_parser("add-tf", help="copy a bag with /tf computed from its joint states "
+                        "(for Foxglove's 3-D panel where tf2_msgs is not installed)")
+    at.add_argument("bag", help="a rosbag2 MCAP folder")
+    at.add_argument("--out", required=True, help="the new bag folder")
+    at.add_argument("--urdf", default="trx_arm.urdf", help="the robot's URDF (package urdf "
+                    "folder or a path; pad_robot.urdf for paper 001), default trx_arm.urdf")
+    at.add_argument("--every", type=int, default=1, help="a /tf for every k-th joint state")
+    at.set_defaults(func=_add_tf)
 
     rp = sub.add_parser("replay", help="re-run nodes of the graph on a bag's recorded inputs "
                         "in lockstep; compare their outputs with the recorded ones")

@@ -38,6 +38,10 @@ NODES: dict[str, NodeEntry] = {
                               "BagRecorderParams"),
     "bag_replay": NodeEntry("tactile_servo.nodes.bag_replay", "BagReplayNode",
                             "BagReplayParams"),
+    "scene_publisher": NodeEntry("tactile_servo.nodes.scene_publisher", "ScenePublisherNode",
+                                 "ScenePublisherParams"),
+    "foxglove_bridge": NodeEntry("tactile_servo.nodes.foxglove_bridge", "FoxgloveBridgeNode",
+                                 "FoxgloveBridgeParams"),
 }
 
 

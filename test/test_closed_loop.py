@@ -392,3 +392,35 @@ def test_replaying_nodes_on_a_bag_gives_their_recorded_outputs_until_a_parameter
     assert list(features["max_abs_difference"]) == ["twist.twist.linear.x"], features
     assert other["metrics"]["message_counts"]["/tactile/features"] == 750
     assert (tmp_path / "fir5" / "report.html").is_file()
+
+
+def test_the_foxglove_layout_plots_fields_the_graph_records(graph_run):
+    """Every plotted message path of config/foxglove/tactile_servo.json names a topic of a
+    DDMPC run's bag and a field its messages have (a typo would draw an empty plot)."""
+    import re
+
+    from rclpy.serialization import deserialize_message
+
+    from tactile_servo.bag import message_class, read_messages
+    from tactile_servo.paths import config_dir
+
+    layout = json.loads((config_dir() / "foxglove" / "tactile_servo.json").read_text())
+    paths = [p["value"] for key, panel in layout["configById"].items()
+             if key.startswith("Plot!") for p in panel["paths"]]
+    assert len(paths) >= 6
+    out, _ = graph_run("bottle_ddmpc")
+    first = {}
+    for m in read_messages(out / "bag"):
+        first.setdefault(m.topic, m)
+    images = [panel["imageMode"]["imageTopic"] for key, panel in layout["configById"].items()
+              if key.startswith("Image!")]
+    assert images and all(t in first for t in images)
+    for path in paths:
+        topic, _, fields = path.partition(".")
+        assert topic in first, path
+        value = deserialize_message(first[topic].data, message_class(first[topic].type))
+        for name, index in re.findall(r"(\w+)(?:\[(\d+)\])?", fields):
+            value = getattr(value, name)
+            if index:
+                value = value[int(index)]
+        assert isinstance(value, float), (path, value)

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from sim_bridge.pad_skin import PadConfig, PadSensor
-from sim_bridge.pad_world import ObjectConfig, PadWorld, PadWorldConfig, load_object
+from sim_bridge.pad_world import PadWorld, PadWorldConfig
+from tactile_servo.objects import ObjectConfig, load_object
 from tactile_servo.core.config import ConfigError
 
 

@@ -4,18 +4,14 @@ import pytest
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Image, PointCloud2
+from sensor_msgs.msg import PointCloud2
 
-from tactile_servo.bag import BagWriter, bag_topics, message_class, read_messages
+from tactile_servo.bag import BagWriter, bag_topics, message_class, qos_profile, read_messages
 from tactile_servo.graph import NodeProcess
 from tactile_servo.ros.messages import image_32fc1, to_time
 
-QOS = {"reliable": [{"history": "keep_last", "depth": 0, "reliability": "reliable",
-                     "durability": "volatile"}],
-       "latched": [{"history": "keep_last", "depth": 0, "reliability": "reliable",
-                    "durability": "transient_local"}],
-       "best_effort": [{"history": "keep_last", "depth": 0, "reliability": "best_effort",
-                        "durability": "volatile"}]}
+QOS = {"reliable": [qos_profile()], "latched": [qos_profile(durability="transient_local")],
+       "best_effort": [qos_profile(reliability="best_effort")]}
 
 
 def synthetic_bag(folder, n=40, period_s=0.01):

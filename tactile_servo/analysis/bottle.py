@@ -52,6 +52,11 @@ class BottleSeries:
         """Sim time of the last ground-truth sample (where a bag cut short ends)."""
         return float(self.t_truth[-1]) if len(self.t_truth) else 0.0
 
+    @property
+    def start_s(self) -> float:
+        """Sim time of the first ground-truth sample (a recorder that came late starts later)."""
+        return float(self.t_truth[0]) if len(self.t_truth) else 0.0
+
 
 class SeriesRecorder:
     """Collects a run's samples as they happen (the in-process loop; the bag reader)."""

@@ -62,6 +62,10 @@ class PadSeries:
     def end_s(self) -> float:
         return float(self.t_joints[-1]) if len(self.t_joints) else 0.0
 
+    @property
+    def start_s(self) -> float:
+        return float(self.t_joints[0]) if len(self.t_joints) else 0.0
+
 
 class PadSeriesRecorder:
     """Collects a run's samples as they happen (the in-process loop; the bag reader)."""

@@ -21,6 +21,7 @@ from tactile_servo.run_description import RunDescription
 __all__ = ["analyze_bag", "write_report", "REPORT_NAME", "main"]
 
 REPORT_NAME = "report.html"
+LATE_START_S = 0.05  # sim time of the first sample beyond which the bag missed the start
 
 
 def analyze_bag(bag: str | Path, out: str | Path | None,
@@ -43,6 +44,8 @@ def analyze_bag(bag: str | Path, out: str | Path | None,
     metrics["layout"] = desc.layout
     if not info.complete:
         metrics["bag_ends_s"] = series.end_s
+    if series.start_s > LATE_START_S:  # the recorder missed the run's beginning
+        metrics["bag_starts_s"] = series.start_s
     if info.process_faults:
         metrics["process_faults"] = info.process_faults
     if out is not None:
@@ -82,6 +85,10 @@ def write_report(out: Path, metrics: dict, desc: RunDescription, bag: Path,
         parts.append(f"<p class='warn'>The bag was cut short: it ends at sim time "
                      f"{metrics.get('bag_ends_s', 0.0):.3f} s of {desc.duration_s:g} s (no final "
                      f"loop status). Everything below covers the run up to there.</p>")
+    if "bag_starts_s" in metrics:
+        parts.append(f"<p class='warn'>The bag starts late: its first sample is at sim time "
+                     f"{metrics['bag_starts_s']:.3f} s (the recorder subscribed after the "
+                     f"simulator started; see experiment.start_when_subscribed).</p>")
     sets = {n: v for n, v in desc.overrides.items() if v}
     if sets:
         parts.append("<h2>Overrides</h2><pre>" + esc(json.dumps(sets, indent=1)) + "</pre>")

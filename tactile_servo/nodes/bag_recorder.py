@@ -15,11 +15,10 @@ from pathlib import Path
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from tactile_servo.bag import BagWriter, message_class
-from tactile_servo.ros.bag_qos import offered_qos_profiles, type_hash
 from tactile_servo.core.config import ConfigError, param
+from tactile_servo.ros.bag_qos import matching_qos, offered_qos_profiles, type_hash
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 
@@ -74,16 +73,7 @@ class BagRecorderNode(Node):
                 self.get_logger().warning(f"not recording {topic} ({type_name}): {exc}",
                                           throttle_duration_sec=10.0)
                 continue
-            best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
-                              for i in infos)
-            latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                          for i in infos)
-            # explicit depth: a profile copied from the publisher info has depth 0 (notes)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                             reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
-                             else ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
-                             else DurabilityPolicy.VOLATILE)
+            qos = matching_qos(infos)
             self.subscriptions_by_topic[topic] = self.create_subscription(
                 cls, topic, lambda data, t=topic: self.on_message(t, data), qos, raw=True)
             self.get_logger().info(f"recording {topic} ({type_name})")

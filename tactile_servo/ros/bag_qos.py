@@ -6,7 +6,7 @@ from rclpy.duration import Duration
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
 
-__all__ = ["offered_qos_profiles", "type_hash", "qos_from_offered"]
+__all__ = ["offered_qos_profiles", "type_hash", "qos_from_offered", "matching_qos"]
 
 
 def _duration(d) -> dict:
@@ -44,10 +44,15 @@ def _policy(enum, value, default):
     return enum[name] if name in enum.__members__ else default
 
 
-def _from_duration(d) -> Duration:
+def _from_duration(d) -> Duration | None:
+    """A recorded duration; None for unset (0) or infinite (rosbag2 writes the largest
+    seconds; rclpy's infinite reads back as ~9.2e9 s)."""
     if not isinstance(d, dict):
-        return Duration()
-    return Duration(seconds=int(d.get("sec", 0)), nanoseconds=int(d.get("nsec", 0)))
+        return None
+    sec, nsec = int(d.get("sec", 0)), int(d.get("nsec", 0))
+    if (sec, nsec) == (0, 0) or sec >= 2**31 - 1:
+        return None
+    return Duration(seconds=sec, nanoseconds=nsec)
 
 
 def qos_from_offered(profiles: list[dict], depth: int = 100) -> QoSProfile:
@@ -73,7 +78,19 @@ def qos_from_offered(profiles: list[dict], depth: int = 100) -> QoSProfile:
                            LivelinessPolicy.SYSTEM_DEFAULT))
     for name in ("deadline", "lifespan", "liveliness_lease_duration"):
         d = _from_duration(first.get(name))
-        # rosbag2 writes "infinite" as the largest values; keep the default then
-        if 0 < d.nanoseconds < 2**62:
+        if d is not None:
             setattr(profile, name, d)
     return profile
+
+
+def matching_qos(infos, depth: int = 1000) -> QoSProfile:
+    """A subscription QoS that matches a topic's publishers (``TopicEndpointInfo``): best
+    effort if any publisher is, transient local if all are (latched topics arrive)."""
+    best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+    latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+    # explicit depth: a profile copied from the publisher info has depth 0 (notes)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
+                      else ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                      else DurabilityPolicy.VOLATILE)

@@ -1,0 +1,153 @@
+"""ROS 2 node ``foxglove_bridge``: the graph's topics, live, over the Foxglove WebSocket protocol.
+
+What ``foxglove_bridge`` (not installable here) does, with the ``foxglove-sdk`` server: every
+topic discovered (``discovery_period_s``, wall clock) is advertised as a channel with
+``cdr`` encoding and its ``ros2msg`` schema (the full definition, as in a bag), and the CDR
+bytes of each message go to the subscribed clients as received (no deserialisation). Foxglove
+connects to ``ws://<host>:<port>``. The server listens on 127.0.0.1 unless ``host`` says
+otherwise: the graph is not exposed to the network by default.
+
+``/tf``: with ``tf_from_joint_states`` and no ROS publisher of ``/tf`` (tf2_msgs is not
+installable from PyPI), the bridge computes the transforms from ``joint_states`` itself
+(pinocchio forward kinematics on the installed URDF, tactile_servo.core.robot_frames) and
+streams them as ``tf2_msgs/msg/TFMessage``, so Foxglove's 3-D panel places the robot, the skin's
+pressure cloud and the markers.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+import foxglove
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+
+from tactile_servo.bag import message_class, message_definition
+from tactile_servo.core.config import ConfigError, param
+from tactile_servo.core.robot_frames import RobotFrames
+from tactile_servo.paths import share_dir
+from tactile_servo.ros.bag_qos import matching_qos
+from tactile_servo.ros.messages import from_time
+from tactile_servo.ros.node_main import spin_node
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.scene_messages import TF_TOPIC, TF_TYPE, tf_definition, tf_message_cdr
+
+__all__ = ["FoxgloveBridgeNode", "FoxgloveBridgeParams", "main"]
+
+
+@dataclass
+class FoxgloveBridgeParams:
+    host: str = param("127.0.0.1", "address the WebSocket server listens on (localhost only; "
+                      "0.0.0.0 would expose the graph to the network)")
+    port: int = param(8765, "its port (0: a free one, logged)", low=0, high=65535,
+                      integer=True)
+    topics: list[str] = param([], "topics to stream (empty: every topic discovered)")
+    exclude: list[str] = param(["/rosout", "/parameter_events"], "topics never streamed")
+    discovery_period_s: float = param(0.5, "how often to look for new topics (wall clock)",
+                                      unit="s", low=0.01, high=60.0)
+    tf_from_joint_states: bool = param(True, "stream /tf computed from joint_states when no "
+                                       "node publishes /tf")
+    urdf_file: str = param("trx_arm.urdf", "the robot's URDF for that (package urdf folder, "
+                           "or an absolute path)")
+    joint_states_topic: str = param("/joint_states", "the joint states for /tf")
+    tf_every: int = param(4, "send /tf for every k-th joint state", low=1, high=10000,
+                          integer=True)
+
+    def check(self):
+        if not self.host:
+            raise ConfigError("host", self.host, "an address, e.g. 127.0.0.1")
+
+
+class FoxgloveBridgeNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("foxglove_bridge", **kwargs)
+        self.params: FoxgloveBridgeParams = declare_config(self, FoxgloveBridgeParams)
+        reject_unknown_parameters(self)
+        p = self.params
+        self.foxglove_context = foxglove.Context()  # this node's channels only
+        try:
+            self.server = foxglove.start_server(name="tactile_servo", host=p.host, port=p.port,
+                                                context=self.foxglove_context)
+        except Exception as exc:  # the SDK raises its own error types for a busy port
+            raise ConfigError("port", p.port, f"a free port on {p.host} ({exc})") from exc
+        self.port = self.server.port
+        self.channels: dict[str, foxglove.Channel] = {}
+        self.subscriptions_by_topic = {}
+        self.frames = None
+        self.joint_count = 0
+        if p.tf_from_joint_states:
+            path = p.urdf_file if p.urdf_file.startswith("/") else \
+                share_dir("urdf") / p.urdf_file
+            self.frames = RobotFrames(path)
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(p.discovery_period_s, self.discover, clock=wall)
+        self.discover()
+        self.get_logger().info(f"Foxglove WebSocket server on ws://{p.host}:{self.port}")
+
+    def _channel(self, topic: str, type_name: str, definition: str) -> foxglove.Channel:
+        return foxglove.Channel(topic, message_encoding="cdr", context=self.foxglove_context,
+                                schema=foxglove.Schema(name=type_name, encoding="ros2msg",
+                                                       data=definition.encode()))
+
+    def discover(self) -> None:
+        p = self.params
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subscriptions_by_topic or topic in p.exclude:
+                continue
+            if p.topics and topic not in p.topics:
+                continue
+            infos = [i for i in self.get_publishers_info_by_topic(topic)
+                     if i.node_name != self.get_name()]
+            if not infos:
+                continue
+            type_name = types[0]
+            try:
+                cls = message_class(type_name)
+                self.channels[topic] = self._channel(topic, type_name,
+                                                     message_definition(type_name))
+            except (ImportError, AttributeError, FileNotFoundError) as exc:
+                self.get_logger().warning(f"not streaming {topic} ({type_name}): {exc}",
+                                          throttle_duration_sec=10.0)
+                continue
+            self.subscriptions_by_topic[topic] = self.create_subscription(
+                cls, topic, lambda data, t=topic: self.on_message(t, data),
+                matching_qos(infos), raw=True)
+            self.get_logger().info(f"streaming {topic} ({type_name})")
+        if (self.frames is not None and TF_TOPIC not in self.channels
+                and self.count_publishers(TF_TOPIC) == 0):
+            self.channels[TF_TOPIC] = self._channel(TF_TOPIC, TF_TYPE, tf_definition())
+            self.get_logger().info(f"streaming {TF_TOPIC} from {p.joint_states_topic}")
+
+    def on_message(self, topic: str, data: bytes) -> None:
+        now = self.get_clock().now().nanoseconds
+        self.channels[topic].log(data, log_time=now)
+        if topic == self.params.joint_states_topic and self.frames is not None:
+            self.joint_count += 1
+            if (self.joint_count - 1) % self.params.tf_every == 0:
+                self._send_tf(data, now)
+
+    def _send_tf(self, data: bytes, now: int) -> None:
+        channel = self.channels.get(TF_TOPIC)
+        if channel is None or self.count_publishers(TF_TOPIC) > 0:
+            return  # a node publishes /tf: that is streamed as it is
+        msg = deserialize_message(data, JointState)
+        try:
+            transforms = self.frames.transforms(list(msg.name), list(msg.position))
+        except KeyError as exc:
+            self.get_logger().warning(f"{self.params.joint_states_topic}: joint {exc} is not in "
+                                      f"{self.params.urdf_file}", throttle_duration_sec=5.0)
+            return
+        channel.log(tf_message_cdr(from_time(msg.header.stamp), transforms), log_time=now)
+
+    def close(self) -> None:
+        self.server.stop()
+
+
+def main(args=None) -> int:
+    return spin_node(FoxgloveBridgeNode, "foxglove_bridge", args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
