@@ -18,14 +18,16 @@ jacobian_servo:
       # speed away from the object without contact [m/s]; allowed [0, 1] m/s
       back_off_speed_m_s: 0.002
       pi:
-        # K of eq. (4), per DoF (y, z, roll) [1/s]; allowed [0, 1e+06]
+        # K of eq. (4), per DoF (y, z, roll) [1/s] (live: settable while running); allowed [0,
+        # 1e+06]
         gain: [100.0, 100.0, 10.0]
-        # T_i of eq. (4) (0 = no integral: the pad then lags a moving desired step and loses it)
-        # [s]; allowed [0, 1e+06] s
+        # T_i of eq. (4) (0 = no integral: the pad then lags a moving desired step and loses it) [s]
+        # (live: settable while running); allowed [0, 1e+06] s
         integral_time_s: 0.2
         # damping of the pseudo-inverse (J^T J + d^2 I)^-1 J^T; allowed [0, 1e+06]
         damping: 0.001
-        # velocity limits (y, z in m/s, roll in rad/s); allowed [0, 10]
+        # velocity limits (y, z in m/s, roll in rad/s) (live: settable while running); allowed [0,
+        # 10]
         max_velocity: [0.05, 0.01, 0.05]
       sequencer:
         # the desired image advances when the normalised cross-correlation with the observed one

@@ -15,7 +15,8 @@ TIERS = {
     "graph": {"test_closed_loop"},  # full node graphs, lockstep, seconds to minutes each
     "nodes": {"test_nodes", "test_pad_nodes", "test_sim_node", "test_recorder",
               "test_package_build", "test_fuzz",
-              "test_node_main"},  # single nodes as processes (or rclpy in process)
+              "test_node_main", "test_replay", "test_live_params",
+              "test_live_view"},  # single nodes as processes (or rclpy in process)
 }
 
 

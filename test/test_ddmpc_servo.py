@@ -385,3 +385,39 @@ def test_interrupt_drops_the_past_window_and_holds_the_command_until_it_is_full_
     assert [o.step is None for o in outs] == [True] * (servo.n - 1) + [False]
     assert all(o.alpha == held for o in outs[:-1])
     assert abs(outs[-1].alpha - held) <= servo.config.ddmpc.du_max_rad + 1e-12
+
+
+def test_a_new_reference_set_while_running_moves_the_bottle_there_and_weights_are_refused():
+    """Live retuning (set_parameters on the node): from the next control instant the servo
+    regulates to the new reference; the QP's weights are structural and refused by name."""
+    import dataclasses
+
+    from tactile_servo.core.config import ConfigError
+
+    rng = np.random.default_rng(1)
+    cfg = servo_config()
+    servo = DdmpcServo(collect(rng), cfg)
+    plant = LinearBottle()
+    run_servo(servo, plant, 150, rng)
+    servo.retune(dataclasses.replace(cfg, reference_m=REF + 0.005))
+    alphas = []
+    for _ in range(450):  # 3 s
+        y = plant.output() + rng.normal(0, (5e-5, 2e-4))  # the plant's c - REF
+        out = servo.update(sample(True, y[0] + REF, y[1]))
+        plant.step(out.alpha)
+        alphas.append(out.alpha)
+    assert abs(plant.output()[0] - 0.005) < 1e-3, plant.output()
+    assert np.all(np.abs(np.diff(alphas)) <= cfg.ddmpc.du_max_rad + 1e-12)
+    heavier = dataclasses.replace(cfg, ddmpc=dataclasses.replace(cfg.ddmpc, r_input=5.0))
+    with pytest.raises(ConfigError, match="ddmpc.r_input.*structural"):
+        servo.retune(heavier)
+    assert servo.config.reference_m == REF + 0.005  # the refused change left it as it was
+
+
+def test_the_moving_equilibrium_is_refused_with_the_incremental_form():
+    from tactile_servo.core.config import ConfigError, validate
+
+    cfg = servo_config()
+    cfg.input_form, cfg.equilibrium_gain = "incremental", 10.0
+    with pytest.raises(ConfigError, match="equilibrium_gain"):
+        validate(cfg)

@@ -7,7 +7,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import PointCloud2
 
 from tactile_servo.bag import BagWriter, bag_topics, message_class, qos_profile, read_messages
-from tactile_servo.graph import NodeProcess
+from tactile_servo.graph import NodeProcess, wait_until
 from tactile_servo.ros.messages import image_32fc1, to_time
 
 QOS = {"reliable": [qos_profile()], "latched": [qos_profile(durability="transient_local")],
@@ -105,3 +105,42 @@ def test_replay_refuses_a_missing_bag_naming_the_parameter(tmp_path):
                        log_path=tmp_path / "replay.log")
     assert proc.wait(timeout=30) == 2
     assert "'bag'" in proc.output()
+
+
+def test_replay_loops_and_publishes_clock_from_the_log_time(tmp_path):
+    """``loop`` plays the bag again from the offset; ``clock_hz`` publishes /clock at that rate
+    from the bag's log time, within the bag's time span."""
+    bag = synthetic_bag(tmp_path / "original", n=20)  # frames at 1.00-1.19 s
+    copy = tmp_path / "replayed"
+    with NodeProcess("bag_recorder", overrides={"output_dir": str(copy),
+                                                "topics": ["/skin/frame", "/clock"]},
+                     log_path=tmp_path / "recorder.log") as recorder:
+        with NodeProcess("bag_replay", overrides={
+                "bag": str(bag), "topics": ["/skin/frame"], "loop": True, "clock_hz": 100.0,
+                "wait_for_subscribers": ["/skin/frame", "/clock"]},
+                log_path=tmp_path / "replay.log") as player:
+            frames = []
+
+            def looped():
+                frames[:] = [m for m in read_messages_so_far(copy) if m.topic == "/skin/frame"]
+                return len(frames) > 45 or player.poll() is not None
+
+            assert wait_until(looped, 60.0), player.output()
+            player.stop()
+        recorder.stop()
+    got = by_topic(copy)
+    original = by_topic(bag)["/skin/frame"]
+    assert len(got["/skin/frame"]) > 40
+    assert got["/skin/frame"][:40] == original + original  # twice, in order
+    clock = [c.clock.sec + 1e-9 * c.clock.nanosec for c in got["/clock"]]
+    assert len(clock) > 30 and all(1.0 - 1e-9 <= t <= 1.19 + 1e-9 for t in clock)
+    steps = np.diff(clock)
+    assert np.allclose(steps[steps > 0], 0.01, atol=1e-9)  # 100 Hz within each pass
+
+
+def read_messages_so_far(bag):
+    """What a running recorder has flushed (it flushes every second)."""
+    try:
+        return list(read_messages(bag))
+    except FileNotFoundError:
+        return []

@@ -38,7 +38,8 @@ def test_the_pipeline_and_the_analysis_import_no_rclpy_at_module_level():
     """The in-process loop (sweeps, tuning) must run without ROS: what it builds on keeps rclpy
     out of module level (the bag reader imports it only when reading a bag)."""
     for rel in ("tactile_servo/pipeline.py", "tactile_servo/experiment_file.py",
-                "tactile_servo/analysis/__init__.py"):
+                "tactile_servo/analysis/__init__.py", "tactile_servo/analysis/report.py",
+                "tactile_servo/run_description.py", "tactile_servo/objects.py"):
         tree = ast.parse((ROOT / rel).read_text())
         top = {a.name for n in tree.body if isinstance(n, ast.Import) for a in n.names}
         top |= {n.module for n in tree.body if isinstance(n, ast.ImportFrom) and n.module}

@@ -259,3 +259,29 @@ def test_unusable_jacobian_files_and_estimates_are_refused_or_stop_the_pad(tmp_p
     fixed.estimator.J[:] = np.inf  # no update to catch it: the law refuses it
     out = fixed.update(0.0, bead_image(5e-4))
     assert out.status is ServoStatus.BAD_JACOBIAN and np.array_equal(out.velocity, np.zeros(3))
+
+
+def test_new_pi_gains_and_limits_act_at_the_next_image_and_structural_changes_are_refused():
+    """Live retuning (set_parameters on jacobian_servo): the next command uses the new gain and
+    velocity limit; the estimator's forgetting factor is structural and refused by name."""
+    import dataclasses
+
+    from tactile_servo.core.config import ConfigError
+
+    demo, _ = demo_along_y(steps=5)
+    cfg = JacobianServoConfig(contact_min=0.0)
+    servo = JacobianServo(numeric_jacobian(), demo, cfg)
+    first = servo.update(0.0, bead_image(0.002))
+    assert first.status is ServoStatus.FOLLOWING and abs(first.velocity[0]) > 1e-4
+    twin = JacobianServo(numeric_jacobian(), demo, cfg)
+    twin.update(0.0, bead_image(0.002))
+    slow = dataclasses.replace(cfg, pi=dataclasses.replace(cfg.pi, gain=[1.0, 1.0, 1.0],
+                                                           max_velocity=[1e-4, 1e-4, 1e-4]))
+    servo.retune(slow)
+    retuned, plain = servo.update(0.01, bead_image(0.002)), twin.update(0.01, bead_image(0.002))
+    assert np.all(np.abs(retuned.velocity) <= 1e-4 + 1e-15)
+    assert not np.allclose(retuned.velocity, plain.velocity)
+    forgetful = dataclasses.replace(cfg, estimator=dataclasses.replace(
+        cfg.estimator, rho=0.5))
+    with pytest.raises(ConfigError, match="estimator.rho.*structural"):
+        servo.retune(forgetful)

@@ -8,7 +8,9 @@ A scenario module (``tactile_servo.analysis.<module>``) provides
 * ``score(series, exp, seed=, duration_s=, wall_time_s=, overrides=)``: ``metrics.json``'s
   dict (``overrides``: the run's parameter overrides per node, so that a ``--set`` is scored as
   it ran);
-* ``plot(series, exp, seed, out_dir, overrides)``: the run's figures.
+* ``plot(series, exp, seed, out_dir, overrides)``: the run's figures;
+* optionally ``report_figures(series, exp, seed, out_dir, overrides)``: more figures for the
+  report of ``tactile-servo analyze`` (:mod:`tactile_servo.analysis.report`).
 
 The in-process loop (``sim_bridge.in_process``) builds the same series without a bag, so both
 drivers are scored by the same code.

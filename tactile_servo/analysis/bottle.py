@@ -15,7 +15,7 @@ from tactile_servo.core.metrics import compute_metrics
 from tactile_servo.experiment_file import Experiment
 
 __all__ = ["BottleSeries", "SeriesRecorder", "VelocityNoise", "velocity_noise", "series_from_bag",
-           "score", "plot", "plot_run", "plot_velocity_noise", "plot_ddmpc_status",
+           "score", "plot", "report_figures", "plot_velocity_noise", "plot_ddmpc_status",
            "ddmpc_solver_stats", "TRUTH_TOPIC", "FEATURES_TOPIC", "TILT_TOPIC", "COMMAND_TOPIC",
            "DDMPC_STATUS_TOPIC"]
 
@@ -295,12 +295,11 @@ def score(s: BottleSeries, exp: Experiment, *, seed: int, duration_s: float,
     return m
 
 
-def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path,
-         overrides: dict | None = None) -> None:
-    """``run.png`` (Figs. 7-9-like: position error, velocity, alpha, joint commands over time),
-    ``velocity_noise.png`` (Fig. 4-like, with the run's FIR) and, for a DDMPC run,
+def report_figures(s: BottleSeries, exp: Experiment, seed: int, out: Path,
+                   overrides: dict | None = None) -> None:
+    """The report's figures beyond :func:`plot` (``tactile-servo analyze`` and the graph
+    runner; not made for every in-process sweep run): ``velocity_noise.png`` (Fig. 4-like, with the run's FIR) and, for a DDMPC run,
     ``ddmpc_status.png`` (the solver over time)."""
-    plot_run(s, exp, seed, out, overrides)
     from tactile_servo.pipeline import TactileFeaturesParams
 
     v = exp.config("tactile_features", TactileFeaturesParams, sets=overrides).velocity
@@ -346,9 +345,9 @@ def plot_ddmpc_status(rows: list[dict], path: Path, title: str) -> None:
     plt.close(fig)
 
 
-def plot_run(s: BottleSeries, exp: Experiment, seed: int, out: Path,
-             overrides: dict | None = None) -> None:
-    """``run.png``, Fig. 7-like: position error, velocity, alpha, joint commands over time."""
+def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path,
+         overrides: dict | None = None) -> None:
+    """``run.png``, Figs. 7-9-like: position error, velocity, alpha, joint commands over time."""
     import matplotlib
 
     matplotlib.use("Agg")

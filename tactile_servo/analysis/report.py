@@ -49,6 +49,9 @@ def analyze_bag(bag: str | Path, out: str | Path | None,
     if info.process_faults:
         metrics["process_faults"] = info.process_faults
     if out is not None:
+        extra = getattr(scenario_module(exp), "report_figures", None)
+        if extra is not None:
+            extra(series, exp, desc.seed, out, desc.overrides)
         finish_run(exp, metrics, series, bag.as_posix(), out, desc.overrides)
         write_report(out, metrics, desc, bag, info.complete)
     return metrics

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tactile_servo.core.config import ConfigError, param
+from tactile_servo.core.config import ConfigError, check_live_change, param
 from tactile_servo.core.errors import InputError
 from tactile_servo.core.features import normalized_cross_correlation
 from tactile_servo.core.tactile_jacobian import (JacobianEstimator, JacobianEstimatorConfig,
@@ -172,14 +172,14 @@ class PiConfig:
     # the measured defaults (docs/jacobian_servo.md): with K = 3 / s the pad lagged the
     # advancing desired step by v / K = 3 mm, beyond the image error's capture range
     gain: list[float] = param([100.0, 100.0, 10.0], "K of eq. (4), per DoF (y, z, roll) [1/s]",
-                              low=0.0, high=1e6)
+                              low=0.0, high=1e6, live=True)
     integral_time_s: float = param(0.2, "T_i of eq. (4) (0 = no integral: the pad then lags a "
                                    "moving desired step and loses it)", unit="s", low=0.0,
-                                   high=1e6)
+                                   high=1e6, live=True)
     damping: float = param(1.0e-3, "damping of the pseudo-inverse (J^T J + d^2 I)^-1 J^T",
                            low=0.0, high=1e6)
     max_velocity: list[float] = param([0.05, 0.01, 0.05], "velocity limits (y, z in m/s, roll in "
-                                      "rad/s)", low=0.0, high=10.0)
+                                      "rad/s)", low=0.0, high=10.0, live=True)
 
     def check(self):
         for name in ("gain", "max_velocity"):
@@ -232,9 +232,19 @@ class JacobianServo:
             raise DemonstrationError("images", f"{demonstration.images[0].size} tactels per "
                                                f"image, the Jacobian has {n} rows")
         self.sequencer = StepSequencer(demonstration, config.sequencer)
-        self.gain = np.asarray(config.pi.gain, dtype=float)
-        self.v_max = np.asarray(config.pi.max_velocity, dtype=float)
+        self._use_pi(config.pi)
         self.reset()
+
+    def _use_pi(self, pi: PiConfig) -> None:
+        self.gain = np.asarray(pi.gain, dtype=float)
+        self.v_max = np.asarray(pi.max_velocity, dtype=float)
+
+    def retune(self, config: JacobianServoConfig) -> None:
+        """New PI gains, integral time or velocity limits (the live parameters of
+        :class:`PiConfig`), used from the next image on; ConfigError if a structural one
+        differs."""
+        self.config = check_live_change(self.config, config)
+        self._use_pi(config.pi)
 
     def reset(self) -> None:
         self.estimator.reset()

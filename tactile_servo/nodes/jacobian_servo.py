@@ -15,7 +15,9 @@ Sees only the pad's pressure images and its own commands. Subscribes ``pad/image
   finite and within ``servo.pi.max_velocity``; zero once complete or failed.
 
 A malformed image (encoding, size) is rejected naming the field and the pad is stopped (zero
-velocity); a non-finite one stops it through the servo (status BAD_INPUT).
+velocity); a non-finite one stops it through the servo (status BAD_INPUT). The PI law's gains,
+integral time and velocity limits can be set while running (``set_parameters``, validated as
+at start-up; they act from the next image on).
 """
 from __future__ import annotations
 
@@ -32,7 +34,8 @@ from tactile_servo.pipeline import JacobianServoParams, jacobian_servo, jacobian
 from tactile_servo.ros.messages import ImageError, from_time, image_to_array
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.node_status import ERROR, OK, WARN, NodeStatus, key_values
-from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
+from tactile_servo.ros.params import (accept_live_parameters, declare_config,
+                                     reject_unknown_parameters, subscribe)
 from tactile_servo.ros.throttle import RejectLog
 
 __all__ = ["JacobianServoNode", "JacobianServoParams", "main", "twist_message"]
@@ -68,11 +71,16 @@ class JacobianServoNode(Node):
             "step": self.servo.sequencer.index, "steps_total": demo.steps,
             "jacobian_resets": self.servo.estimator.resets})
         subscribe(self, Image, "pad/image", self.on_image, qos)
+        accept_live_parameters(self, JacobianServoParams, lambda: self.params, self._retune)
         self.get_logger().info(
             f"demonstration {self.params.demonstration_file}: {demo.steps} steps of "
             f"{self.shape[0]}x{self.shape[1]} at {demo.rate_hz:g} Hz ({demo.source}); "
             f"Jacobian {self.params.jacobian_file}; update "
             f"{'on' if self.params.servo.update_jacobian else 'off (fixed Jacobian)'}")
+
+    def _retune(self, params: JacobianServoParams) -> None:
+        self.servo.retune(params.servo)
+        self.params = params
 
     def on_image(self, msg: Image) -> None:
         self.status.count("pad/image")
