@@ -13,11 +13,12 @@ foxglove_bridge:
     exclude: ["/rosout", "/parameter_events"]
     # how often to look for new topics (wall clock) [s]; allowed [0.01, 60] s
     discovery_period_s: 0.5
+    # at most this many messages per second and topic go to the clients (wall clock; 0: every
+    # message): a view needs no 250 Hz, and the graph shares the cores [Hz]; allowed [0, 100000] Hz
+    max_rate_hz: 60.0
     # stream /tf computed from joint_states when no node publishes /tf; allowed true or false
     tf_from_joint_states: true
     # the robot's URDF for that (package urdf folder, or an absolute path); allowed a string
     urdf_file: "trx_arm.urdf"
     # the joint states for /tf; allowed a string
     joint_states_topic: "/joint_states"
-    # send /tf for every k-th joint state; allowed [1, 10000]
-    tf_every: 4

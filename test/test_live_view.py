@@ -138,7 +138,7 @@ def test_a_websocket_client_subscribes_to_the_skin_frame_and_decodes_it(tmp_path
     joints = JointState(name=list(ARM_JOINT_NAMES), position=[0.1] * 7)
     joints.header.stamp = to_time(2.5)
     with SkinListener() as listener, NodeProcess(
-            "foxglove_bridge", overrides={"port": 0, "discovery_period_s": 0.05, "tf_every": 1},
+            "foxglove_bridge", overrides={"port": 0, "discovery_period_s": 0.05},
             log_path=tmp_path / "bridge.log") as bridge:
         frame_pub = listener.node.create_publisher(Image, "skin/frame", QOS)
         joint_pub = listener.node.create_publisher(JointState, "joint_states", QOS)

@@ -3,7 +3,8 @@
 What ``foxglove_bridge`` (not installable here) does, with the ``foxglove-sdk`` server: every
 topic discovered (``discovery_period_s``, wall clock) is advertised as a channel with
 ``cdr`` encoding and its ``ros2msg`` schema (the full definition, as in a bag), and the CDR
-bytes of each message go to the subscribed clients as received (no deserialisation). Foxglove
+bytes of each message go to the subscribed clients as received (no deserialisation), at most
+``max_rate_hz`` per topic (a latched topic's one message always passes). Foxglove
 connects to ``ws://<host>:<port>``. The server listens on 127.0.0.1 unless ``host`` says
 otherwise: the graph is not exposed to the network by default.
 
@@ -47,13 +48,15 @@ class FoxgloveBridgeParams:
     exclude: list[str] = param(["/rosout", "/parameter_events"], "topics never streamed")
     discovery_period_s: float = param(0.5, "how often to look for new topics (wall clock)",
                                       unit="s", low=0.01, high=60.0)
+    max_rate_hz: float = param(60.0, "at most this many messages per second and topic go to "
+                               "the clients (wall clock; 0: every message): a view needs no "
+                               "250 Hz, and the graph shares the cores", unit="Hz", low=0.0,
+                               high=100000.0)
     tf_from_joint_states: bool = param(True, "stream /tf computed from joint_states when no "
                                        "node publishes /tf")
     urdf_file: str = param("trx_arm.urdf", "the robot's URDF for that (package urdf folder, "
                            "or an absolute path)")
     joint_states_topic: str = param("/joint_states", "the joint states for /tf")
-    tf_every: int = param(4, "send /tf for every k-th joint state", low=1, high=10000,
-                          integer=True)
 
     def check(self):
         if not self.host:
@@ -76,7 +79,9 @@ class FoxgloveBridgeNode(Node):
         self.channels: dict[str, foxglove.Channel] = {}
         self.subscriptions_by_topic = {}
         self.frames = None
-        self.joint_count = 0
+        self.last_sent: dict[str, int] = {}  # topic -> steady-clock ns of its last message out
+        self.min_gap_ns = int(1e9 / p.max_rate_hz) if p.max_rate_hz > 0 else 0
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         if p.tf_from_joint_states:
             path = p.urdf_file if p.urdf_file.startswith("/") else \
                 share_dir("urdf") / p.urdf_file
@@ -121,12 +126,14 @@ class FoxgloveBridgeNode(Node):
             self.get_logger().info(f"streaming {TF_TOPIC} from {p.joint_states_topic}")
 
     def on_message(self, topic: str, data: bytes) -> None:
+        steady = self.steady.now().nanoseconds
+        if steady - self.last_sent.get(topic, -self.min_gap_ns) < self.min_gap_ns:
+            return  # over max_rate_hz: this one is not shown
+        self.last_sent[topic] = steady
         now = self.get_clock().now().nanoseconds
         self.channels[topic].log(data, log_time=now)
         if topic == self.params.joint_states_topic and self.frames is not None:
-            self.joint_count += 1
-            if (self.joint_count - 1) % self.params.tf_every == 0:
-                self._send_tf(data, now)
+            self._send_tf(data, now)
 
     def _send_tf(self, data: bytes, now: int) -> None:
         channel = self.channels.get(TF_TOPIC)

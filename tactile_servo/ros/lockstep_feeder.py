@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
@@ -39,7 +40,8 @@ class LockstepFeeder:
         rclpy.init(args=["replay", "--ros-args", "--params-file", str(params_file)],
                    context=self.context)
         self.nodes: list[Node] = []
-        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
+        # EventsExecutor: spin_once costs ~0.1 ms against ~0.4 ms (shared ros-wheels notes)
+        self.executor = EventsExecutor(context=self.context)
         try:
             for name in names:
                 node = node_class(name)(context=self.context)
