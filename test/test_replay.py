@@ -144,3 +144,41 @@ def read_messages_so_far(bag):
         return list(read_messages(bag))
     except FileNotFoundError:
         return []
+
+
+def test_a_bag_written_by_rosbags_plays_into_the_recorder_message_for_message(tmp_path):
+    """Not only our bags: a rosbag2 MCAP folder written by the independent ``rosbags`` writer
+    (its own CDR serialiser, metadata and schemas) plays, and what is recorded reads back as
+    the messages rosbags wrote."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    T = store.types
+    bag = tmp_path / "rosbags_bag"
+    written = []
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection("/sim/contact_truth", "nav_msgs/msg/Odometry",
+                                     typestore=store)
+        for k in range(30):
+            header = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+                sec=1, nanosec=10_000_000 * k), frame_id="forearm_skin")
+            pose = T["geometry_msgs/msg/PoseWithCovariance"](
+                pose=T["geometry_msgs/msg/Pose"](
+                    position=T["geometry_msgs/msg/Point"](x=0.13 + 1e-3 * k, y=0.0, z=0.0),
+                    orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)),
+                covariance=np.zeros(36))
+            twist = T["geometry_msgs/msg/TwistWithCovariance"](
+                twist=T["geometry_msgs/msg/Twist"](
+                    linear=T["geometry_msgs/msg/Vector3"](x=0.01 * k, y=0.0, z=0.0),
+                    angular=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)),
+                covariance=np.zeros(36))
+            msg = T["nav_msgs/msg/Odometry"](header=header, child_frame_id="bottle_contact",
+                                             pose=pose, twist=twist)
+            writer.write(conn, 1_000_000_000 + 10_000_000 * k,
+                         bytes(store.serialize_cdr(msg, msg.__msgtype__)))
+            written.append((0.13 + 1e-3 * k, 0.01 * k))
+    copy = replay_into_recorder(tmp_path, bag, 0.0, ["/sim/contact_truth"])
+    got = [(m.pose.pose.position.x, m.twist.twist.linear.x)
+           for m in by_topic(copy)["/sim/contact_truth"]]
+    assert got == written
