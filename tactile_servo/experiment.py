@@ -26,7 +26,7 @@ import yaml
 from tactile_servo.experiment_file import Experiment, load_experiment, nest_params, parse_sets
 from tactile_servo.graph import NodeProcess, isolate_ros_environment, wait_until
 from tactile_servo.paths import resolve_config_path
-from tactile_servo.run_description import RunDescription
+from tactile_servo.run_description import DescriptionError, RunDescription
 
 
 def run_overrides(exp: Experiment, *, seed: int, duration_s: float, realtime: bool,
@@ -92,8 +92,8 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
         if not overwrite:
             raise FileExistsError(f"{bag} exists: choose a new --out folder or --overwrite")
         shutil.rmtree(bag)  # only what a previous run wrote here
-        for name in ("metrics.json", "run.png"):
-            (out / name).unlink(missing_ok=True)
+        for old in [out / "metrics.json", out / "report.html", *out.glob("*.png")]:
+            old.unlink(missing_ok=True)
     overrides = run_overrides(exp, seed=seed, duration_s=duration, realtime=realtime,
                               sets=sets, bag=bag)
     edges = {topic: (1, 1) for topic in run.wait_for_edges}  # topic -> (publishers, subscribers)
@@ -157,7 +157,11 @@ def run_experiment(path: str | Path, out: str | Path, seed: int | None = None,
         repair_bag(bag)
     from tactile_servo.analysis.report import analyze_bag
 
-    metrics = analyze_bag(bag, out)  # what `tactile-servo analyze` makes of the bag alone
+    try:
+        metrics = analyze_bag(bag, out)  # what `tactile-servo analyze` makes of the bag alone
+    except DescriptionError as exc:  # bag_recorder.topics left the description out
+        print(f"warning: {exc}; scored with the runner's own", file=sys.stderr)
+        metrics = analyze_bag(bag, out, description)
     if faults.events:  # the bag has those before a killed recorder's end; the runner knows all
         metrics["process_faults"] = faults.events
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2))

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import array
 import json
+import math
 import sys
 import time
 from dataclasses import replace
@@ -66,14 +67,16 @@ def message_differences(recorded: list, replayed: list) -> dict:
         na, nb = _numeric(a), _numeric(b)
         for path in na.keys() & nb.keys():
             if na[path].shape != nb[path].shape:
-                worst[path] = float("inf")
+                worst[path] = math.inf
                 continue
-            if na[path].size:
-                d = float(np.nanmax(np.abs(na[path] - nb[path]))) if np.isfinite(
-                    na[path]).all() and np.isfinite(nb[path]).all() else float("nan")
-                worst[path] = max(worst.get(path, 0.0), d)
-    differing = {k: v for k, v in sorted(worst.items(), key=lambda kv: -np.nan_to_num(
-        kv[1], nan=np.inf)) if v != 0.0}
+            diff = np.abs(na[path] - nb[path])
+            diff[np.isnan(na[path]) & np.isnan(nb[path])] = 0.0  # NaN in both: the same
+            if diff.size:
+                # NaN on one side only: the difference is NaN, listed first
+                d = float(diff.max())
+                worst[path] = d if math.isnan(d) else max(worst.get(path, 0.0), d)
+    differing = dict(sorted(((k, v) for k, v in worst.items() if v != 0.0),
+                            key=lambda kv: (not math.isnan(kv[1]), -kv[1])))
     return {"recorded": len(recorded), "replayed": len(replayed),
             "equal": sum(a == b for a, b in pairs), "max_abs_difference": differing}
 

@@ -424,3 +424,29 @@ def test_the_foxglove_layout_plots_fields_the_graph_records(graph_run):
             if index:
                 value = value[int(index)]
         assert isinstance(value, float), (path, value)
+
+
+def test_a_bag_without_its_description_says_so_and_is_analysed_with_one_given(tmp_path,
+                                                                              graph_run):
+    from tactile_servo.analysis import read_description
+    from tactile_servo.analysis.report import analyze_bag
+    from tactile_servo.bag import BagWriter, bag_topics, read_messages
+    from tactile_servo.run_description import DESCRIPTION_TOPIC, DescriptionError
+
+    out, live = graph_run("bottle_pid")
+    live = json.loads(json.dumps(live))  # a copy: the fixture's run is shared
+    stripped = BagWriter(tmp_path / "bag")
+    for topic, info in bag_topics(out / "bag").items():
+        if topic != DESCRIPTION_TOPIC:
+            stripped.add_topic(topic, info.type, info.qos)
+    for m in read_messages(out / "bag"):
+        if m.topic != DESCRIPTION_TOPIC:
+            stripped.write(m.topic, m.data, m.log_time_ns)
+    stripped.close()
+    with pytest.raises(DescriptionError, match="--experiment"):
+        read_description(tmp_path / "bag")
+    metrics = json.loads(json.dumps(analyze_bag(tmp_path / "bag", tmp_path / "report",
+                                                 read_description(out / "bag"))))
+    counts = live.pop("message_counts")
+    counts.pop(DESCRIPTION_TOPIC)
+    assert metrics.pop("message_counts") == counts and metrics == live

@@ -182,3 +182,16 @@ def test_a_bag_written_by_rosbags_plays_into_the_recorder_message_for_message(tm
     got = [(m.pose.pose.position.x, m.twist.twist.linear.x)
            for m in by_topic(copy)["/sim/contact_truth"]]
     assert got == written
+
+
+def test_message_differences_count_equal_messages_and_name_the_fields_that_differ():
+    from tactile_servo.replay import message_differences
+
+    same, moved, nan = Odometry(), Odometry(), Odometry()
+    moved.pose.pose.position.x = 0.5
+    nan.twist.twist.linear.x = float("nan")
+    d = message_differences([same, same, same], [same, moved, nan])
+    assert d["recorded"] == d["replayed"] == 3 and d["equal"] == 1
+    assert list(d["max_abs_difference"]) == ["twist.twist.linear.x", "pose.pose.position.x"]
+    assert d["max_abs_difference"]["pose.pose.position.x"] == 0.5
+    assert message_differences([same], [])["replayed"] == 0

@@ -29,28 +29,21 @@ __all__ = ["scenario_module", "analyse_series", "decoded_messages", "BagInfo", "
            "DIAGNOSTICS_TOPIC"]
 
 DIAGNOSTICS_TOPIC = "/diagnostics"
-_INFO_TOPICS = {DESCRIPTION_TOPIC, DIAGNOSTICS_TOPIC}
 
 
 @dataclass
 class BagInfo:
     """What every bag says besides its scenario's series, collected while that is read: message
-    counts, the run's description, the simulator's last loop status (``final`` once its loop
-    ended: a bag without it was cut short) and the runner's process faults."""
+    counts, the simulator's last loop status (cumulative; ``final`` once its loop ended) and
+    the runner's process faults. (The run's description is read first, by
+    :func:`read_description`: it says which scenario's series to read.)"""
 
     counts: dict[str, int] = field(default_factory=dict)
-    description: RunDescription | None = None
     loop: dict[str, str] = field(default_factory=dict)
     process_faults: list[dict] = field(default_factory=list)
 
-    @property
-    def complete(self) -> bool:
-        return self.loop.get("final") == "true"
-
     def take(self, topic: str, msg) -> None:
-        if topic == DESCRIPTION_TOPIC and self.description is None:
-            self.description = RunDescription.from_yaml(msg.data, topic)
-        elif topic == DIAGNOSTICS_TOPIC:
+        if topic == DIAGNOSTICS_TOPIC:
             for status in msg.status:
                 values = {kv.key: kv.value for kv in status.values}
                 if status.name.endswith(LOOP_SUFFIX):
@@ -73,7 +66,7 @@ def decoded_messages(bag: str | Path, wanted: set[str], info: BagInfo):
     classes: dict[str, type] = {}
     for m in read_messages(bag):
         info.counts[m.topic] = info.counts.get(m.topic, 0) + 1
-        if m.topic not in wanted and m.topic not in _INFO_TOPICS:
+        if m.topic not in wanted and m.topic != DIAGNOSTICS_TOPIC:
             continue
         if m.type not in classes:
             classes[m.type] = message_class(m.type)

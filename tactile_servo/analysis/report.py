@@ -4,8 +4,8 @@ The bag alone is enough: the runner records the run's description
 (:mod:`tactile_servo.run_description`) with it, and the simulator's loop status (on
 /diagnostics) gives the wall time the run took. The graph runner scores its own runs with
 :func:`analyze_bag` too, so a report made later from a copied bag equals the live one. A bag
-cut short (a crash; no final loop status) is analysed as far as it goes: ``bag_ends_s`` in the
-metrics, and the report says so.
+cut short (a crash: its samples end before the run's duration) is analysed as far as it goes:
+``bag_ends_s`` in the metrics, and the report says so.
 """
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ import base64
 import html
 import json
 import sys
+import time
 from pathlib import Path
 
 from tactile_servo.analysis import BagInfo, analyse_series, read_description, scenario_module
@@ -21,7 +22,9 @@ from tactile_servo.run_description import RunDescription
 __all__ = ["analyze_bag", "write_report", "REPORT_NAME", "main"]
 
 REPORT_NAME = "report.html"
-LATE_START_S = 0.05  # sim time of the first sample beyond which the bag missed the start
+# a bag whose first sample is later than this after 0, or whose last is earlier than this
+# before the run's duration, missed the run's start or end (frames are 3-10 ms apart)
+EDGE_TOLERANCE_S = 0.05
 
 
 def analyze_bag(bag: str | Path, out: str | Path | None,
@@ -39,12 +42,16 @@ def analyze_bag(bag: str | Path, out: str | Path | None,
     # the simulator's loop wall time (cumulative in every loop status: the last one recorded)
     wall = float(info.loop.get("loop_wall_s", 0.0))
     out = Path(out) if out is not None else None
+    started = time.time()  # the report shows the figures made from here on
     metrics = analyse_series(series, exp, out, seed=desc.seed, duration_s=desc.duration_s,
                              wall_time_s=wall, overrides=desc.overrides)
     metrics["layout"] = desc.layout
-    if not info.complete:
+    # cut short: the samples end before the sim time the run was asked for (a recorder that
+    # died); the simulator's final loop status is no test, a recorder may miss it at the end
+    cut_short = series.end_s < desc.duration_s - EDGE_TOLERANCE_S
+    if cut_short:
         metrics["bag_ends_s"] = series.end_s
-    if series.start_s > LATE_START_S:  # the recorder missed the run's beginning
+    if series.start_s > EDGE_TOLERANCE_S:  # the recorder missed the run's beginning
         metrics["bag_starts_s"] = series.start_s
     if info.process_faults:
         metrics["process_faults"] = info.process_faults
@@ -53,7 +60,8 @@ def analyze_bag(bag: str | Path, out: str | Path | None,
         if extra is not None:
             extra(series, exp, desc.seed, out, desc.overrides)
         finish_run(exp, metrics, series, bag.as_posix(), out, desc.overrides)
-        write_report(out, metrics, desc, bag, info.complete)
+        figures = [p for p in sorted(out.glob("*.png")) if p.stat().st_mtime >= started - 1.0]
+        write_report(out, metrics, desc, bag, figures)
     return metrics
 
 
@@ -72,8 +80,8 @@ def _rows(metrics: dict, prefix: str = "") -> list[tuple[str, str]]:
 
 
 def write_report(out: Path, metrics: dict, desc: RunDescription, bag: Path,
-                 complete: bool) -> Path:
-    """One self-contained HTML page: the run, the figures in ``out`` (embedded), the metrics."""
+                 figures: list[Path]) -> Path:
+    """One self-contained HTML page: the run, the ``figures`` (embedded), the metrics."""
     esc = html.escape
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{esc(str(metrics.get('experiment', '')))}"
              f" seed {desc.seed}</title><style>body{{font-family:sans-serif;max-width:1150px;"
@@ -84,10 +92,10 @@ def write_report(out: Path, metrics: dict, desc: RunDescription, bag: Path,
              f"<p>Experiment <code>{esc(desc.experiment_path)}</code>, "
              f"{'real time' if desc.realtime else 'lockstep'}, layout {esc(desc.layout)}, "
              f"{desc.duration_s:g} s of sim time asked for; bag <code>{esc(str(bag))}</code>.</p>"]
-    if not complete:
+    if "bag_ends_s" in metrics:
         parts.append(f"<p class='warn'>The bag was cut short: it ends at sim time "
-                     f"{metrics.get('bag_ends_s', 0.0):.3f} s of {desc.duration_s:g} s (no final "
-                     f"loop status). Everything below covers the run up to there.</p>")
+                     f"{metrics['bag_ends_s']:.3f} s of {desc.duration_s:g} s. Everything below "
+                     f"covers the run up to there.</p>")
     if "bag_starts_s" in metrics:
         parts.append(f"<p class='warn'>The bag starts late: its first sample is at sim time "
                      f"{metrics['bag_starts_s']:.3f} s (the recorder subscribed after the "
@@ -95,7 +103,7 @@ def write_report(out: Path, metrics: dict, desc: RunDescription, bag: Path,
     sets = {n: v for n, v in desc.overrides.items() if v}
     if sets:
         parts.append("<h2>Overrides</h2><pre>" + esc(json.dumps(sets, indent=1)) + "</pre>")
-    for png in sorted(out.glob("*.png")):
+    for png in figures:
         data = base64.b64encode(png.read_bytes()).decode()
         parts.append(f"<h2>{esc(png.stem)}</h2><img alt='{esc(png.name)}' "
                      f"src='data:image/png;base64,{data}'>")
