@@ -20,10 +20,9 @@ import yaml
 from tactile_servo.core.config import ConfigError, flatten, from_flat, param
 from tactile_servo.paths import resolve_config_path
 
-__all__ = ["ExperimentConfig", "ProcessFault", "RUNNER_FAULTS", "LOOP_SUFFIX", "AnalysisConfig", "DatasetCutConfig",
-           "DemonstrationCutConfig", "Experiment",
-           "load_experiment", "experiment_from_document", "flatten_params", "nest_params",
-           "parse_sets"]
+__all__ = ["ExperimentConfig", "ProcessFault", "RUNNER_FAULTS", "LOOP_SUFFIX", "AnalysisConfig",
+           "DatasetCutConfig", "DemonstrationCutConfig", "Experiment", "load_experiment",
+           "experiment_from_document", "flatten_params", "nest_params", "parse_sets"]
 
 
 @dataclass

@@ -298,8 +298,8 @@ def score(s: BottleSeries, exp: Experiment, *, seed: int, duration_s: float,
 def report_figures(s: BottleSeries, exp: Experiment, seed: int, out: Path,
                    overrides: dict | None = None) -> None:
     """The report's figures beyond :func:`plot` (``tactile-servo analyze`` and the graph
-    runner; not made for every in-process sweep run): ``velocity_noise.png`` (Fig. 4-like, with the run's FIR) and, for a DDMPC run,
-    ``ddmpc_status.png`` (the solver over time)."""
+    runner; not made for every in-process sweep run): ``velocity_noise.png`` (Fig. 4-like,
+    with the run's FIR) and, for a DDMPC run, ``ddmpc_status.png`` (the solver over time)."""
     from tactile_servo.pipeline import TactileFeaturesParams
 
     v = exp.config("tactile_features", TactileFeaturesParams, sets=overrides).velocity

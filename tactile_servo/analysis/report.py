@@ -83,12 +83,13 @@ def write_report(out: Path, metrics: dict, desc: RunDescription, bag: Path,
                  figures: list[Path]) -> Path:
     """One self-contained HTML page: the run, the ``figures`` (embedded), the metrics."""
     esc = html.escape
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{esc(str(metrics.get('experiment', '')))}"
-             f" seed {desc.seed}</title><style>body{{font-family:sans-serif;max-width:1150px;"
+    name = esc(str(metrics.get("experiment", "")))
+    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{name} seed {desc.seed}"
+             f"</title><style>body{{font-family:sans-serif;max-width:1150px;"
              "margin:1em auto}table{border-collapse:collapse}td{border-bottom:1px solid #ddd;"
              "padding:2px 8px;font-family:monospace;font-size:90%}.warn{background:#fee;"
              "padding:.5em;border:1px solid #c33}img{max-width:100%}</style></head><body>",
-             f"<h1>{esc(str(metrics.get('experiment', '')))}, seed {desc.seed}</h1>",
+             f"<h1>{name}, seed {desc.seed}</h1>",
              f"<p>Experiment <code>{esc(desc.experiment_path)}</code>, "
              f"{'real time' if desc.realtime else 'lockstep'}, layout {esc(desc.layout)}, "
              f"{desc.duration_s:g} s of sim time asked for; bag <code>{esc(str(bag))}</code>.</p>"]

@@ -16,11 +16,12 @@ from pathlib import Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from tactile_servo.bag import BagWriter, message_class
+from tactile_servo.bag import BagWriter
 from tactile_servo.core.config import ConfigError, param
-from tactile_servo.ros.bag_qos import matching_qos, offered_qos_profiles, type_hash
+from tactile_servo.ros.bag_qos import offered_qos_profiles, type_hash
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.topic_discovery import subscribe_to_new_topics
 
 
 @dataclass
@@ -55,28 +56,12 @@ class BagRecorderNode(Node):
         self.get_logger().info(f"recording to {self.params.output_dir}")
 
     def discover(self) -> None:
-        wanted = set(self.params.topics)
-        for topic, types in self.get_topic_names_and_types():
-            if topic in self.subscriptions_by_topic or topic in self.params.exclude:
-                continue
-            if wanted and topic not in wanted:
-                continue
-            infos = self.get_publishers_info_by_topic(topic)
-            if not infos:
-                continue
-            type_name = types[0]
-            try:
-                cls = message_class(type_name)
-                self.writer.add_topic(topic, type_name, offered_qos_profiles(infos),
-                                      type_hash(infos))
-            except (ImportError, AttributeError, FileNotFoundError) as exc:
-                self.get_logger().warning(f"not recording {topic} ({type_name}): {exc}",
-                                          throttle_duration_sec=10.0)
-                continue
-            qos = matching_qos(infos)
-            self.subscriptions_by_topic[topic] = self.create_subscription(
-                cls, topic, lambda data, t=topic: self.on_message(t, data), qos, raw=True)
-            self.get_logger().info(f"recording {topic} ({type_name})")
+        subscribe_to_new_topics(self, self.subscriptions_by_topic, self.params.topics,
+                                self.params.exclude, self.add_topic, self.on_message,
+                                "recording")
+
+    def add_topic(self, topic: str, type_name: str, infos: list) -> None:
+        self.writer.add_topic(topic, type_name, offered_qos_profiles(infos), type_hash(infos))
 
     def on_message(self, topic: str, data: bytes) -> None:
         self.writer.write(topic, data, self.get_clock().now().nanoseconds)

@@ -5,10 +5,11 @@ published with the recorded publishers' QoS (reliable unless one was best effort
 all were), the CDR bytes as recorded, in log-time order, at the recorded timing scaled by
 ``rate`` or, with ``rate`` 0, as fast as the subscribers take them (after every half queue,
 ``qos_depth`` / 2 messages, playing waits until every reliable subscriber acknowledged them;
-the middleware acknowledges in heartbeat rounds, ~1 s here, so a deeper queue plays faster). A recorded ``/clock`` is replayed like any topic;
-``clock_hz`` > 0 publishes ``/clock`` from the bag's log time instead (``ros2 bag play
---clock``). Topic selection, remapping (``from:=to``), a start offset and looping; the node
-exits when the bag has played (unless it loops).
+the middleware acknowledges in heartbeat rounds, ~1 s here, so a deeper queue plays faster).
+A recorded ``/clock`` is replayed like any topic; ``clock_hz`` > 0 publishes ``/clock`` from
+the bag's log time instead (``ros2 bag play --clock``). Topic selection, remapping
+(``from:=to``), a start offset and looping; the node exits when the bag has played (unless it
+loops).
 """
 from __future__ import annotations
 

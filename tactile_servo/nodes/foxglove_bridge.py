@@ -25,15 +25,15 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from tactile_servo.bag import message_class, message_definition
+from tactile_servo.bag import message_definition
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.robot_frames import RobotFrames
 from tactile_servo.paths import share_dir
-from tactile_servo.ros.bag_qos import matching_qos
 from tactile_servo.ros.messages import from_time
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
 from tactile_servo.ros.scene_messages import TF_TOPIC, TF_TYPE, tf_definition, tf_message_cdr
+from tactile_servo.ros.topic_discovery import subscribe_to_new_topics
 
 __all__ = ["FoxgloveBridgeNode", "FoxgloveBridgeParams", "main"]
 
@@ -98,32 +98,15 @@ class FoxgloveBridgeNode(Node):
 
     def discover(self) -> None:
         p = self.params
-        for topic, types in self.get_topic_names_and_types():
-            if topic in self.subscriptions_by_topic or topic in p.exclude:
-                continue
-            if p.topics and topic not in p.topics:
-                continue
-            infos = [i for i in self.get_publishers_info_by_topic(topic)
-                     if i.node_name != self.get_name()]
-            if not infos:
-                continue
-            type_name = types[0]
-            try:
-                cls = message_class(type_name)
-                self.channels[topic] = self._channel(topic, type_name,
-                                                     message_definition(type_name))
-            except (ImportError, AttributeError, FileNotFoundError) as exc:
-                self.get_logger().warning(f"not streaming {topic} ({type_name}): {exc}",
-                                          throttle_duration_sec=10.0)
-                continue
-            self.subscriptions_by_topic[topic] = self.create_subscription(
-                cls, topic, lambda data, t=topic: self.on_message(t, data),
-                matching_qos(infos), raw=True)
-            self.get_logger().info(f"streaming {topic} ({type_name})")
+        subscribe_to_new_topics(self, self.subscriptions_by_topic, p.topics, p.exclude,
+                                self.add_channel, self.on_message, "streaming")
         if (self.frames is not None and TF_TOPIC not in self.channels
                 and self.count_publishers(TF_TOPIC) == 0):
             self.channels[TF_TOPIC] = self._channel(TF_TOPIC, TF_TYPE, tf_definition())
             self.get_logger().info(f"streaming {TF_TOPIC} from {p.joint_states_topic}")
+
+    def add_channel(self, topic: str, type_name: str, infos: list) -> None:
+        self.channels[topic] = self._channel(topic, type_name, message_definition(type_name))
 
     def on_message(self, topic: str, data: bytes) -> None:
         steady = self.steady.now().nanoseconds

@@ -56,7 +56,7 @@ class GraphWatch:
             if topic != DESCRIPTION_TOPIC and not [
                     i for i in self.node.get_publishers_info_by_topic(topic)
                     if i.node_name != self.node.get_name()]:
-                continue  # only this runner's own topics (but its description): nothing to wait for
+                continue  # only this runner's own topics, but its description: nothing to wait for
             if not any(i.node_name == recorder
                        for i in self.node.get_subscriptions_info_by_topic(topic)):
                 missing.append(topic)

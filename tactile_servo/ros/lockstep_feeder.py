@@ -21,7 +21,7 @@ from std_msgs.msg import String
 from tqdm import tqdm
 
 from tactile_servo.bag import (BagWriter, bag_topics, leading_stamp, message_class,
-                               read_messages, stamp_ns)
+                               qos_profile, read_messages, stamp_ns)
 from tactile_servo.node_registry import node_class
 from tactile_servo.ros.bag_qos import qos_from_offered
 from tactile_servo.ros.params import reject_unknown_parameters
@@ -58,7 +58,7 @@ class LockstepFeeder:
     def _connect(self) -> None:
         subscribed = {s.topic_name: s for n in self.nodes for s in n.subscriptions}
         published = {p.topic_name: p for n in self.nodes for p in n.publishers}
-        recorded = bag_topics(self.bag)
+        self.bag_topics = recorded = bag_topics(self.bag)
         self.inputs = sorted(t for t in subscribed if t not in published and t in recorded)
         self.outputs = sorted(t for t in published if t not in NOT_OUTPUTS)
         self.types = {t: recorded[t].type for t in recorded}
@@ -89,13 +89,13 @@ class LockstepFeeder:
                 recorded[m.topic].append(m.data)
         answers = _Answers(recorded, self.types)
         writer = BagWriter(target)
-        topics = bag_topics(self.bag)
+        topics = self.bag_topics
         for t in sorted({*topics, *self.outputs}):
             if t in topics:
                 writer.add_topic(t, topics[t].type, topics[t].qos)
             else:  # an output the recording did not have (e.g. a newly enabled one)
                 self.types[t] = _type_of(self.nodes, t)
-                writer.add_topic(t, self.types[t])
+                writer.add_topic(t, self.types[t], [qos_profile()])
         shortfalls: dict[str, int] = {}
         written = {t: 0 for t in self.outputs}
         bar = tqdm(total=sum(topics[t].count for t in self.inputs), unit="msg",
