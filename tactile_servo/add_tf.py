@@ -55,9 +55,9 @@ def add_tf(bag: str | Path, target: str | Path, urdf: str | Path, every: int = 1
 
 
 def main(args) -> int:
-    from tactile_servo.paths import share_dir
+    from tactile_servo.core.robot import urdf_path
 
-    urdf = Path(args.urdf) if Path(args.urdf).is_absolute() else share_dir("urdf") / args.urdf
+    urdf = urdf_path(args.urdf)
     n = add_tf(args.bag, args.out, urdf, args.every)
     print(f"wrote {args.out}: the bag with {n} /tf messages from {JOINT_STATES} ({urdf.name})")
     return 0

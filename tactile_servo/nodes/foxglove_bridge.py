@@ -8,8 +8,8 @@ bytes of each message go to the subscribed clients as received (no deserialisati
 connects to ``ws://<host>:<port>``. The server listens on 127.0.0.1 unless ``host`` says
 otherwise: the graph is not exposed to the network by default.
 
-``/tf``: with ``tf_from_joint_states`` and no ROS publisher of ``/tf`` (tf2_msgs is not
-installable from PyPI), the bridge computes the transforms from ``joint_states`` itself
+``/tf``: with ``tf_from_joint_states`` and no ROS publisher of ``/tf`` discovered (tf2_msgs is
+not installable from PyPI), the bridge computes the transforms from ``joint_states`` itself
 (pinocchio forward kinematics on the installed URDF, tactile_servo.core.robot_frames) and
 streams them as ``tf2_msgs/msg/TFMessage``, so Foxglove's 3-D panel places the robot, the skin's
 pressure cloud and the markers.
@@ -27,8 +27,8 @@ from sensor_msgs.msg import JointState
 
 from tactile_servo.bag import message_definition
 from tactile_servo.core.config import ConfigError, param
+from tactile_servo.core.robot import urdf_path
 from tactile_servo.core.robot_frames import RobotFrames
-from tactile_servo.paths import share_dir
 from tactile_servo.ros.messages import from_time
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
@@ -83,9 +83,8 @@ class FoxgloveBridgeNode(Node):
         self.min_gap_ns = int(1e9 / p.max_rate_hz) if p.max_rate_hz > 0 else 0
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         if p.tf_from_joint_states:
-            path = p.urdf_file if p.urdf_file.startswith("/") else \
-                share_dir("urdf") / p.urdf_file
-            self.frames = RobotFrames(path)
+            self.frames = RobotFrames(urdf_path(p.urdf_file))
+        self.computing_tf = False  # /tf from the joint states (no node publishes /tf)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p.discovery_period_s, self.discover, clock=wall)
         self.discover()
@@ -100,8 +99,9 @@ class FoxgloveBridgeNode(Node):
         p = self.params
         subscribe_to_new_topics(self, self.subscriptions_by_topic, p.topics, p.exclude,
                                 self.add_channel, self.on_message, "streaming")
-        if (self.frames is not None and TF_TOPIC not in self.channels
-                and self.count_publishers(TF_TOPIC) == 0):
+        # a node's /tf, once discovered, is streamed as it is and replaces the computed one
+        self.computing_tf = self.frames is not None and TF_TOPIC not in self.subscriptions_by_topic
+        if self.computing_tf and TF_TOPIC not in self.channels:
             self.channels[TF_TOPIC] = self._channel(TF_TOPIC, TF_TYPE, tf_definition())
             self.get_logger().info(f"streaming {TF_TOPIC} from {p.joint_states_topic}")
 
@@ -115,13 +115,10 @@ class FoxgloveBridgeNode(Node):
         self.last_sent[topic] = steady
         now = self.get_clock().now().nanoseconds
         self.channels[topic].log(data, log_time=now)
-        if topic == self.params.joint_states_topic and self.frames is not None:
+        if topic == self.params.joint_states_topic and self.computing_tf:
             self._send_tf(data, now)
 
     def _send_tf(self, data: bytes, now: int) -> None:
-        channel = self.channels.get(TF_TOPIC)
-        if channel is None or self.count_publishers(TF_TOPIC) > 0:
-            return  # a node publishes /tf: that is streamed as it is
         msg = deserialize_message(data, JointState)
         try:
             transforms = self.frames.transforms(list(msg.name), list(msg.position))
@@ -129,7 +126,8 @@ class FoxgloveBridgeNode(Node):
             self.get_logger().warning(f"{self.params.joint_states_topic}: joint {exc} is not in "
                                       f"{self.params.urdf_file}", throttle_duration_sec=5.0)
             return
-        channel.log(tf_message_cdr(from_time(msg.header.stamp), transforms), log_time=now)
+        self.channels[TF_TOPIC].log(tf_message_cdr(from_time(msg.header.stamp), transforms),
+                                    log_time=now)
 
     def close(self) -> None:
         self.server.stop()

@@ -24,8 +24,8 @@ from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 from tactile_servo.core.config import param
+from tactile_servo.core.robot import urdf_path
 from tactile_servo.core.robot_frames import RobotFrames
-from tactile_servo.paths import share_dir
 from tactile_servo.ros.messages import ImageError, from_time, image_to_array, read_layout_cloud
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
@@ -65,8 +65,7 @@ class ScenePublisherNode(Node):
         self.params: ScenePublisherParams = declare_config(self, ScenePublisherParams)
         reject_unknown_parameters(self)
         p = self.params
-        path = p.urdf_file if p.urdf_file.startswith("/") else share_dir("urdf") / p.urdf_file
-        self.frames = RobotFrames(path)
+        self.frames = RobotFrames(urdf_path(p.urdf_file))
         self.create_publisher(String, "/robot_description", LATCHED).publish(
             String(data=self.frames.urdf_text))
         self.tf_pub = self._tf_publisher()
