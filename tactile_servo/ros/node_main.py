@@ -9,6 +9,7 @@ from typing import Callable, Sequence
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -108,5 +109,11 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], name: str, args=None,
             if close:
                 close()
             node.destroy_node()
-        rclpy.try_shutdown()
+        try:
+            rclpy.try_shutdown()
+        except _rclpy.RCLError:
+            # "rcl_shutdown already called": SIGINT's handler shut the context down between
+            # try_shutdown's check and its call (seen once in CI); the stop that was asked for
+            if rclpy.ok():
+                raise
     return code
