@@ -1,7 +1,8 @@
 """ament_python package tactile_servo (also installable with plain pip)."""
+import runpy
 from pathlib import Path
 
-from setuptools import setup
+from setuptools import find_packages, setup
 
 PACKAGE = "tactile_servo"
 HERE = Path(__file__).parent
@@ -20,28 +21,13 @@ def share_data_files():
     return list(out.items())
 
 
-NODES = {
-    # ros2 run tactile_servo <name>
-    "bottle_sim": "sim_bridge.bottle_sim_node:main",
-    "tactile_features": "tactile_servo.nodes.tactile_features:main",
-    "pid_controller": "tactile_servo.nodes.pid_controller:main",
-    "ddmpc_controller": "tactile_servo.nodes.ddmpc_controller:main",
-    "forearm_ik": "tactile_servo.nodes.forearm_ik:main",
-    "pad_sim": "sim_bridge.pad_sim_node:main",
-    "jacobian_servo": "tactile_servo.nodes.jacobian_servo:main",
-    "pad_teacher": "tactile_servo.nodes.pad_teacher:main",
-    "pad_ik": "tactile_servo.nodes.pad_ik:main",
-    "bag_recorder": "tactile_servo.nodes.bag_recorder:main",
-    "bag_replay": "tactile_servo.nodes.bag_replay:main",
-    "scene_publisher": "tactile_servo.nodes.scene_publisher:main",
-    "foxglove_bridge": "tactile_servo.nodes.foxglove_bridge:main",
-}
+# ros2 run tactile_servo <node>: a console script per node, from the one list of them
+NODES = runpy.run_path(str(HERE / PACKAGE / "nodes" / "registry.py"))["NODES"]
 
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=["tactile_servo", "tactile_servo.core", "tactile_servo.ros", "tactile_servo.nodes",
-              "tactile_servo.analysis", "sim_bridge"],
+    packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*", "sim_bridge", "sim_bridge.*"]),
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
@@ -87,10 +73,10 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            *(f"{name} = {target}" for name, target in NODES.items()),
+            *(f"{name} = {entry.module}:main" for name, entry in NODES.items()),
             "tactile-servo = tactile_servo.cli:main",
             # several nodes in one process (the runner's --layout single-process)
-            "graph_container = tactile_servo.ros.container:main",
+            "graph_container = tactile_servo.nodes.graph_container:main",
         ],
     },
 )

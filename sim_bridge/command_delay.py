@@ -5,7 +5,7 @@ the scan's own (a command computed from a frame acts from the first physics step
 scan). With a delay ``d``, a command stamped ``t`` (the features' row sample time, which
 controller and IK pass on) acts from the first physics step at or after ``t + d``, or the first
 after it arrives if that is later, so lockstep stays deterministic and carries the delay a real
-chain has (the real-time graph's, measured by ``tactile-servo bench latency``). With
+chain has (the real-time graph's, measured by ``tactile-servo bench realtime``). With
 ``delay_p99_s`` above ``delay_s`` each command's delay is drawn (seeded) from a log-normal with
 that median and 99th percentile; commands act in the order they came (a link is FIFO).
 """
@@ -26,8 +26,8 @@ Z99 = 2.3263478740408408  # the standard normal's 99th percentile
 
 @dataclass
 class CommandDelayConfig:
-    # defaults: the real-time graph's end-to-end latency on the development machine (issue 12,
-    # docs/measurements.md "Latency"): median 4.3 ms, 99th percentile 6.0 ms
+    # defaults: the real-time graph's end-to-end latency on the development machine
+    # (docs/skin_noise.md, `tactile-servo bench realtime`): median 4.3 ms, 99th percentile 6.0 ms
     delay_s: float = param(0.0043, "median time from the sample a joint command answers (its "
                            "stamp) to when it acts; 0: from the next physics step", unit="s",
                            low=0.0, high=1.0)

@@ -35,29 +35,25 @@ from dataclasses import dataclass
 
 import numpy as np
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from sim_bridge.world import SimWorld
-from tactile_servo.core.commands import CommandError, JointLimits, merge_joint_command
+from tactile_servo.core.commands import JointCommandInput, JointLimits
 from tactile_servo.core.config import ConfigError, param
-from tactile_servo.experiment_file import LOOP_SUFFIX
-from tactile_servo.ros.messages import from_time, to_time
-from tactile_servo.ros.node_status import key_values
+from tactile_servo.core.errors import Rejection
+from tactile_servo.ros import topics
+from tactile_servo.ros.codecs import OK, WARN, from_time, status_array, to_time
+from tactile_servo.ros.node_status import subscription_matches
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
-from tactile_servo.ros.throttle import RejectLog
+from tactile_servo.ros.qos import reliable
+from tactile_servo.ros.reject_log import RejectLog
 
-__all__ = ["ClockConfig", "SimNode", "LoopTiming", "run_sim_node", "RELIABLE", "LATCHED"]
-
-RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                      history=HistoryPolicy.KEEP_LAST)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+__all__ = ["ClockConfig", "SimNode", "LoopTiming", "run_sim_node"]
 
 
 @dataclass
@@ -157,35 +153,42 @@ class SimNode(Node):
         self.command_timeouts = 0
         self.fault_events = 0
         self.timing = LoopTiming()
-        self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
-        self.pub_diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, reliable())
+        self.pub_diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
+                                                     reliable())
         wall = RosClock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self.publish_diagnostics, clock=wall)
 
     def attach_world(self, world: SimWorld, initial_command: np.ndarray) -> None:
         """Take the world and start listening for joint commands."""
         self.world = world
-        self.limits = JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper)
-        self.command = np.asarray(initial_command, dtype=float).copy()
-        sub = subscribe(self, JointState, "joint_commands", self.on_joint_command, RELIABLE)
+        self.joint_input = JointCommandInput(
+            JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper),
+            initial_command)
+        sub = self.subscribe(JointState, topics.JOINT_COMMANDS, self.on_joint_command)
         self.command_topic = sub.topic_name
 
-    def reject(self, topic: str, error: CommandError) -> None:
-        self.rejects.reject(topic, error.field, str(error), "last valid command held")
+    def subscribe(self, msg_type: type, topic: str, callback):
+        """A reliable subscription; its matching a publisher is reported on /diagnostics at
+        once (the loop status's ``publishers.<topic>``)."""
+        return subscribe(self, msg_type, topic, callback, reliable(),
+                         on_matched=self.publish_diagnostics)
+
+    def reject(self, topic: str, rejection: Rejection) -> None:
+        self.rejects.reject(topic, rejection)
 
     def on_joint_command(self, msg: JointState) -> None:
         stamp = from_time(msg.header.stamp)
         self.timing.command(stamp)
         self.last_command_stamp = max(self.last_command_stamp, stamp)
-        try:
-            self.command = merge_joint_command(msg.name, msg.position, self.limits, self.command)
-        except CommandError as exc:
-            self.reject("joint_commands", exc)
+        answer = self.joint_input.accept(msg.name, msg.position)
+        if answer.rejected is not None:
+            self.reject(topics.JOINT_COMMANDS, answer.rejected)
             return
         # the lockstep command delay stands in for the chain's latency: in real time the chain
         # has its own, so the command acts on arrival
         lockstep = self.params.clock.mode == "lockstep"
-        self.world.set_joint_command(self.command, stamp if lockstep else None)
+        self.world.set_joint_command(answer.positions, stamp if lockstep else None)
 
     # -- one frame --------------------------------------------------------------------------------
     def publish_frame(self, result) -> float | None:
@@ -215,15 +218,12 @@ class SimNode(Node):
         active = sorted(self.world.faults.active)
         self.get_logger().warning(f"fault injected: {event.describe()}"
                                   + (f" (active: {', '.join(active)})" if active else ""))
-        status = DiagnosticStatus(name=f"{self.get_name()}: faults", hardware_id=self.get_name(),
-                                  message=event.describe())
-        status.level = DiagnosticStatus.WARN if active else DiagnosticStatus.OK
-        status.values = key_values({"kind": event.kind, "edge": event.edge,
-                                    "time_s": f"{event.time_s:.6f}", "active": ",".join(active),
-                                    "events": self.fault_events})
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = to_time(event.time_s)
-        self.pub_diagnostics.publish(array)
+        name = self.get_name()
+        self.pub_diagnostics.publish(status_array(
+            to_time(event.time_s), name + topics.FAULTS_SUFFIX, name, WARN if active else OK,
+            event.describe(), {"kind": event.kind, "edge": event.edge,
+                               "time_s": f"{event.time_s:.6f}", "active": ",".join(active),
+                               "events": self.fault_events}))
 
     def publish_diagnostics(self, final: bool = False) -> None:
         """The simulator's state and loop timing on /diagnostics (cumulative since start;
@@ -231,14 +231,12 @@ class SimNode(Node):
         values = {**self.timing.summary(), "sim_time_s": self.world.time_s, "final": final,
                   "clock_mode": self.params.clock.mode, "command_timeouts": self.command_timeouts,
                   "fault_events": self.fault_events, **self.rejects.counts()}
-        status = DiagnosticStatus(name=self.get_name() + LOOP_SUFFIX, hardware_id=self.get_name())
+        values.update(subscription_matches(self))
         late = self.timing.missed_deadlines or self.timing.late_frames or self.command_timeouts
-        status.level = DiagnosticStatus.WARN if late else DiagnosticStatus.OK
-        status.message = "deadlines missed or frames late" if late else "on time"
-        status.values = key_values(values)
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = to_time(self.world.time_s)
-        self.pub_diagnostics.publish(array)
+        name = self.get_name()
+        self.pub_diagnostics.publish(status_array(
+            to_time(self.world.time_s), name + topics.LOOP_SUFFIX, name, WARN if late else OK,
+            "deadlines missed or frames late" if late else "on time", values))
 
     def finished(self) -> bool:
         duration = self.params.clock.duration_s

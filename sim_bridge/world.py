@@ -3,9 +3,10 @@
 A world owns its physics and its sensor emulation, steps them one sensor frame at a time
 (:meth:`SimWorld.step_frame`), takes position commands for its joints and keeps its own
 simulation time. The simulator node (:mod:`sim_bridge.sim_node`: clock, lockstep handshake,
-joint commands) and the in-process loop (:mod:`sim_bridge.in_process`) drive any world through
-this interface; the bottle on the forearm (:class:`sim_bridge.skin_sim.SkinSimulation`) is one
-implementation, the pad of paper 001 the next. Worlds are headless and seeded.
+joint commands) and the in-process driver (:mod:`tactile_servo.run.in_process`) drive any world
+through this interface: the bottle on the forearm
+(:class:`sim_bridge.bottle.simulation.BottleSimulation`) and the pad of paper 001
+(:class:`sim_bridge.pad.simulation.PadSimulation`). Worlds are headless and seeded.
 """
 from __future__ import annotations
 

@@ -31,7 +31,7 @@ bottle_sim:
           impulses_n_s: [0.03, -0.045, 0.02]
 
 # Gains and velocity filter: the best of a two-stage grid search on training seeds 101-103
-# (tactile-servo tune pid-grid; never the evaluation seeds 1-5), see README "PID baseline".
+# (never the evaluation seeds 1-5; records in experiments/tuning/), see docs/bottle.md "PID baseline".
 tactile_features:
   ros__parameters:
     velocity:

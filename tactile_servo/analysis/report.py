@@ -1,7 +1,7 @@
 """``tactile-servo analyze BAG --out DIR``: a run's metrics, figures and HTML report from its bag.
 
 The bag alone is enough: the runner records the run's description
-(:mod:`tactile_servo.run_description`) with it, and the simulator's loop status (on
+(:mod:`tactile_servo.spec.run_description`) with it, and the simulator's loop status (on
 /diagnostics) gives the wall time the run took. The graph runner scores its own runs with
 :func:`analyze_bag` too, so a report made later from a copied bag equals the live one. A bag
 cut short (a crash: its samples end before the run's duration) is analysed as far as it goes:
@@ -9,6 +9,7 @@ cut short (a crash: its samples end before the run's duration) is analysed as fa
 """
 from __future__ import annotations
 
+import argparse
 import base64
 import html
 import json
@@ -16,10 +17,14 @@ import sys
 import time
 from pathlib import Path
 
-from tactile_servo.analysis import BagInfo, analyse_series, read_description, scenario_module
-from tactile_servo.run_description import RunDescription
+from tactile_servo.analysis.products import finish_run
+from tactile_servo.analysis.recording import BagInfo, read_description
+from tactile_servo.analysis.scoring import analyse_series, analysis_of
+from tactile_servo.paths import resolve_config_path
+from tactile_servo.spec.experiment import load_experiment
+from tactile_servo.spec.run_description import RunDescription
 
-__all__ = ["analyze_bag", "write_report", "REPORT_NAME", "main"]
+__all__ = ["analyze_bag", "write_report", "REPORT_NAME", "add_arguments", "main"]
 
 REPORT_NAME = "report.html"
 # a bag whose first sample is later than this after 0, or whose last is earlier than this
@@ -32,13 +37,12 @@ def analyze_bag(bag: str | Path, out: str | Path | None,
     """Metrics (and, with ``out``, ``metrics.json``, the scenario's figures and
     ``report.html``) of the run recorded in ``bag``. ``description`` replaces the bag's own
     (for a bag recorded without one)."""
-    from tactile_servo.experiment import finish_run
-
     bag = Path(bag)
     desc = description or read_description(bag)
     exp = desc.experiment()
     info = BagInfo()
-    series = scenario_module(exp).series_from_bag(bag, info)
+    analysis = analysis_of(exp)
+    series = analysis.series_from_bag(bag, info)
     # the simulator's loop wall time (cumulative in every loop status: the last one recorded)
     wall = float(info.loop.get("loop_wall_s", 0.0))
     out = Path(out) if out is not None else None
@@ -56,9 +60,8 @@ def analyze_bag(bag: str | Path, out: str | Path | None,
     if info.process_faults:
         metrics["process_faults"] = info.process_faults
     if out is not None:
-        extra = getattr(scenario_module(exp), "report_figures", None)
-        if extra is not None:
-            extra(series, exp, desc.seed, out, desc.overrides)
+        if analysis.report_figures is not None:
+            analysis.report_figures(series, exp, desc.seed, out, desc.overrides)
         finish_run(exp, metrics, series, bag.as_posix(), out, desc.overrides)
         figures = [p for p in sorted(out.glob("*.png")) if p.stat().st_mtime >= started - 1.0]
         write_report(out, metrics, desc, bag, figures)
@@ -116,12 +119,18 @@ def write_report(out: Path, metrics: dict, desc: RunDescription, bag: Path,
     return path
 
 
-def main(args) -> int:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("bag", help="a rosbag2 MCAP folder (or its .mcap file) the runner wrote")
+    parser.add_argument("--out", required=True,
+                        help="folder for metrics.json, PNGs, report.html")
+    parser.add_argument("--experiment", help="for a bag without a run description: the "
+                        "experiment file it was recorded with")
+    parser.add_argument("--seed", type=int, help="with --experiment: the run's seed")
+
+
+def main(args: argparse.Namespace) -> int:
     description = None
     if args.experiment:
-        from tactile_servo.experiment_file import load_experiment
-        from tactile_servo.paths import resolve_config_path
-
         exp = load_experiment(resolve_config_path(args.experiment))
         description = RunDescription.of(exp, seed=exp.run.seed if args.seed is None else
                                         args.seed, duration_s=exp.run.duration_s,

@@ -1,4 +1,9 @@
-"""Validation of joint position commands (no ROS): reject, never repair, bad commands."""
+"""Joint position commands (no ROS): validated, merged by name, the last valid one held.
+
+:class:`JointCommandInput` is the simulators' rule for their ``joint_commands`` input, in the
+node and in process alike: a bad command is rejected naming the field and the last valid one
+holds. :class:`CommandAnswer` is what a commanding stage (the simulator's input, the IKs) answers.
+"""
 from __future__ import annotations
 
 import math
@@ -7,9 +12,13 @@ from typing import Sequence
 
 import numpy as np
 
-from tactile_servo.core.errors import InputError
+from tactile_servo.core.errors import InputError, Rejection
 
-__all__ = ["CommandError", "JointLimits", "merge_joint_command"]
+__all__ = ["CommandError", "JointLimits", "merge_joint_command", "CommandAnswer",
+           "JointCommandInput", "LAST_VALID_HELD", "LAST_VALID_REPEATED"]
+
+LAST_VALID_HELD = "last valid command held"  # a simulator: the world keeps acting on it
+LAST_VALID_REPEATED = "last valid command repeated"  # an IK: it is published again
 
 
 class CommandError(InputError):
@@ -55,3 +64,28 @@ def merge_joint_command(names: Sequence[str], positions: Sequence[float], limits
                                                  f"{limits.upper[i]:.4g}] rad")
         out[i] = q
     return out
+
+
+@dataclass(frozen=True)
+class CommandAnswer:
+    """A stage's joint command after an input: the new one, or with ``rejected`` the last valid
+    one again (None before any)."""
+
+    positions: np.ndarray | None
+    rejected: Rejection | None = None
+
+
+class JointCommandInput:
+    """A simulator's ``joint_commands`` input: :meth:`accept` merges a (partial) named command
+    into the last valid one; a bad one is rejected and the last valid command holds."""
+
+    def __init__(self, limits: JointLimits, initial: np.ndarray):
+        self.limits = limits
+        self.positions = np.asarray(initial, dtype=float).copy()
+
+    def accept(self, names: Sequence[str], positions: Sequence[float]) -> CommandAnswer:
+        try:
+            self.positions = merge_joint_command(names, positions, self.limits, self.positions)
+        except CommandError as exc:
+            return CommandAnswer(self.positions, Rejection(exc, LAST_VALID_HELD))
+        return CommandAnswer(self.positions)

@@ -1,6 +1,6 @@
 """Time stamps as ROS messages carry them: whole seconds and nanoseconds (no ROS import).
 
-One definition for the message codecs (:mod:`tactile_servo.ros.messages`) and the in-process
+One definition for the message codecs (:mod:`tactile_servo.ros.codecs`) and the in-process
 loop, which passes its stamps through :func:`wire_stamp` so that both see the same numbers.
 """
 from __future__ import annotations

@@ -1,1 +1,3 @@
-"""The project's ROS 2 nodes: thin wrappers around tactile_servo.core (one class and main each)."""
+"""The project's ROS 2 nodes: one module per executable, each a thin class around its core object
+and a ``main()`` (:mod:`tactile_servo.nodes.registry` lists them; the simulators' nodes are in
+``sim_bridge``)."""

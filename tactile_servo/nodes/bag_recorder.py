@@ -3,7 +3,7 @@
 Discovers topics every ``discovery_period_s`` (wall clock), subscribes to each with ``raw=True``
 (no deserialization: the CDR bytes go to disk as received) and a QoS that matches its publishers
 (best effort if any publisher is; transient local if all are, so latched topics arrive), and
-writes them with tactile_servo.bag.BagWriter: a rosbag2 folder (``bag_0.mcap`` +
+writes them with tactile_servo.ros.bag.BagWriter: a rosbag2 folder (``bag_0.mcap`` +
 ``metadata.yaml``). Log times come from the node's clock (sim time with ``use_sim_time``).
 A chunk is flushed at least every ``flush_period_s``, so a SIGKILL loses at most that much.
 """
@@ -16,19 +16,20 @@ from pathlib import Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from tactile_servo.bag import BagWriter
 from tactile_servo.core.config import ConfigError, param
-from tactile_servo.ros.bag_qos import offered_qos_profiles, type_hash
+from tactile_servo.ros.bag import BagWriter
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.qos import offered_qos_profiles, type_hash
 from tactile_servo.ros.topic_discovery import subscribe_to_new_topics
+from tactile_servo.ros.topics import PARAMETER_EVENTS, ROSOUT
 
 
 @dataclass
 class BagRecorderParams:
     output_dir: str = param("", "the bag folder to create (must not hold a bag yet)")
     topics: list[str] = param([], "topics to record (empty: every topic discovered)")
-    exclude: list[str] = param(["/rosout", "/parameter_events"], "topics never recorded")
+    exclude: list[str] = param([ROSOUT, PARAMETER_EVENTS], "topics never recorded")
     discovery_period_s: float = param(0.2, "how often to look for new topics (wall clock)",
                                       unit="s", low=0.01, high=60.0)
     flush_period_s: float = param(1.0, "longest time between flushes to disk (wall clock)",

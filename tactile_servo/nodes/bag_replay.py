@@ -24,23 +24,21 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from tactile_servo.bag import BagTopic, bag_topics, message_class, read_messages
 from tactile_servo.core.config import ConfigError, param
-from tactile_servo.ros.bag_qos import qos_from_offered
-from tactile_servo.ros.messages import to_time
+from tactile_servo.ros.bag import BagTopic, bag_topics, message_class, read_messages
+from tactile_servo.ros.codecs import to_time
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.qos import qos_from_offered
+from tactile_servo.ros.topics import CLOCK, PARAMETER_EVENTS, ROSOUT
 
 __all__ = ["BagReplayNode", "BagReplayParams", "parse_remaps", "run_replay", "main"]
-
-CLOCK_TOPIC = "/clock"
-
 
 @dataclass
 class BagReplayParams:
     bag: str = param("", "the rosbag2 folder (or .mcap file) to play")
     topics: list[str] = param([], "topics to play (empty: every topic whose type is installed)")
-    exclude: list[str] = param(["/rosout", "/parameter_events"], "topics never played")
+    exclude: list[str] = param([ROSOUT, PARAMETER_EVENTS], "topics never played")
     remap: list[str] = param([], "topic remappings, 'from:=to' (recorded name to published)")
     rate: float = param(1.0, "playback speed factor on the recorded timing; 0: as fast as the "
                         "subscribers take the messages", low=0.0, high=1000.0)
@@ -95,7 +93,7 @@ class BagReplayNode(Node):
         if not self.publishers_by_topic:
             raise ConfigError("topics", p.topics, f"topics of {p.bag} with installed types "
                               f"(skipped: {self.skipped})")
-        self.clock_pub = (self.create_publisher(Clock, CLOCK_TOPIC, QoSProfile(
+        self.clock_pub = (self.create_publisher(Clock, CLOCK, QoSProfile(
             depth=p.qos_depth, reliability=ReliabilityPolicy.RELIABLE))
             if p.clock_hz > 0 else None)
         self.played = 0

@@ -10,7 +10,8 @@ wrist held at its initial position) once per tilt message, stamped with that mes
 
 A tilt that is NaN/inf or beyond ``ik.alpha_limit_rad``, a malformed message or a reference out of
 reach is rejected with an error naming the field; the last valid command is published again.
-Commands are always within the URDF's position and velocity limits (tactile_servo.core.ik).
+Commands are always within the URDF's position and velocity limits
+(tactile_servo.core.bottle.forearm_ik).
 
 Stale commands (``stale.timeout_s`` > 0, judged on the node's clock, sim time with
 ``use_sim_time``): when the newest valid tilt is older than the timeout, the node levels the
@@ -27,19 +28,19 @@ import sys
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from tactile_servo.core.errors import InputError
-from tactile_servo.core.ik import ForearmCommander
+from tactile_servo.core.bottle.forearm_ik import ForearmCommander
+from tactile_servo.core.commands import LAST_VALID_REPEATED, CommandAnswer
+from tactile_servo.core.errors import InputError, Rejection
 from tactile_servo.core.robot import ARM_JOINT_NAMES
-from tactile_servo.pipeline import ForearmIkParams
-from tactile_servo.ros.messages import from_time
+from tactile_servo.ros import topics
+from tactile_servo.ros.codecs import OK, WARN, joint_state_message, read_tilt_message
 from tactile_servo.ros.node_main import spin_node
-from tactile_servo.ros.node_status import OK, WARN, NodeStatus
+from tactile_servo.ros.node_status import NodeStatus
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
-from tactile_servo.ros.throttle import RejectLog
-from tactile_servo.ros.tilt_controller import TILT_JOINT
+from tactile_servo.ros.qos import reliable
+from tactile_servo.spec.bottle_nodes import ForearmIkParams
 
 __all__ = ["ForearmIkNode", "ForearmIkParams", "main"]
 
@@ -50,15 +51,15 @@ class ForearmIkNode(Node):
         self.params: ForearmIkParams = declare_config(self, ForearmIkParams)
         reject_unknown_parameters(self)
         self.commander = ForearmCommander(self.params)
-        self.rejects = RejectLog(self.get_logger())
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub = self.create_publisher(JointState, "joint_commands", qos)
-        subscribe(self, JointState, "controller/forearm_tilt", self.on_tilt, qos)
-        subscribe(self, PoseStamped, "forearm/reference", self.on_reference, qos)
+        self.pub = self.create_publisher(JointState, topics.JOINT_COMMANDS, reliable())
         self.halted = False
         self.halts = 0
-        self.status = NodeStatus(self, self.rejects, lambda: {
+        self.status = NodeStatus(self, values=lambda: {
             "stale_halts": self.halts, "halted": self.halted})
+        subscribe(self, JointState, topics.TILT, self.on_tilt, reliable(),
+                  on_matched=self.status.matched)
+        subscribe(self, PoseStamped, topics.FOREARM_REFERENCE, self.on_reference, reliable(),
+                  on_matched=self.status.matched)
         if self.params.stale.timeout_s > 0.0:
             self.create_timer(self.params.stale.check_period_s, self.check_stale)
 
@@ -76,42 +77,36 @@ class ForearmIkNode(Node):
         try:
             q = self.commander.level(now.nanoseconds * 1e-9)
         except InputError as exc:  # a reference out of reach with the forearm level: hold
-            self.rejects.reject("forearm_ik", exc.field, str(exc), "holding")
+            self.status.rejects.reject("forearm_ik", Rejection(exc, "holding"))
             q = self.commander.q
         self.publish_command(now.to_msg(), q)
 
     def on_reference(self, msg: PoseStamped) -> None:
-        self.status.count("forearm/reference")
+        self.status.count(topics.FOREARM_REFERENCE)
         p = msg.pose.position
         try:
             self.commander.set_reference(np.array([p.x, p.y, p.z]))
         except InputError as exc:
-            self.rejects.reject("forearm/reference", exc.field, str(exc),
-                                "previous reference kept")
+            self.status.rejects.reject(topics.FOREARM_REFERENCE,
+                                       Rejection(exc, "previous reference kept"))
 
     def on_tilt(self, msg: JointState) -> None:
-        self.status.count("controller/forearm_tilt")
+        self.status.count(topics.TILT)
         try:
-            if list(msg.name) != [TILT_JOINT] or len(msg.position) != 1:
-                raise InputError("name", f"expected exactly ['{TILT_JOINT}'] with one position, "
-                                         f"got {list(msg.name)} / {len(msg.position)} positions")
-            self.commander.command(msg.position[0], from_time(msg.header.stamp))
+            answer = self.commander.answer(*read_tilt_message(msg))
+        except InputError as exc:  # not one forearm_tilt position: the rule of a rejected tilt
+            answer = CommandAnswer(self.commander.q, Rejection(exc, LAST_VALID_REPEATED))
+        if answer.rejected is not None:
+            self.status.reject(topics.TILT, answer.rejected, "tilt")
+        else:
             if self.halted:
                 self.halted = False
                 self.get_logger().info("fresh tilt command: resumed")
             self.status.set(OK, "following the tilt command")
-        except InputError as exc:
-            self.rejects.reject("controller/forearm_tilt", exc.field, str(exc),
-                                "last valid command repeated")
-            self.status.set(WARN, f"rejected tilt ({exc.field}): last valid command repeated")
-        self.publish_command(msg.header.stamp, self.commander.q)
+        self.publish_command(msg.header.stamp, answer.positions)
 
     def publish_command(self, stamp, q) -> None:
-        out = JointState()
-        out.header.stamp = stamp
-        out.name = list(ARM_JOINT_NAMES)
-        out.position = q.tolist()
-        self.pub.publish(out)
+        self.pub.publish(joint_state_message(stamp, ARM_JOINT_NAMES, q))
 
 
 def main(args=None) -> int:

@@ -25,15 +25,15 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from tactile_servo.bag import message_definition
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.robot import urdf_path
 from tactile_servo.core.robot_frames import RobotFrames
-from tactile_servo.ros.messages import from_time
+from tactile_servo.ros.bag import message_definition
+from tactile_servo.ros.codecs import TF_TYPE, from_time, tf_definition, tf_message_cdr
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
-from tactile_servo.ros.scene_messages import TF_TOPIC, TF_TYPE, tf_definition, tf_message_cdr
 from tactile_servo.ros.topic_discovery import subscribe_to_new_topics
+from tactile_servo.ros.topics import JOINT_STATES, PARAMETER_EVENTS, ROSOUT, TF, absolute
 
 __all__ = ["FoxgloveBridgeNode", "FoxgloveBridgeParams", "main"]
 
@@ -45,7 +45,7 @@ class FoxgloveBridgeParams:
     port: int = param(8765, "its port (0: a free one, logged)", low=0, high=65535,
                       integer=True)
     topics: list[str] = param([], "topics to stream (empty: every topic discovered)")
-    exclude: list[str] = param(["/rosout", "/parameter_events"], "topics never streamed")
+    exclude: list[str] = param([ROSOUT, PARAMETER_EVENTS], "topics never streamed")
     discovery_period_s: float = param(0.5, "how often to look for new topics (wall clock)",
                                       unit="s", low=0.01, high=60.0)
     max_rate_hz: float = param(60.0, "at most this many messages per second and topic go to "
@@ -56,7 +56,7 @@ class FoxgloveBridgeParams:
                                        "node publishes /tf")
     urdf_file: str = param("trx_arm.urdf", "the robot's URDF for that (package urdf folder, "
                            "or an absolute path)")
-    joint_states_topic: str = param("/joint_states", "the joint states for /tf")
+    joint_states_topic: str = param(absolute(JOINT_STATES), "the joint states for /tf")
 
     def check(self):
         if not self.host:
@@ -100,10 +100,10 @@ class FoxgloveBridgeNode(Node):
         subscribe_to_new_topics(self, self.subscriptions_by_topic, p.topics, p.exclude,
                                 self.add_channel, self.on_message, "streaming")
         # a node's /tf, once discovered, is streamed as it is and replaces the computed one
-        self.computing_tf = self.frames is not None and TF_TOPIC not in self.subscriptions_by_topic
-        if self.computing_tf and TF_TOPIC not in self.channels:
-            self.channels[TF_TOPIC] = self._channel(TF_TOPIC, TF_TYPE, tf_definition())
-            self.get_logger().info(f"streaming {TF_TOPIC} from {p.joint_states_topic}")
+        self.computing_tf = self.frames is not None and TF not in self.subscriptions_by_topic
+        if self.computing_tf and TF not in self.channels:
+            self.channels[TF] = self._channel(TF, TF_TYPE, tf_definition())
+            self.get_logger().info(f"streaming {TF} from {p.joint_states_topic}")
 
     def add_channel(self, topic: str, type_name: str, infos: list) -> None:
         self.channels[topic] = self._channel(topic, type_name, message_definition(type_name))
@@ -126,7 +126,7 @@ class FoxgloveBridgeNode(Node):
             self.get_logger().warning(f"{self.params.joint_states_topic}: joint {exc} is not in "
                                       f"{self.params.urdf_file}", throttle_duration_sec=5.0)
             return
-        self.channels[TF_TOPIC].log(tf_message_cdr(from_time(msg.header.stamp), transforms),
+        self.channels[TF].log(tf_message_cdr(from_time(msg.header.stamp), transforms),
                                     log_time=now)
 
     def close(self) -> None:

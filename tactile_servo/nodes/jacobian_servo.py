@@ -1,5 +1,5 @@
 """ROS 2 node ``jacobian_servo``: paper 001's tactile servo with the dynamic Jacobian estimator
-(tactile_servo.core.jacobian_servo).
+(tactile_servo.core.pad.jacobian_servo).
 
 Sees only the pad's pressure images and its own commands. Subscribes ``pad/image``
 (sensor_msgs/Image, 32FC1, the demonstration's rows x cols). Publishes, once per image:
@@ -23,35 +23,29 @@ from __future__ import annotations
 
 import sys
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
-from tactile_servo.core.jacobian_servo import PadServoOutput, ServoStatus
-from tactile_servo.pipeline import JacobianServoParams, jacobian_servo, jacobian_status_values
-from tactile_servo.ros.messages import ImageError, from_time, image_to_array
+from tactile_servo.core.errors import InputError, Rejection
+from tactile_servo.core.pad.jacobian_servo import PadServoOutput, ServoStatus
+from tactile_servo.ros import topics
+from tactile_servo.ros.codecs import (ERROR, OK, WARN, from_time, image_to_array,
+                                      jacobian_status_message, twist_message)
 from tactile_servo.ros.node_main import spin_node
-from tactile_servo.ros.node_status import ERROR, OK, WARN, NodeStatus, key_values
+from tactile_servo.ros.node_status import NodeStatus
 from tactile_servo.ros.params import (accept_live_parameters, declare_config,
-                                     reject_unknown_parameters, subscribe)
-from tactile_servo.ros.throttle import RejectLog
+                                      reject_unknown_parameters, subscribe)
+from tactile_servo.ros.qos import reliable
+from tactile_servo.spec.pad_nodes import JacobianServoParams, jacobian_servo
 
-__all__ = ["JacobianServoNode", "JacobianServoParams", "main", "twist_message"]
+__all__ = ["JacobianServoNode", "JacobianServoParams", "main"]
 
 LEVELS = {ServoStatus.FOLLOWING: OK, ServoStatus.COMPLETE: OK, ServoStatus.NO_CONTACT: WARN,
           ServoStatus.FAILED: ERROR, ServoStatus.BAD_INPUT: ERROR,
           ServoStatus.BAD_JACOBIAN: ERROR}
-
-
-def twist_message(stamp, velocity) -> TwistStamped:
-    """The pad velocity (y, z, roll) as a TwistStamped in ``world``."""
-    msg = TwistStamped()
-    msg.header.stamp = stamp
-    msg.header.frame_id = "world"
-    msg.twist.linear.y, msg.twist.linear.z, msg.twist.angular.x = (float(v) for v in velocity)
-    return msg
+PAD_STOPPED = "pad stopped"  # a malformed image: zero velocity
 
 
 class JacobianServoNode(Node):
@@ -62,15 +56,14 @@ class JacobianServoNode(Node):
         self.servo = jacobian_servo(self.params)
         demo = self.servo.sequencer.demo
         self.shape = demo.shape
-        self.rejects = RejectLog(self.get_logger())
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub = self.create_publisher(TwistStamped, "pad/cmd_twist", qos)
-        self.status_pub = self.create_publisher(DiagnosticArray, "controller/jacobian_status",
-                                                qos)
-        self.status = NodeStatus(self, self.rejects, lambda: {
+        self.pub = self.create_publisher(TwistStamped, topics.PAD_TWIST, reliable())
+        self.status_pub = self.create_publisher(DiagnosticArray, topics.JACOBIAN_STATUS,
+                                                reliable())
+        self.status = NodeStatus(self, values=lambda: {
             "step": self.servo.sequencer.index, "steps_total": demo.steps,
             "jacobian_resets": self.servo.estimator.resets})
-        subscribe(self, Image, "pad/image", self.on_image, qos)
+        subscribe(self, Image, topics.PAD_IMAGE, self.on_image, reliable(),
+                  on_matched=self.status.matched)
         accept_live_parameters(self, JacobianServoParams, lambda: self.params, self._retune)
         self.get_logger().info(
             f"demonstration {self.params.demonstration_file}: {demo.steps} steps of "
@@ -83,12 +76,11 @@ class JacobianServoNode(Node):
         self.params = params
 
     def on_image(self, msg: Image) -> None:
-        self.status.count("pad/image")
+        self.status.count(topics.PAD_IMAGE)
         try:
             image = image_to_array(msg, self.shape)
-        except ImageError as exc:
-            self.rejects.reject("pad/image", exc.field, str(exc), "pad stopped")
-            self.status.set(ERROR, f"rejected image ({exc.field}): pad stopped")
+        except InputError as exc:
+            self.status.reject(topics.PAD_IMAGE, Rejection(exc, PAD_STOPPED), "image", ERROR)
             self.pub.publish(twist_message(msg.header.stamp, (0.0, 0.0, 0.0)))
             return
         out = self.servo.update(from_time(msg.header.stamp), image)
@@ -97,12 +89,9 @@ class JacobianServoNode(Node):
         self.pub.publish(twist_message(msg.header.stamp, out.velocity))
 
     def publish_status(self, stamp, out: PadServoOutput) -> None:
-        status = DiagnosticStatus(name="jacobian_servo: step", hardware_id="jacobian_servo",
-                                  level=LEVELS[out.status], message=out.status.value)
-        status.values = key_values(jacobian_status_values(out, self.servo.sequencer.demo.steps))
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = stamp
-        self.status_pub.publish(array)
+        values = out.status_values(self.servo.sequencer.demo.steps)
+        self.status_pub.publish(jacobian_status_message(stamp, LEVELS[out.status],
+                                                        out.status.value, values))
 
 
 def main(args=None) -> int:

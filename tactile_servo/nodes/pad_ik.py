@@ -1,5 +1,5 @@
 """ROS 2 node ``pad_ik``: pad velocity commands -> joint commands for paper 001's robot
-(tactile_servo.core.pad_ik: pinocchio on the pad robot's URDF).
+(tactile_servo.core.pad.pad_ik: pinocchio on the pad robot's URDF).
 
 Subscribes ``joint_states`` (sensor_msgs/JointState: the first one anchors the pad's target pose)
 and ``pad/cmd_twist`` (geometry_msgs/TwistStamped, frame ``world`` or empty: ``linear.y``,
@@ -13,44 +13,28 @@ joint state is rejected naming the field; the last valid command is published ag
 """
 from __future__ import annotations
 
-import math
 import sys
 
 import numpy as np
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from tactile_servo.core.errors import InputError
-from tactile_servo.core.pad_ik import PadCommander
+from tactile_servo.core.commands import LAST_VALID_REPEATED, CommandAnswer
+from tactile_servo.core.errors import InputError, Rejection
+from tactile_servo.core.pad.pad_ik import PadCommander
 from tactile_servo.core.robot import PAD_JOINT_NAMES
-from tactile_servo.pipeline import PadIkParams
-from tactile_servo.ros.messages import from_time
+from tactile_servo.ros import topics
+from tactile_servo.ros.codecs import OK, from_time, joint_state_message, read_pad_twist
 from tactile_servo.ros.node_main import spin_node
-from tactile_servo.ros.node_status import OK, WARN, NodeStatus
+from tactile_servo.ros.node_status import NodeStatus
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
-from tactile_servo.ros.throttle import RejectLog
+from tactile_servo.ros.qos import reliable
+from tactile_servo.spec.pad_nodes import PadIkParams
 
-__all__ = ["PadIkNode", "PadIkParams", "main", "read_pad_twist"]
+__all__ = ["PadIkNode", "PadIkParams", "main"]
 
-
-def read_pad_twist(msg: TwistStamped) -> np.ndarray:
-    """(y_dot, z_dot, roll_dot) of a pad twist; InputError names a field this robot cannot
-    follow."""
-    if msg.header.frame_id not in ("", "world"):
-        raise InputError("header.frame_id", f"'{msg.header.frame_id}' is not 'world'")
-    t = msg.twist
-    for name, value in (("twist.linear.x", t.linear.x), ("twist.angular.y", t.angular.y),
-                        ("twist.angular.z", t.angular.z)):
-        if value != 0.0:
-            raise InputError(name, f"is {value}: the pad robot moves along y, z and rolls "
-                                   f"about x only")
-    v = np.array([t.linear.y, t.linear.z, t.angular.x])
-    for name, value in zip(("twist.linear.y", "twist.linear.z", "twist.angular.x"), v):
-        if not math.isfinite(value):
-            raise InputError(name, f"{value} is not finite")
-    return v
+STILL_WAITING = "still waiting"  # a joint state the IK cannot start from
 
 
 class PadIkNode(Node):
@@ -59,13 +43,13 @@ class PadIkNode(Node):
         self.params: PadIkParams = declare_config(self, PadIkParams)
         reject_unknown_parameters(self)
         self.commander = PadCommander(self.params)
-        self.rejects = RejectLog(self.get_logger())
-        self.status = NodeStatus(self, self.rejects, lambda: {})
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub = self.create_publisher(JointState, "joint_commands", qos)
+        self.status = NodeStatus(self)
+        self.pub = self.create_publisher(JointState, topics.JOINT_COMMANDS, reliable())
         # joint_states first: in one executor its first message is taken before a twist
-        subscribe(self, JointState, "joint_states", self.on_joint_states, qos)
-        subscribe(self, TwistStamped, "pad/cmd_twist", self.on_twist, qos)
+        subscribe(self, JointState, topics.JOINT_STATES, self.on_joint_states, reliable(),
+                  on_matched=self.status.matched)
+        subscribe(self, TwistStamped, topics.PAD_TWIST, self.on_twist, reliable(),
+                  on_matched=self.status.matched)
 
     def on_joint_states(self, msg: JointState) -> None:
         if self.commander.started:
@@ -74,29 +58,25 @@ class PadIkNode(Node):
             index = [list(msg.name).index(n) for n in PAD_JOINT_NAMES]
             self.commander.start(np.array(msg.position)[index])
         except (ValueError, IndexError):
-            self.rejects.reject("joint_states", "name", f"needs {list(PAD_JOINT_NAMES)}, got "
-                                                        f"{list(msg.name)}", "still waiting")
+            error = InputError("name", f"needs {list(PAD_JOINT_NAMES)}, got {list(msg.name)}")
+            self.status.rejects.reject(topics.JOINT_STATES, Rejection(error, STILL_WAITING))
         except InputError as exc:
-            self.rejects.reject("joint_states", exc.field, str(exc), "still waiting")
+            self.status.rejects.reject(topics.JOINT_STATES, Rejection(exc, STILL_WAITING))
 
     def on_twist(self, msg: TwistStamped) -> None:
-        self.status.count("pad/cmd_twist")
+        self.status.count(topics.PAD_TWIST)
         try:
-            velocity = read_pad_twist(msg)
-            q = self.commander.command(velocity, from_time(msg.header.stamp))
+            answer = self.commander.answer(read_pad_twist(msg), from_time(msg.header.stamp))
+        except InputError as exc:  # a motion this robot does not have: as a rejected command
+            answer = CommandAnswer(self.commander.q, Rejection(exc, LAST_VALID_REPEATED))
+        if answer.rejected is not None:
+            self.status.reject(topics.PAD_TWIST, answer.rejected, "twist")
+        else:
             self.status.set(OK, "following the pad twist")
-        except InputError as exc:
-            self.rejects.reject("pad/cmd_twist", exc.field, str(exc),
-                                "last valid command repeated")
-            self.status.set(WARN, f"rejected twist ({exc.field}): last valid command repeated")
-            q = self.commander.q
-            if q is None:
-                return  # nothing to repeat before the first joint state
-        out = JointState()
-        out.header.stamp = msg.header.stamp
-        out.name = list(PAD_JOINT_NAMES)
-        out.position = q.tolist()
-        self.pub.publish(out)
+        if answer.positions is None:
+            return  # nothing to repeat before the first joint state
+        self.pub.publish(joint_state_message(msg.header.stamp, PAD_JOINT_NAMES,
+                                             answer.positions))
 
 
 def main(args=None) -> int:

@@ -1,4 +1,4 @@
-"""ROS 2 node ``pad_teacher``: the teach run's programmed motion (tactile_servo.core.teach_motion).
+"""ROS 2 node ``pad_teacher``: the teach run's programmed motion (core.pad.teach_motion).
 
 Subscribes ``pad/image`` (only for its stamps: one command per frame, so the lockstep simulator
 gets its answer). Publishes ``pad/cmd_twist`` (geometry_msgs/TwistStamped, like the servo's)
@@ -11,17 +11,16 @@ import sys
 
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
-from tactile_servo.core.teach_motion import TeachMotion
-from tactile_servo.nodes.jacobian_servo import twist_message
-from tactile_servo.pipeline import PadTeacherParams
-from tactile_servo.ros.messages import from_time
+from tactile_servo.core.pad.teach_motion import TeachMotion
+from tactile_servo.ros import topics
+from tactile_servo.ros.codecs import OK, from_time, twist_message
 from tactile_servo.ros.node_main import spin_node
-from tactile_servo.ros.node_status import OK, NodeStatus
+from tactile_servo.ros.node_status import NodeStatus
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
-from tactile_servo.ros.throttle import RejectLog
+from tactile_servo.ros.qos import reliable
+from tactile_servo.spec.pad_nodes import PadTeacherParams
 
 __all__ = ["PadTeacherNode", "PadTeacherParams", "main"]
 
@@ -32,16 +31,16 @@ class PadTeacherNode(Node):
         self.params: PadTeacherParams = declare_config(self, PadTeacherParams)
         reject_unknown_parameters(self)
         self.motion = TeachMotion(self.params.motion)
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub = self.create_publisher(TwistStamped, "pad/cmd_twist", qos)
-        self.status = NodeStatus(self, RejectLog(self.get_logger()), lambda: {})
-        subscribe(self, Image, "pad/image", self.on_image, qos)
+        self.pub = self.create_publisher(TwistStamped, topics.PAD_TWIST, reliable())
+        self.status = NodeStatus(self)
+        subscribe(self, Image, topics.PAD_IMAGE, self.on_image, reliable(),
+                  on_matched=self.status.matched)
         m = self.motion
         self.get_logger().info(f"teaching: traverse from {m.traverse_start_s:.3f} s to "
                                f"{m.traverse_end_s:.3f} s after the first frame")
 
     def on_image(self, msg: Image) -> None:
-        self.status.count("pad/image")
+        self.status.count(topics.PAD_IMAGE)
         t = from_time(msg.header.stamp)
         self.status.set(OK, "finished" if self.motion.finished(t) else "teaching")
         self.pub.publish(twist_message(msg.header.stamp, self.motion.velocity(t)))

@@ -1,4 +1,4 @@
-"""ROS 2 node ``pid_controller``: the incremental PID baseline (tactile_servo.core.pid).
+"""ROS 2 node ``pid_controller``: the incremental PID baseline (tactile_servo.core.bottle.pid).
 
 Subscribes ``tactile/features`` (nav_msgs/Odometry from tactile_features). Publishes, once per
 feature message, ``controller/forearm_tilt`` (sensor_msgs/JointState with the single virtual
@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import sys
 
-from tactile_servo.pipeline import PidControllerParams, pid_servo
+from tactile_servo.nodes.tilt_controller import TiltControllerNode
 from tactile_servo.ros.node_main import spin_node
-from tactile_servo.ros.tilt_controller import TiltControllerNode
+from tactile_servo.spec.bottle_nodes import PidControllerParams, pid_servo
 
 __all__ = ["PidControllerNode", "PidControllerParams", "main"]
 

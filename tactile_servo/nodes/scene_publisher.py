@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import numpy as np
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, JointState, PointCloud2
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
@@ -26,17 +25,16 @@ from visualization_msgs.msg import MarkerArray
 from tactile_servo.core.config import param
 from tactile_servo.core.robot import urdf_path
 from tactile_servo.core.robot_frames import RobotFrames
-from tactile_servo.ros.messages import ImageError, from_time, image_to_array, read_layout_cloud
+from tactile_servo.ros import topics
+from tactile_servo.ros.codecs import (ImageError, bottle_marker, from_time, image_to_array,
+                                      object_markers, pressure_cloud, read_layout_cloud,
+                                      read_truth_message, tf_message_cdr)
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
-from tactile_servo.ros.scene_messages import (TF_TOPIC, bottle_marker, object_markers,
-                                               pressure_cloud, tf_message_cdr)
+from tactile_servo.ros.qos import latched, reliable
+from tactile_servo.spec.objects import load_object
 
 __all__ = ["ScenePublisherNode", "ScenePublisherParams", "main"]
-
-RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @dataclass
@@ -45,13 +43,13 @@ class ScenePublisherParams:
                            "(or an absolute path)")
     tf_every: int = param(4, "publish /tf every k-th joint state", low=1, high=10000,
                           integer=True)
-    frame_topic: str = param("skin/frame", "the pressure image (32FC1)")
-    layout_topic: str = param("skin/layout", "the latched tactel layout")
+    frame_topic: str = param(topics.SKIN_FRAME, "the pressure image (32FC1)")
+    layout_topic: str = param(topics.SKIN_LAYOUT, "the latched tactel layout")
     cloud_every: int = param(4, "publish the pressure cloud (the bottle marker) every k-th "
                              "frame (ground-truth message)", low=1, high=10000, integer=True)
     full_scale: float = param(0.5, "the pressure that is drawn red (the frame's unit: N per "
                               "tactel for the forearm skin, kPa for the pad)", low=1e-9)
-    truth_topic: str = param("sim/contact_truth", "the bottle's contact ground truth ('': "
+    truth_topic: str = param(topics.CONTACT_TRUTH, "the bottle's contact ground truth ('': "
                              "no bottle)")
     bottle_radius_m: float = param(0.035, "the bottle's radius", unit="m", low=0.001, high=1.0)
     bottle_length_m: float = param(0.2, "the bottle's length", unit="m", low=0.001, high=2.0)
@@ -66,26 +64,24 @@ class ScenePublisherNode(Node):
         reject_unknown_parameters(self)
         p = self.params
         self.frames = RobotFrames(urdf_path(p.urdf_file))
-        self.create_publisher(String, "/robot_description", LATCHED).publish(
+        self.create_publisher(String, topics.ROBOT_DESCRIPTION, latched()).publish(
             String(data=self.frames.urdf_text))
         self.tf_pub = self._tf_publisher()
         self.joint_count = 0
-        subscribe(self, JointState, "joint_states", self.on_joint_states, RELIABLE)
+        subscribe(self, JointState, topics.JOINT_STATES, self.on_joint_states, reliable())
         self.layout = None
         self.frame_count = 0
-        self.cloud_pub = self.create_publisher(PointCloud2, "scene/pressure_cloud", RELIABLE)
-        subscribe(self, PointCloud2, p.layout_topic, self.on_layout, LATCHED)
-        subscribe(self, Image, p.frame_topic, self.on_frame, RELIABLE)
+        self.cloud_pub = self.create_publisher(PointCloud2, topics.PRESSURE_CLOUD, reliable())
+        subscribe(self, PointCloud2, p.layout_topic, self.on_layout, latched())
+        subscribe(self, Image, p.frame_topic, self.on_frame, reliable())
         if p.object_file:
-            from tactile_servo.objects import load_object
-
-            self.create_publisher(MarkerArray, "scene/object", LATCHED).publish(
+            self.create_publisher(MarkerArray, topics.SCENE_OBJECT, latched()).publish(
                 object_markers(load_object(p.object_file), self.frames.root_link,
                                self.get_clock().now().to_msg()))
         self.truth_count = 0
         if p.truth_topic:
-            self.marker_pub = self.create_publisher(MarkerArray, "scene/markers", RELIABLE)
-            subscribe(self, Odometry, p.truth_topic, self.on_truth, RELIABLE)
+            self.marker_pub = self.create_publisher(MarkerArray, topics.SCENE_MARKERS, reliable())
+            subscribe(self, Odometry, p.truth_topic, self.on_truth, reliable())
 
     def _tf_publisher(self):
         try:
@@ -95,7 +91,7 @@ class ScenePublisherNode(Node):
                 "tf2_msgs is not installed: no /tf from this node (the Foxglove bridge computes "
                 "it from joint_states)")
             return None
-        return self.create_publisher(TFMessage, TF_TOPIC, RELIABLE)
+        return self.create_publisher(TFMessage, topics.TF, reliable())
 
     def on_joint_states(self, msg: JointState) -> None:
         self.joint_count += 1
@@ -138,8 +134,9 @@ class ScenePublisherNode(Node):
         self.truth_count += 1
         if (self.truth_count - 1) % self.params.cloud_every:
             return
-        p = msg.pose.pose.position
-        self.marker_pub.publish(bottle_marker(p.x, p.y, p.z, self.params.bottle_radius_m,
+        truth = read_truth_message(msg)
+        self.marker_pub.publish(bottle_marker(truth.position_m, truth.lateral_m, truth.gap_m,
+                                              self.params.bottle_radius_m,
                                               self.params.bottle_length_m,
                                               msg.header.frame_id, msg.header.stamp))
 

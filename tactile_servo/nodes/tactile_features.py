@@ -6,12 +6,13 @@ position, dead flag and row sample time. The layout file (parameter ``layout_fil
 skin uses) gives only the matrix (shape, pitch); the message must match it. Frames that arrive
 before the layout are kept (up to ``max_frames_before_layout``) and processed once it is in.
 
-Publishes, once per valid frame (the core :class:`~tactile_servo.core.features.FeaturePipeline`):
+Publishes, once per valid frame (the core
+:class:`~tactile_servo.core.bottle.feature_pipeline.FeaturePipeline`):
 
 * ``tactile/features`` (nav_msgs/Odometry): c in ``pose.pose.position.x`` [m], the lateral
   centre of pressure in ``.y``, c_dot in ``twist.twist.linear.x`` [m/s], stamped with the
   region's effective sample time; no contact is ``pose.covariance[0] = -1`` ("no estimate"),
-  see :mod:`tactile_servo.ros.messages`, the one writer and reader of this message;
+  see :mod:`tactile_servo.ros.codecs`, the one writer and reader of this message;
 * ``tactile/contact_info`` (sensor_msgs/JointState used as a stamped named vector): names
   ``normal_force_n``, ``contact_area_m2``, ``region_tactels``, ``in_contact`` (1/0) in ``position``.
 
@@ -22,31 +23,26 @@ from __future__ import annotations
 
 import sys
 from collections import deque
-import numpy as np
+
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, JointState, PointCloud2
 
-from tactile_servo.core.errors import InputError
-from tactile_servo.core.skin_layout import SkinCalibration, SkinLayout
-from tactile_servo.pipeline import (TactileFeaturesParams, calibration_from_points,
-                                    feature_pipeline, load_skin_layout)
-from tactile_servo.ros.messages import (contact_info_message, features_message, from_time,
-                                        image_to_array, read_layout_cloud)
+from tactile_servo.core.bottle.feature_pipeline import FRAME_SKIPPED
+from tactile_servo.core.errors import InputError, Rejection
+from tactile_servo.ros import topics
+from tactile_servo.ros.codecs import (OK, WARN, contact_info_message, features_message, from_time,
+                                      image_to_array, read_layout_cloud)
 from tactile_servo.ros.node_main import spin_node
-from tactile_servo.ros.node_status import OK, WARN, NodeStatus
+from tactile_servo.ros.node_status import NodeStatus
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
-from tactile_servo.ros.throttle import RejectLog
+from tactile_servo.ros.qos import latched, reliable
+from tactile_servo.spec.bottle_nodes import (TactileFeaturesParams, calibration_from_points,
+                                             feature_pipeline, load_skin_layout)
 
-__all__ = ["TactileFeaturesNode", "TactileFeaturesParams", "calibration_from_layout", "main"]
+__all__ = ["TactileFeaturesNode", "TactileFeaturesParams", "main"]
 
-
-def calibration_from_layout(layout: SkinLayout, msg: PointCloud2) -> tuple[SkinCalibration,
-                                                                           np.ndarray]:
-    """(calibration, row sample offsets) of a ``skin/layout`` message for the matrix ``layout``;
-    InputError names the field that does not fit."""
-    return calibration_from_points(layout, read_layout_cloud(msg))
+LAYOUT_IGNORED = "layout ignored"
 
 
 class TactileFeaturesNode(Node):
@@ -58,16 +54,14 @@ class TactileFeaturesNode(Node):
         self.pipeline = None  # built from the first valid skin/layout
         self.waiting: deque = deque(maxlen=self.params.max_frames_before_layout)
         self.dropped_before_layout = 0
-        self.rejects = RejectLog(self.get_logger())
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pub_features = self.create_publisher(Odometry, "tactile/features", qos)
-        self.pub_info = self.create_publisher(JointState, "tactile/contact_info", qos)
-        self.status = NodeStatus(self, self.rejects, self.status_values)
+        self.pub_features = self.create_publisher(Odometry, topics.FEATURES, reliable())
+        self.pub_info = self.create_publisher(JointState, topics.CONTACT_INFO, reliable())
+        self.status = NodeStatus(self, values=self.status_values)
         self.status.set(WARN, "waiting for skin/layout")
-        subscribe(self, PointCloud2, "skin/layout", self.on_layout, latched)
-        subscribe(self, Image, "skin/frame", self.on_frame, qos)
+        subscribe(self, PointCloud2, topics.SKIN_LAYOUT, self.on_layout, latched(),
+                  on_matched=self.status.matched)
+        subscribe(self, Image, topics.SKIN_FRAME, self.on_frame, reliable(),
+                  on_matched=self.status.matched)
 
     def status_values(self) -> dict:
         values = {"frames_dropped_before_layout": self.dropped_before_layout}
@@ -76,11 +70,11 @@ class TactileFeaturesNode(Node):
         return values
 
     def on_layout(self, msg: PointCloud2) -> None:
-        self.status.count("skin/layout")
+        self.status.count(topics.SKIN_LAYOUT)
         try:
-            calibration, offsets = calibration_from_layout(self.layout, msg)
+            calibration, offsets = calibration_from_points(self.layout, read_layout_cloud(msg))
         except InputError as exc:
-            self.rejects.reject("skin/layout", exc.field, str(exc), "layout ignored")
+            self.status.rejects.reject(topics.SKIN_LAYOUT, Rejection(exc, LAYOUT_IGNORED))
             return
         first = self.pipeline is None
         self.pipeline = feature_pipeline(self.params, calibration, offsets)
@@ -94,7 +88,7 @@ class TactileFeaturesNode(Node):
                 self.on_frame(self.waiting.popleft())
 
     def on_frame(self, msg: Image) -> None:
-        self.status.count("skin/frame")
+        self.status.count(topics.SKIN_FRAME)
         if self.pipeline is None:
             if len(self.waiting) == self.waiting.maxlen:
                 self.dropped_before_layout += 1
@@ -102,16 +96,18 @@ class TactileFeaturesNode(Node):
             return
         try:
             image = image_to_array(msg, self.pipeline.extractor.shape)
-            f = self.pipeline.update(from_time(msg.header.stamp), image)
-        except InputError as exc:  # ImageError, FrameError
-            self.rejects.reject("skin/frame", exc.field, str(exc), "frame skipped")
-            self.status.set(WARN, f"rejected frame ({exc.field}): skipped")
+        except InputError as exc:
+            self.status.reject(topics.SKIN_FRAME, Rejection(exc, FRAME_SKIPPED), "frame")
+            return
+        answer = self.pipeline.answer(from_time(msg.header.stamp), image)
+        if answer.rejected is not None:
+            self.status.reject(topics.SKIN_FRAME, answer.rejected, "frame")
             return
         degraded, state = self.pipeline.health.state()
         self.status.set(WARN if degraded else OK, state)
-        out = features_message(f)
+        out = features_message(answer.features)
         self.pub_features.publish(out)
-        self.pub_info.publish(contact_info_message(f, out.header))
+        self.pub_info.publish(contact_info_message(answer.features, out.header))
 
 
 def main(args=None) -> int:

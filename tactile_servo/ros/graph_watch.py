@@ -3,16 +3,15 @@
 from __future__ import annotations
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 from tqdm import tqdm
 
-from tactile_servo.experiment_file import LOOP_SUFFIX, RUNNER_FAULTS
-from tactile_servo.ros.messages import from_time
-from tactile_servo.run_description import DESCRIPTION_TOPIC
+from tactile_servo.ros import topics
+from tactile_servo.ros.codecs import WARN, from_time, status_array, status_values
+from tactile_servo.ros.qos import latched, reliable
 
 __all__ = ["GraphWatch"]
 
@@ -21,7 +20,7 @@ class GraphWatch:
     def __init__(self):
         self.context = rclpy.context.Context()
         rclpy.init(context=self.context)
-        self.node = Node("experiment_runner", context=self.context)
+        self.node = Node(topics.RUNNER, context=self.context)
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.bar: tqdm | None = None
@@ -35,9 +34,7 @@ class GraphWatch:
 
     def publish_description(self, text: str) -> None:
         """The run's description (YAML), latched: the recorder gets it whenever it subscribes."""
-        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._description_pub = self.node.create_publisher(String, DESCRIPTION_TOPIC, qos)
+        self._description_pub = self.node.create_publisher(String, topics.DESCRIPTION, latched())
         self._description_pub.publish(String(data=text))
 
     def connected(self, topic: str, publishers: int, subscribers: int) -> bool:
@@ -53,7 +50,7 @@ class GraphWatch:
         for topic, _ in self.node.get_topic_names_and_types():
             if topic in exclude or (only and topic not in only):
                 continue
-            if topic != DESCRIPTION_TOPIC and not [
+            if topic != topics.DESCRIPTION and not [
                     i for i in self.node.get_publishers_info_by_topic(topic)
                     if i.node_name != self.node.get_name()]:
                 continue  # only this runner's own topics, but its description: nothing to wait for
@@ -71,33 +68,29 @@ class GraphWatch:
         if show:
             self.bar = tqdm(total=round(duration_s, 3), unit="sim s", desc="experiment",
                             bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}]")
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, qos)
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics,
+                                      reliable(10))
 
     def watch_clock(self) -> None:
         """Follow /clock exactly (for faults timed in sim time), not only once a second."""
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self.node.create_subscription(Clock, "/clock", self._on_clock, qos)
-        self._fault_pub = self.node.create_publisher(DiagnosticArray, "/diagnostics", qos)
+        self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, reliable(10))
+        self._fault_pub = self.node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
+                                                     reliable(10))
 
     def _on_clock(self, msg: Clock) -> None:
         self.sim_time = max(self.sim_time, from_time(msg.clock))
 
     def report_fault(self, message: str, values: dict[str, str]) -> None:
         """A process fault the runner injected, on /diagnostics (so the bag shows it)."""
-        status = DiagnosticStatus(name=RUNNER_FAULTS,
-                                  hardware_id="experiment_runner", level=DiagnosticStatus.WARN,
-                                  message=message)
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.node.get_clock().now().to_msg()
-        self._fault_pub.publish(array)
+        self._fault_pub.publish(status_array(self.node.get_clock().now().to_msg(),
+                                             topics.RUNNER_FAULTS, topics.RUNNER, WARN, message,
+                                             {k: str(v) for k, v in values.items()}))
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if not status.name.endswith(LOOP_SUFFIX):
+            if not status.name.endswith(topics.LOOP_SUFFIX):
                 continue
-            values = {kv.key: kv.value for kv in status.values}
+            values = status_values(status)
             self.final_loop_seen |= values.get("final") == "true"
             t = max(float(values.get("sim_time_s", self.sim_time)), self.sim_time)
             if self.bar is not None:

@@ -16,10 +16,11 @@ from rclpy.signals import SignalHandlerOptions
 from tactile_servo.core.config import ConfigError
 from tactile_servo.ros.params import reject_unknown_parameters
 
-__all__ = ["spin_node", "spin_nodes"]
+__all__ = ["spin_node", "spin_nodes", "spin_until_shutdown"]
 
 
-def _spin(node: Node, executor) -> None:
+def spin_until_shutdown(node: Node, executor) -> None:
+    """The default loop: serve callbacks until the context shuts down."""
     while rclpy.ok():
         executor.spin_once(timeout_sec=0.1)
 
@@ -42,7 +43,8 @@ class _StopOnSignal:
 
 
 def spin_node(factory: Callable[[], Node], name: str, args=None,
-              loop: Callable[[Node, object], None] = _spin, drain_on_stop_s: float = 0.0) -> int:
+              loop: Callable[[Node, object], None] = spin_until_shutdown,
+              drain_on_stop_s: float = 0.0) -> int:
     """Create the node, run ``loop(node, executor)`` (default: spin until shutdown), clean up.
 
     EventsExecutor: ``spin_once(0)`` costs ~0.1 ms here against ~0.4 ms for the
@@ -60,7 +62,7 @@ def spin_node(factory: Callable[[], Node], name: str, args=None,
 
 
 def spin_nodes(factories: Sequence[Callable[[], Node]], name: str, args=None,
-               loop: Callable[[Node, object], None] = _spin, main: int = 0,
+               loop: Callable[[Node, object], None] = spin_until_shutdown, main: int = 0,
                drain_s: float = 0.0, own_signals: bool = False) -> int:
     """:func:`spin_node` for several nodes in one process and one executor (composition):
     ``loop`` runs on ``factories[main]``'s node and serves every node's callbacks; when it

@@ -2,49 +2,46 @@
 
 A node keeps one :class:`NodeStatus`: a level and message for its state ("ok", "stale: levelling
 the forearm", ...), counters (messages in, per-topic rejections from its
-:class:`~tactile_servo.ros.throttle.RejectLog`) and extra values it supplies. It is published
-once per wall second and at once whenever the level or message changes, as one status named
+:class:`~tactile_servo.ros.reject_log.RejectLog`, the publishers each of its subscriptions is
+matched with) and extra values it supplies. It is published once per wall second, and at once
+whenever the level or message changes or a subscription is matched with a publisher (pass
+:meth:`NodeStatus.matched` to :func:`~tactile_servo.ros.params.subscribe`), as one status named
 ``<node>: state`` with ``hardware_id`` the node's name.
 """
 from __future__ import annotations
 
 from typing import Callable
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from tactile_servo.ros.throttle import RejectLog
+from tactile_servo.core.errors import Rejection
+from tactile_servo.ros import topics
+from tactile_servo.ros.codecs import OK, WARN, status_array
+from tactile_servo.ros.qos import reliable
+from tactile_servo.ros.reject_log import RejectLog
 
-__all__ = ["NodeStatus", "key_values", "OK", "WARN", "ERROR", "STATE_SUFFIX"]
-
-OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
-STATE_SUFFIX = ": state"
+__all__ = ["NodeStatus", "subscription_matches"]
 
 
-def key_values(values: dict[str, object]) -> list[KeyValue]:
-    """A status's values as text: floats to 6 significant digits, booleans as true/false."""
-    def text(v) -> str:
-        if isinstance(v, bool):
-            return str(v).lower()
-        return f"{v:.6g}" if isinstance(v, float) else str(v)
-
-    return [KeyValue(key=k, value=text(v)) for k, v in values.items()]
+def subscription_matches(node: Node) -> dict[str, int]:
+    """``publishers.<topic>``: how many publishers each of the node's subscriptions is matched
+    with (not /clock and /parameter_events, which rclpy subscribes to for the node)."""
+    return {f"publishers.{s.topic_name}": s.get_publisher_count() for s in node.subscriptions
+            if s.topic_name not in (topics.CLOCK, topics.PARAMETER_EVENTS)}
 
 
 class NodeStatus:
-    def __init__(self, node: Node, rejects: RejectLog,
+    def __init__(self, node: Node, rejects: RejectLog | None = None,
                  values: Callable[[], dict[str, object]] | None = None, period_s: float = 1.0):
         self.node = node
-        self.rejects = rejects
+        self.rejects = rejects or RejectLog(node.get_logger())
         self.values = values or (lambda: {})
         self.level = OK
         self.message = "ok"
         self.received: dict[str, int] = {}
-        self.pub = node.create_publisher(
-            DiagnosticArray, "/diagnostics",
-            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self.pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, reliable())
         # wall clock: a node on sim time still reports while the clock stands still
         node.create_timer(period_s, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -58,15 +55,23 @@ class NodeStatus:
             self.level, self.message = level, message
             self.publish()
 
+    def reject(self, topic: str, rejection: Rejection, what: str, level: int = WARN) -> None:
+        """A message on ``topic`` (a ``what``: "frame", "tilt") was rejected: logged, counted,
+        and the node's state says so and what it did instead."""
+        self.rejects.reject(topic, rejection)
+        self.set(level, f"rejected {what} ({rejection.field}): {rejection.action}")
+
+    def matched(self, *_) -> None:
+        """A subscription was matched with a publisher (or lost one): say so at once."""
+        self.publish()
+
     def publish(self) -> None:
         values: dict[str, object] = self.rejects.counts()
         for topic, n in sorted(self.received.items()):
             values[f"received.{topic}"] = n
+        values.update(subscription_matches(self.node))
         values.update(self.values())
-        status = DiagnosticStatus(name=self.node.get_name() + STATE_SUFFIX,
-                                  hardware_id=self.node.get_name(), level=self.level,
-                                  message=self.message)
-        status.values = key_values(values)
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.node.get_clock().now().to_msg()
-        self.pub.publish(array)
+        name = self.node.get_name()
+        self.pub.publish(status_array(self.node.get_clock().now().to_msg(),
+                                      name + topics.STATE_SUFFIX, name, self.level,
+                                      self.message, values))

@@ -6,6 +6,7 @@ from typing import Any, Callable
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException, ParameterUninitializedException)
 from rclpy.node import Node
@@ -116,10 +117,15 @@ def reject_unknown_parameters(node: Node, qos_declared: bool = False) -> None:
 
 
 def subscribe(node: Node, msg_type: type, topic: str, callback: Callable, qos: QoSProfile,
-              **kwargs):
+              on_matched: Callable[[], None] | None = None, **kwargs):
     """``create_subscription`` whose QoS (history, depth, reliability, durability) a user can
     override: ``qos_overrides./<topic>.subscription.reliability: best_effort`` connects a
-    best-effort driver; ``qos`` stays the default (reliable, for lockstep and recording)."""
+    best-effort driver; ``qos`` stays the default (reliable, for lockstep and recording).
+    ``on_matched()`` runs whenever the subscription is matched with a publisher or loses one
+    (the node's status says so at once:
+    :meth:`~tactile_servo.ros.node_status.NodeStatus.matched`)."""
+    if on_matched is not None:
+        kwargs["event_callbacks"] = SubscriptionEventCallbacks(matched=lambda _: on_matched())
     try:
         return node.create_subscription(msg_type, topic, callback, qos,
                                         qos_overriding_options=_OVERRIDABLE, **kwargs)

@@ -5,8 +5,8 @@ from typing import Callable
 
 from rclpy.node import Node
 
-from tactile_servo.bag import message_class
-from tactile_servo.ros.bag_qos import matching_qos
+from tactile_servo.ros.bag import message_class
+from tactile_servo.ros.qos import matching_qos
 
 __all__ = ["subscribe_to_new_topics"]
 
@@ -17,7 +17,7 @@ def subscribe_to_new_topics(node: Node, subscriptions: dict, only: list[str],
     """Subscribe to every topic that other nodes advertise and ``subscriptions`` (topic ->
     subscription, updated here) does not have yet: those of ``only`` if given, none of
     ``exclude``; raw (the CDR bytes, not deserialised), with a QoS that matches the publishers
-    (:func:`~tactile_servo.ros.bag_qos.matching_qos`). ``on_topic(topic, type_name, infos)``
+    (:func:`~tactile_servo.ros.qos.matching_qos`). ``on_topic(topic, type_name, infos)``
     prepares a new topic first; a type that is not installed (ImportError, AttributeError, no
     definition: FileNotFoundError) skips the topic with a warning. ``verb``: for the log
     ("recording", "streaming")."""

@@ -1,0 +1,147 @@
+"""Cut a DDMPC dataset (Algorithm 1, step 1) out of a recorded collection run.
+
+The collection run (``config/experiments/bottle_ddmpc_collect.yaml``) has the PID hold the bottle
+at the DDMPC's control rate with a PRBS added to its command. From its bag this module takes,
+at every control instant, the measured features ``y = (c - c_ref, c_dot)`` and the tilt command in
+force before the instant (the :class:`tactile_servo.core.bottle.ddmpc.Dataset` convention),
+estimates the noise bound ``eps_bar`` and checks persistency of excitation. No ROS import
+(reading a bag needs the ROS message packages). ``tactile-servo dataset BAG --out FILE`` cuts one
+from a bag.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from tactile_servo.analysis.bottle import BottleSeries, series_from_bag
+from tactile_servo.core.bottle.ddmpc import Dataset, DatasetError
+from tactile_servo.core.bottle.hankel import persistency_rank
+from tactile_servo.core.bottle.system_order import estimate_order
+
+__all__ = ["DatasetSpec", "pairs_from_series", "pairs_from_run", "pairs_from_bag",
+           "estimate_noise_bound", "dataset_from_run", "dataset_from_bag", "add_arguments",
+           "main"]
+
+
+@dataclass
+class DatasetSpec:
+    sample_every: int = 2  # feature samples per control instant (the controllers' sample_every)
+    order: int = 0  # n; 0: estimated from the data (core.system_order)
+    outputs: int = 2  # p: 2 = (c, c_dot), 1 = c
+    reference_m: float = 0.13
+    start_s: float = 0.0  # window of the run used, sim time
+    end_s: float = float("inf")
+
+
+def estimate_noise_bound(y: np.ndarray) -> np.ndarray:
+    """Per-channel noise bound ``eps_bar = 3 std(second difference) / sqrt(6)``: the second
+    difference of white noise of std s has std s sqrt(6), while a smooth signal's is its
+    acceleration times dt^2 (0.04 mm at 150 Hz for 1 m/s^2, below the skin's noise)."""
+    d2 = np.diff(np.asarray(y, dtype=float), 2, axis=0)
+    return 3.0 * d2.std(axis=0) / np.sqrt(6.0)
+
+
+def pairs_from_series(stamps: np.ndarray, position: np.ndarray, velocity: np.ndarray,
+                      contact: np.ndarray, command: np.ndarray, spec: DatasetSpec):
+    """(u (N, 1), y (N, p), instant stamps (N,)) from per-frame series: feature stamp, position,
+    velocity, in-contact flag, and the tilt command answering that frame.
+
+    The control instants are every ``sample_every``-th frame, in the phase where the command
+    changes (a controller at a reduced rate holds its command in between).
+    """
+    d = spec.sample_every
+    changes = np.abs(np.diff(command)) > 0
+    phase = int(np.argmax([changes[(np.arange(len(changes)) + 1) % d == k].sum()
+                           for k in range(d)])) if d > 1 else 0
+    idx = np.arange(phase, len(stamps), d)
+    idx = idx[(stamps[idx] >= spec.start_s) & (stamps[idx] <= spec.end_s)]
+    idx = idx[idx >= d]  # each instant needs the command of the previous one
+    if not np.all(contact[idx]):
+        lost = stamps[idx][~contact[idx].astype(bool)]
+        raise DatasetError(f"the bottle was not in contact at {len(lost)} control instants "
+                           f"(first at t = {lost[0]:.3f} s): choose a window without them")
+    u = command[idx - d][:, None]
+    y = np.stack([position[idx] - spec.reference_m, velocity[idx]], axis=1)[:, :spec.outputs]
+    return u, y, stamps[idx]
+
+
+def pairs_from_bag(bag: str | Path, spec: DatasetSpec):
+    """(u, y, instant stamps) of a recorded run: :func:`pairs_from_run` on its bag's series."""
+    return pairs_from_run(series_from_bag(bag), spec, str(bag))
+
+
+def pairs_from_run(s: BottleSeries, spec: DatasetSpec, source: str):
+    """(u, y, instant stamps) of a run's :class:`~tactile_servo.analysis.bottle.BottleSeries`:
+    :func:`pairs_from_series` on its features and tilt commands (joined by stamp)."""
+    if len(s.t_features) == 0 or len(s.t_tilt) == 0:
+        raise DatasetError(f"{source}: no /tactile/features or /controller/forearm_tilt messages")
+    command_by_stamp = dict(zip(np.round(s.t_tilt, 9), s.alpha))
+    keep = np.array([round(t, 9) in command_by_stamp for t in s.t_features])
+    stamps = s.t_features[keep]
+    command = np.array([command_by_stamp[round(t, 9)] for t in stamps])
+    return pairs_from_series(stamps, s.c_meas[keep], s.v_meas[keep], s.in_contact[keep],
+                             command, spec)
+
+
+def dataset_from_bag(bag: str | Path, spec: DatasetSpec, horizon: int) -> Dataset:
+    """The dataset of a collection bag: :func:`dataset_from_run` on its series."""
+    return dataset_from_run(series_from_bag(bag), spec, horizon, Path(bag).as_posix())
+
+
+def dataset_from_run(series: BottleSeries, spec: DatasetSpec, horizon: int,
+                     source: str) -> Dataset:
+    """The dataset of a collection run's series; refuses data that is not persistently exciting
+    of order ``horizon + 2 n`` (Definition 1, what the controller needs). With ``spec.order``
+    0 the order is estimated (:func:`~tactile_servo.core.bottle.system_order.estimate_order`,
+    the noise level ``eps_bar / 3`` per output, at least one state per output)."""
+    u, y, stamps = pairs_from_run(series, spec, source)
+    eps_bar = estimate_noise_bound(y)
+    order, how = spec.order, "set"
+    if order == 0:
+        est = estimate_order(u, y, noise_std=eps_bar / 3.0, min_order=y.shape[1])
+        order = est.order
+        how = ("from the Hankel singular values "
+               + " ".join(f"{v:.3g}" for v in est.singular_values[:8])
+               + " (noise floor " + " ".join(f"{v:.3g}" for v in est.floor[:8]) + ")")
+    rank, needed = persistency_rank(u, horizon + 2 * order)
+    if rank < needed:
+        raise DatasetError(f"{source}: inputs not persistently exciting of order "
+                           f"{horizon + 2 * order}: Hankel rank {rank}, needed {needed}")
+    rate = round(1.0 / float(np.median(np.diff(stamps))), 2)  # stamps are whole ns
+    return Dataset(u, y, rate, order, eps_bar,
+                   f"{source} t = {stamps[0]:.3f}..{stamps[-1]:.3f} s, "
+                   f"every {spec.sample_every} feature samples, c_ref {spec.reference_m} m, "
+                   f"order {order} {how}")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("bag", help="the run's bag folder (or .mcap file)")
+    parser.add_argument("--out", required=True, help="dataset file (.npz)")
+    parser.add_argument("--sample-every", type=int, default=2, help="feature samples per "
+                        "control instant (the controller's sample_every)")
+    parser.add_argument("--order", type=int, default=0,
+                        help="system order n (0: from the data's Hankel singular values)")
+    parser.add_argument("--outputs", type=int, default=2, choices=(1, 2),
+                        help="p: 2 = (c, c_dot)")
+    parser.add_argument("--reference", type=float, default=0.13, help="c_ref [m]")
+    parser.add_argument("--start", type=float, default=0.0, help="window start, sim time [s]")
+    parser.add_argument("--end", type=float, default=float("inf"), help="window end [s]")
+    parser.add_argument("--horizon", type=int, default=50, help="L, for the excitation check")
+
+
+def main(args: argparse.Namespace) -> int:
+    spec = DatasetSpec(args.sample_every, args.order, args.outputs, args.reference,
+                       args.start, args.end)
+    try:
+        data = dataset_from_bag(args.bag, spec, args.horizon)
+    except DatasetError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    data.save(args.out)
+    print(f"wrote {args.out}: {len(data.u)} samples at {data.rate_hz} Hz, n = {data.order}, "
+          f"eps_bar = {data.eps_bar.tolist()}; {data.source}")
+    return 0

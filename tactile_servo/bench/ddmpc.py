@@ -1,0 +1,199 @@
+"""``tactile-servo bench ddmpc``: time per DDMPC control step, ours against references.
+
+For each (N, L), the same sequence of problems (initial conditions from consecutive windows of
+the shipped dataset, the Hankel matrices from its newest N samples) is solved by
+
+* ``proxsuite`` (ours, :class:`tactile_servo.core.bottle.ddmpc.Ddmpc`): sigma eliminated, h in the
+  row space of the data (exact), everything that does not change per step built once, warm
+  start; timed over ``Ddmpc.step`` (update of the linear term and equality right-hand side,
+  solve, first input);
+* ``daqp``: the same controller with ``solver: daqp`` (dual active set, the working set kept
+  from step to step), timed the same way;
+* ``osqp``: our reduced QP, factorised once, per step ``update(q, l, u)`` + warm start;
+* ``cvxpy``: the straightforward formulation of eq. (6)-(9) with ``h`` and ``sigma`` as
+  variables and the initial condition as parameters (default solver, warm start).
+
+``max_abs_du0`` is the largest deviation of the first input from a tight reference (proxsuite
+cold start with eps_abs = 1e-10 on the same reduced QP). Times are wall clock per step on this
+machine: median, p99, max. Rows go to ``--json`` as a list of dicts with fields ``solver``,
+``N``, ``L``, ``p50_ms``, ``p99_ms``, ``max_ms``, ``max_abs_du0`` (and ``failures``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import replace
+
+import numpy as np
+from tqdm import tqdm
+
+from tactile_servo.core.bottle.ddmpc import Dataset, DatasetError, Ddmpc
+from tactile_servo.core.bottle.ddmpc_servo import DdmpcServoConfig
+from tactile_servo.core.bottle.hankel import hankel
+from tactile_servo.paths import resolve_config_path
+
+__all__ = ["measure", "add_arguments", "main"]
+
+
+def _problems(data: Dataset, n: int, steps: int):
+    """(u_past, y_past) of consecutive windows of the dataset (closed-loop initial conditions)."""
+    return [(data.u[k:k + n, 0], data.y[k:k + n]) for k in range(steps)]
+
+
+def _reference_u0(mpc: Ddmpc, u_past, y_past) -> float:
+    import proxsuite
+
+    P, g, A, b, C, lo, up = mpc.qp_matrices(u_past, y_past)
+    qp = proxsuite.proxqp.dense.QP(P.shape[0], A.shape[0], C.shape[0])
+    qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.max_iter = 1e-10, 0.0, 100000
+    qp.init(P, g, A, b, C, lo, up)
+    qp.solve()
+    return float(mpc.Hu[mpc.n] @ qp.results.x)
+
+
+def _stats(times, du0, solver, N, L, failures):
+    t = np.array(times) * 1e3
+    return {"solver": solver, "N": N, "L": L, "p50_ms": float(np.median(t)),
+            "p99_ms": float(np.percentile(t, 99)), "max_ms": float(t.max()),
+            "max_abs_du0": float(np.max(du0)), "failures": int(failures)}
+
+
+def _ours(mpc_factory, problems, ref, solver="proxsuite"):
+    mpc = mpc_factory(solver)
+    times, du0, fails = [], [], 0
+    for (u_past, y_past), r in zip(problems, ref):
+        mpc.set_last_input(float(u_past[-1]))
+        start = time.perf_counter()
+        step = mpc.step(u_past, y_past)
+        times.append(time.perf_counter() - start)
+        fails += not step.ok
+        du0.append(abs(float(step.planned_u[0]) - r) if step.ok else np.inf)
+    return times, du0, fails
+
+
+def _osqp(mpc, problems, ref):
+    import osqp
+    from scipy import sparse
+
+    P, g, A, b, C, lo, up = mpc.qp_matrices(*problems[0])
+    M = sparse.csc_matrix(np.vstack([A, C]))
+    solver = osqp.OSQP()
+    solver.setup(sparse.csc_matrix(np.triu(P)), g, M, np.concatenate([b, lo]),
+                 np.concatenate([b, up]), eps_abs=1e-7, eps_rel=0.0, max_iter=20000,
+                 verbose=False, polishing=False, warm_starting=True)
+    times, du0, fails = [], [], 0
+    row0 = mpc.Hu[mpc.n]
+    for (u_past, y_past), r in zip(problems, ref):
+        start = time.perf_counter()
+        _, g, _, b, _, lo, up = mpc.qp_matrices(u_past, y_past)
+        solver.update(q=g, l=np.concatenate([b, lo]), u=np.concatenate([b, up]))
+        res = solver.solve(raise_error=False)
+        u0 = float(row0 @ res.x) if res.x is not None else np.nan
+        times.append(time.perf_counter() - start)
+        ok = res.info.status_val in (1, 2) and np.isfinite(u0)
+        fails += not ok
+        du0.append(abs(u0 - r) if ok else np.inf)
+    return times, du0, fails
+
+
+def _cvxpy(mpc: Ddmpc, problems, ref):
+    """Eq. (6)-(9) as written: variables h and sigma, parameters for the initial condition."""
+    import cvxpy as cp
+
+    cfg, n, L, p = mpc.config, mpc.n, mpc.L, mpc.p
+    N = min(cfg.data_length, len(mpc.dataset.u))
+    Hu = hankel(mpc.dataset.u[-N:], L + n)  # the data's Hankel matrices, no reduction
+    Hy = hankel(mpc.dataset.y[-N:] / mpc.y_scale, L + n)
+    h = cp.Variable(Hu.shape[1])
+    sigma = cp.Variable((n + L) * p)
+    u_init = cp.Parameter(n)
+    y_init = cp.Parameter(n * p)
+    u_bar = Hu @ h
+    y_bar = Hy @ h - sigma  # normalised outputs
+    q = np.tile(mpc._q_weights, L)
+    y_s = np.tile(mpc.y_s, L)
+    cost = (cfg.r_input * cp.sum_squares(u_bar[n:] - mpc.u_s[0])
+            + cp.sum_squares(cp.multiply(np.sqrt(q), y_bar[n * p:] - y_s))
+            + cfg.lambda_h * mpc.eps_bar * cp.sum_squares(h)
+            + cfg.lambda_sigma * cp.sum_squares(sigma))
+    cons = [u_bar[:n] == u_init, y_bar[:n * p] == y_init,
+            u_bar[L:L + n] == mpc.u_s[0], y_bar[L * p:(L + n) * p] == np.tile(mpc.y_s, n),
+            cp.abs(u_bar[n:]) <= cfg.u_max_rad,
+            cp.abs(u_bar[n:] - u_bar[n - 1:n + L - 1]) <= cfg.du_max_rad]
+    prob = cp.Problem(cp.Minimize(cost), cons)
+    times, du0, fails = [], [], 0
+    for (u_past, y_past), r in zip(problems, ref):
+        start = time.perf_counter()
+        u_init.value = np.asarray(u_past, dtype=float)
+        y_init.value = (np.asarray(y_past) / mpc.y_scale).ravel()
+        try:
+            prob.solve(warm_start=True)
+            u0 = float(u_bar.value[n]) if h.value is not None else np.nan
+        except cp.error.SolverError:
+            u0 = np.nan
+        times.append(time.perf_counter() - start)
+        ok = np.isfinite(u0)
+        fails += not ok
+        du0.append(abs(u0 - r) if ok else np.inf)
+    return times, du0, fails
+
+
+def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
+            solvers=("proxsuite", "daqp", "osqp", "cvxpy")) -> list[dict]:
+    data = Dataset.load(resolve_config_path(dataset_path))
+    base = DdmpcServoConfig()
+    y_scale = np.array([base.position_scale_m, base.velocity_scale_m_s][:data.y.shape[1]])
+    rows = []
+    for N, L in sizes:
+        if N > len(data.u) - steps:
+            raise ValueError(f"N = {N} + {steps} steps needs more than the dataset's "
+                             f"{len(data.u)} samples")
+        # receding horizon (every step solves), no budget: time is what is measured
+        cfg = replace(base.ddmpc, horizon=L, data_length=N, steps_per_solve=1,
+                      time_budget_s=10.0)
+        def factory(solver="proxsuite"):
+            return Ddmpc(data, replace(cfg, solver=solver), np.zeros(1),
+                         np.zeros(data.y.shape[1]), y_scale)
+
+        try:
+            mpc = factory()
+        except DatasetError as e:  # e.g. N = 200 cannot be exciting of order L + 2n = 108
+            print(f"{'-':>9} N={N:4d} L={L:3d}  not possible: {e}", flush=True)
+            rows += [{"solver": s, "N": N, "L": L, "error": str(e)} for s in solvers]
+            continue
+        problems = _problems(data, data.order, steps)
+        ref = [_reference_u0(mpc, *pr) for pr in tqdm(problems, desc=f"reference N={N} L={L}",
+                                                        leave=False)]
+        for solver in solvers:
+            if solver in ("proxsuite", "daqp"):
+                t, d, f = _ours(factory, problems, ref, solver)
+            elif solver == "osqp":
+                t, d, f = _osqp(mpc, problems, ref)
+            else:
+                t, d, f = _cvxpy(mpc, problems[:max(20, steps // 5)], ref)
+            rows.append(_stats(t[1:], d, solver, N, L, f))  # the first (cold) solve apart
+            r = rows[-1]
+            print(f"{solver:>9} N={N:4d} L={L:3d}  p50 {r['p50_ms']:8.3f} ms  p99 "
+                  f"{r['p99_ms']:8.3f} ms  max {r['max_ms']:8.3f} ms  max|du0| "
+                  f"{r['max_abs_du0']:.2e}  failures {r['failures']}", flush=True)
+    return rows
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", help="write the rows to this JSON file")
+    parser.add_argument("--steps", type=int, default=300, help="control steps per configuration")
+    parser.add_argument("--sizes", default=",".join(f"{n}x{l}" for n in (200, 400, 800)
+                                                    for l in (25, 50, 100)),
+                        help="NxL configurations (default: N 200/400/800 x L 25/50/100)")
+    parser.add_argument("--dataset", default="datasets/bottle_ddmpc.npz")
+
+
+def main(args: argparse.Namespace) -> int:
+    sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",")]
+    rows = measure(args.dataset, sizes, args.steps)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=2)
+        print(f"wrote {args.json}")
+    return 0

@@ -1,0 +1,105 @@
+"""Running an experiment file: one facade, :func:`run`, over two drivers.
+
+* ``driver="graph"`` (:mod:`tactile_servo.run.graph`): the node graph, every node a process of
+  its own as ``ros2 run`` starts it (``layout`` composes them: :data:`LAYOUTS`), recorded to a
+  bag and scored from it; lockstep by default, or ``realtime``;
+* ``driver="in-process"`` (:mod:`tactile_servo.run.in_process`): the same core objects and rules
+  in one process, no ROS, lockstep: the same metrics, for tuning and sweeps.
+
+Both share the run's lifecycle (:mod:`tactile_servo.run.lifecycle`: seed, duration, a collection
+run first, every node's overrides). ``tactile-servo experiment`` is this module's command line.
+"""
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import sys
+from pathlib import Path
+
+from tactile_servo.run.graph import LAYOUTS, run_graph
+from tactile_servo.run.in_process import run_in_process
+from tactile_servo.run.lifecycle import RunPlan
+
+__all__ = ["run", "DRIVERS", "LAYOUTS", "add_arguments", "add_driver_arguments",
+           "add_seeds_argument", "main"]
+
+DRIVERS = ("graph", "in-process")
+
+
+def run(experiment: str | Path, out: str | Path | None = None, *, driver: str = "graph",
+        layout: str = "processes", seed: int | None = None, duration_s: float | None = None,
+        sets: list[str] = (), realtime: bool = False, progress: bool = False,
+        overwrite: bool = False) -> dict:
+    """Run an experiment file (relative: config/) and return its metrics; with ``out``, the
+    run's files go there (the graph needs it: the bag). A collection run the experiment needs
+    first runs with the same driver."""
+    if driver not in DRIVERS:
+        raise ValueError(f"driver {driver!r}: one of {DRIVERS}")
+    plan = RunPlan.of(experiment, seed, duration_s)
+    again = functools.partial(run, driver=driver)  # for the collection run
+    if driver == "in-process":
+        if realtime:
+            raise ValueError("--realtime needs the graph (--driver graph)")
+        return run_in_process(plan, out, again, sets, progress, overwrite)
+    if out is None:
+        raise ValueError("the graph driver records a bag: give an output folder")
+    return run_graph(plan, out, again, sets, realtime, progress, overwrite, layout)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("experiment", help="config/experiments/NAME.yaml (relative: config/)")
+    parser.add_argument("--out", required=True,
+                        help="output folder (bag/, metrics.json, plots)")
+    parser.add_argument("--seed", type=int, help="simulation seed (default: the file's)")
+    parser.add_argument("--duration", type=float, help="sim seconds (default: the file's)")
+    parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                        help="override a node parameter (YAML value); repeatable")
+    parser.add_argument("--realtime", action="store_true", help="run against the wall clock")
+    add_driver_arguments(parser)
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the bag, metrics and plot of a previous run in --out")
+
+
+def add_driver_arguments(parser: argparse.ArgumentParser, driver_help: str = "") -> None:
+    """``--driver`` and ``--layout``, as every command that runs experiments takes them."""
+    parser.add_argument("--layout", choices=LAYOUTS, default="processes",
+                        help="graph driver: every node its own process (default, what ros2 run "
+                             "does), all in one process with one executor (single-process), or "
+                             "the controller chain in one process beside the simulator and the "
+                             "recorder (chain)")
+    parser.add_argument("--driver", choices=DRIVERS, default="graph",
+                        help=driver_help or "graph: every node its own process, recorded to a "
+                        "bag (default); in-process: the same core objects in one process, no "
+                        "ROS, no bag (the same metrics, for tuning and sweeps)")
+
+
+def seed_list(text: str) -> list[int]:
+    """A ``--seeds`` value: comma-separated integers."""
+    try:
+        return [int(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated integers, e.g. 1,2,3")
+
+
+def add_seeds_argument(parser: argparse.ArgumentParser, default: str = "1,2,3,4,5") -> None:
+    """``--seeds``, as every command that runs experiments on several seeds takes it."""
+    parser.add_argument("--seeds", type=seed_list, default=default,
+                        help=f"comma-separated simulation seeds (default {default})")
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.realtime and args.driver == "in-process":
+        raise SystemExit("--realtime needs the graph (--driver graph)")
+    try:
+        metrics = run(args.experiment, args.out, driver=args.driver, layout=args.layout,
+                      seed=args.seed, duration_s=args.duration, sets=args.set,
+                      realtime=args.realtime, progress=True, overwrite=args.overwrite)
+    except KeyboardInterrupt:
+        print("interrupted: every node was stopped", file=sys.stderr)
+        return 130
+    summary = {k: v for k, v in metrics.items()
+               if not isinstance(v, (dict, list)) or k == "settling_time_s"}
+    print(json.dumps(summary, indent=2))
+    print(f"wrote {Path(args.out) / 'metrics.json'} and plots in {args.out}")
+    return 0

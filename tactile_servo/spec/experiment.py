@@ -1,0 +1,302 @@
+"""Experiment files: one ROS 2 parameter file for every node of a run, plus the run itself.
+
+An experiment file holds a ``<node>: ros__parameters:`` section per node (so each node can be
+started with ``--params-file`` on it directly, ``ros2 run`` style) and an
+``experiment: ros__parameters:`` section that no node reads (no node has that name; the ROS
+parameter file format needs the ``ros__parameters`` key). That section is the typed
+:class:`ExperimentConfig`: which nodes to start, which one is the simulator, what the runner
+waits for, the overrides per clock mode, a collection run to make missing data, and the
+analysis that scores the run. Nothing in the runner knows a scenario; the file says it all.
+No ROS import.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from tactile_servo.core.config import ConfigError, flatten, from_flat, param
+from tactile_servo.paths import resolve_config_path
+from tactile_servo.ros import topics
+
+__all__ = ["ExperimentConfig", "ProcessFault", "AnalysisConfig",
+           "DatasetCutConfig", "DemonstrationCutConfig", "Experiment", "load_experiment",
+           "experiment_from_document", "flatten_params", "nest_params", "parse_sets"]
+
+
+@dataclass
+class AnalysisConfig:
+    module: str = param("bottle", "the scenario's analysis (tactile_servo.analysis.<module>): "
+                        "reads the run back, scores it, plots it", choices=("bottle", "pad"))
+    reference_param: str = param("", "the node parameter holding the set point the run is "
+                                 "scored against, as node.param (one source of truth: the "
+                                 "controller's own)")
+    settling_band_m: float = param(0.005, "band the error must stay within to count as settled",
+                                   unit="m", low=0.0, high=1.0)
+
+
+@dataclass
+class DatasetCutConfig:
+    """A collection run: cut a DDMPC dataset from its series
+    (tactile_servo.analysis.ddmpc_dataset)."""
+
+    enabled: bool = param(False, "after the run, write DIR/dataset.npz from its bag")
+    sample_every: int = param(2, "feature samples per control instant", low=1, high=100,
+                              integer=True)
+    order: int = param(0, "system order n; 0: from the data (the singular values of their "
+                       "Hankel matrices, tactile_servo.core.bottle.system_order)", low=0, high=100,
+                       integer=True)
+    outputs: int = param(2, "p: 2 = (c, c_dot), 1 = c", choices=(1, 2), integer=True)
+    reference_m: float = param(0.13, "c_ref subtracted from c", unit="m", low=0.0, high=1.0)
+    start_s: float = param(0.0, "window start (sim time)", unit="s", low=0.0)
+    end_s: float = param(0.0, "window end (sim time; 0 = the end of the run)", unit="s",
+                         low=0.0)
+    horizon: int = param(50, "L, for the persistency-of-excitation check", low=1, high=2000,
+                         integer=True)
+
+
+@dataclass
+class DemonstrationCutConfig:
+    """A teach run (paper 001): cut a demonstration from its frames
+    (tactile_servo.analysis.demonstration)."""
+
+    enabled: bool = param(False, "after the run, write DIR/demonstration.npz from the frames "
+                          "of the teacher's traverse")
+    teacher: str = param("pad_teacher", "the node whose motion.* parameters define the "
+                         "traverse")
+
+
+@dataclass(frozen=True)
+class ProcessFault:
+    """A node killed at sim time ``at_s``; restarted ``restart_after_s`` wall seconds later
+    (None: not restarted)."""
+
+    node: str
+    at_s: float
+    restart_after_s: float | None
+
+    @classmethod
+    def parse(cls, entry: str, nodes: list[str], simulator: str) -> "ProcessFault":
+        node, _, when = entry.partition("@")
+        at, _, restart = when.partition("+")
+        try:
+            fault = cls(node, float(at), float(restart) if restart else None)
+        except ValueError:
+            fault = None
+        if (fault is None or node not in nodes or node == simulator or fault.at_s < 0
+                or (fault.restart_after_s is not None and fault.restart_after_s < 0)):
+            raise ConfigError("process_faults", entry, f"'node@T' or 'node@T+R' (T, R >= 0 s) "
+                                                       f"with a node of {nodes} other than the "
+                                                       f"simulator")
+        return fault
+
+
+@dataclass
+class ExperimentConfig:
+    name: str = param("", "the experiment's name (output folders, tables)")
+    controller: str = param("", "a label for the controller under test (tables, metrics)")
+    duration_s: float = param(20.0, "sim time to run", unit="s", low=0.0)
+    seed: int = param(1, "simulation seed (--seed overrides)", low=0, high=2**31 - 1,
+                      integer=True)
+    nodes: list[str] = param([], "the nodes to start (executable = node name)")
+    simulator: str = param("bottle_sim", "the simulator node: started last, its end ends the run")
+    recorder: str = param("bag_recorder", "the recorder node ('' = none); gets output_dir")
+    wait_for_edges: list[str] = param(
+        [topics.FEATURES, topics.TILT], "topics that must each have a "
+        "publisher and a subscriber before the simulator starts (the controller graph is up)")
+    start_when_subscribed: list[str] = param(
+        [f"{topics.SKIN_FRAME}:2", topics.CONTACT_TRUTH, topics.JOINT_STATES, topics.SKIN_LAYOUT,
+         topics.CLOCK],
+        "the simulator's clock.start_when_subscribed: sim time holds at 0 until these have "
+        "readers (the recorder and the features see the first frame)")
+    seed_param: str = param("sim.seed", "the simulator's seed parameter")
+    sim_time_nodes: list[str] = param(
+        ["bag_recorder"], "nodes that run on the simulator's /clock (use_sim_time): those that "
+        "read the ROS clock (the recorder's log times); the others work from message stamps "
+        "and would only pay for a /clock message per frame")
+    lockstep_sets: list[str] = param([], "node.param=value applied in lockstep runs")
+    realtime_sets: list[str] = param([], "node.param=value applied in real-time runs")
+    collect: str = param("", "collection experiment to run first when the file named by "
+                         "collect_param is missing")
+    collect_param: str = param("", "node.param naming the file the collection makes")
+    process_faults: list[str] = param(
+        [], "fault injection by the runner: 'node@T' kills the node (SIGKILL) at sim time T, "
+        "'node@T+R' restarts it R wall seconds later (every node its own process only)")
+    analysis: AnalysisConfig = field(default_factory=AnalysisConfig)
+    dataset: DatasetCutConfig = field(default_factory=DatasetCutConfig)
+    demonstration: DemonstrationCutConfig = field(default_factory=DemonstrationCutConfig)
+
+    def kills(self) -> list["ProcessFault"]:
+        """``process_faults`` parsed, in time order."""
+        return sorted((ProcessFault.parse(e, self.nodes, self.simulator)
+                       for e in self.process_faults), key=lambda f: f.at_s)
+
+    def check(self):
+        self.kills()
+        for key in ("name", "controller"):
+            if not getattr(self, key):
+                raise ConfigError(key, getattr(self, key), "a non-empty string")
+        if self.simulator not in self.nodes:
+            raise ConfigError("simulator", self.simulator, f"one of nodes {self.nodes}")
+        unknown = [n for n in self.sim_time_nodes if n not in self.nodes]
+        if unknown:
+            raise ConfigError("sim_time_nodes", self.sim_time_nodes, f"nodes of {self.nodes}")
+        if self.recorder and self.recorder not in self.nodes:
+            raise ConfigError("recorder", self.recorder, f"'' or one of nodes {self.nodes}")
+        if bool(self.collect) != bool(self.collect_param):
+            raise ConfigError("collect_param", self.collect_param, "set together with collect")
+
+
+def flatten_params(tree: dict, prefix: str = "") -> dict[str, Any]:
+    """Nested parameter dicts -> dotted names (what ROS does with a params file)."""
+    out = {}
+    for key, value in (tree or {}).items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten_params(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def nest_params(dotted: dict[str, Any]) -> dict:
+    """Dotted names -> nested dicts (the inverse of :func:`flatten_params`; tuples as lists)."""
+    tree: dict = {}
+    for name, value in dotted.items():
+        *parents, leaf = name.split(".")
+        branch = tree
+        for key in parents:
+            branch = branch.setdefault(key, {})
+        branch[leaf] = list(value) if isinstance(value, tuple) else value
+    return tree
+
+
+@dataclass
+class Experiment:
+    path: Path
+    run: ExperimentConfig
+    params: dict[str, dict[str, Any]] = field(default_factory=dict)  # node -> dotted -> value
+    files: list[Path] = field(default_factory=list)  # params files, base first (``extends``)
+    section: dict[str, Any] = field(default_factory=dict)  # the experiment section, dotted
+
+    def document(self) -> dict:
+        """The experiment as one self-contained file (``extends`` resolved, base values under
+        this file's): what a bag carries, so that it is analysed without the files."""
+        doc = {"experiment": {"ros__parameters": nest_params(self.section)}}
+        for node, values in self.params.items():
+            doc[node] = {"ros__parameters": nest_params(values)}
+        return doc
+
+    @property
+    def name(self) -> str:
+        return self.run.name
+
+    @property
+    def nodes(self) -> list[str]:
+        return self.run.nodes
+
+    def node_params(self, node: str, strip: str = "") -> dict[str, Any]:
+        """Dotted parameters of ``node``; with ``strip``, only those under that prefix, without it."""
+        p = self.params.get(node, {})
+        if not strip:
+            return dict(p)
+        return {k[len(strip):]: v for k, v in p.items() if k.startswith(strip)}
+
+    def param(self, dotted: str, default: Any = None) -> Any:
+        """``node.param`` from the file (``default`` if the node's section does not set it)."""
+        node, _, name = dotted.partition(".")
+        return self.params.get(node, {}).get(name, default)
+
+    def config(self, node: str, cls: type, strip: str = "", sets: dict | None = None):
+        """A validated config dataclass from a node's section and ``sets`` (overrides of that
+        node, dotted); ConfigError names the file."""
+        values = self.node_params(node)
+        values.update((sets or {}).get(node, {}))
+        if strip:
+            values = {k[len(strip):]: v for k, v in values.items() if k.startswith(strip)}
+        try:
+            return from_flat(cls, values)
+        except ConfigError as exc:
+            raise ConfigError(f"{self.path}: {node}.{strip}{exc.name}", exc.value,
+                              exc.allowed) from exc
+
+
+def parse_sets(sets: list[str], exp: Experiment) -> dict[str, dict]:
+    """``node.param=value`` (value in YAML) -> {node: {param: value}}, for nodes of ``exp``."""
+    out: dict[str, dict] = {}
+    for item in sets:
+        key, sep, value = item.partition("=")
+        node, dot, name = key.partition(".")
+        if not sep or not dot or node not in exp.nodes:
+            raise ConfigError(f"--set {item}", item, f"node.param=value with node one of "
+                                                     f"{exp.nodes}")
+        out.setdefault(node, {})[name] = yaml.safe_load(value)
+    return out
+
+
+def _read_file(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict, list[Path]]:
+    """(experiment section, node params, params files in order) of an experiment file, with
+    the file it ``extends`` (if any) underneath: its values first, this file's over them."""
+    if path in seen:
+        raise ConfigError(f"{path}: experiment.extends", str(path), "a file that does not "
+                                                                    "extend itself")
+    section, params = _sections(yaml.safe_load(path.read_text()), path)
+    base = section.pop("extends", "")
+    if not base:
+        return section, params, [path]
+    base_path = resolve_config_path(base)
+    if not base_path.is_file():
+        raise ConfigError(f"{path}: experiment.extends", base, "an experiment file (relative: "
+                                                               "config/)")
+    base_section, base_params, files = _read_file(base_path, seen + (path,))
+    for node, values in params.items():
+        base_params.setdefault(node, {}).update(values)
+    return {**base_section, **section}, base_params, files + [path]
+
+
+def _sections(doc: Any, path: Path) -> tuple[dict, dict]:
+    """(experiment section, node params), dotted, of one parsed file."""
+    if not isinstance(doc, dict) or "experiment" not in doc:
+        raise ConfigError(f"{path}: experiment", None, "an 'experiment:' section")
+    section = flatten_params((doc["experiment"] or {}).get("ros__parameters", {}))
+    params = {node: flatten_params((sec or {}).get("ros__parameters", {}))
+              for node, sec in doc.items() if node != "experiment"}
+    return section, params
+
+
+def experiment_from_document(doc: dict, path: str | Path) -> Experiment:
+    """An experiment from :meth:`Experiment.document` (e.g. read from a bag); ``path`` is where
+    it came from (messages only). It may not ``extend`` another file."""
+    section, params = _sections(doc, Path(path))
+    if section.get("extends"):
+        raise ConfigError(f"{path}: experiment.extends", section["extends"],
+                          "nothing: a self-contained experiment document")
+    return _experiment(Path(path), section, params, [])
+
+
+def load_experiment(path: str | Path) -> Experiment:
+    """An experiment file. ``experiment.extends: experiments/OTHER.yaml`` makes it a variant:
+    the other file's sections underneath, this file's values over them (the nodes get both as
+    ``--params-file``, in that order, which ROS merges the same way)."""
+    path = Path(path)
+    section, params, files = _read_file(path)
+    return _experiment(path, section, params, files)
+
+
+def _experiment(path: Path, section: dict, params: dict, files: list[Path]) -> Experiment:
+    known = {i.name for i in flatten(ExperimentConfig)}
+    unknown = sorted(set(section) - known)
+    if unknown:  # a typo would silently keep a default
+        raise ConfigError(f"{path}: experiment.{unknown[0]}", section[unknown[0]],
+                          f"a parameter of the experiment section ({', '.join(sorted(known))})")
+    try:
+        run = from_flat(ExperimentConfig, section)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: experiment.{exc.name}", exc.value, exc.allowed) from exc
+    unknown_nodes = [n for n in params if n not in run.nodes]
+    if unknown_nodes:
+        raise ConfigError(f"{path}: {unknown_nodes[0]}", None,
+                          f"a node listed in experiment.nodes {run.nodes}")
+    return Experiment(path, run, params, files, section)

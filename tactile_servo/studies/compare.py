@@ -1,0 +1,156 @@
+"""``tactile-servo compare A.yaml B.yaml --seeds 1,2,3,4,5 --out DIR``: the papers' comparisons.
+
+Bottle experiments (paper 000, section IV; below); pad experiments (paper 001: the experiments'
+``analysis.module`` is ``pad``) get a table with one row per run (steps matched, failed step, time
+to complete, NCC at the switches, path error, contact force; ``DIR/comparison.md``) and the
+desired step over time of every run (``DIR/steps.png``). The experiments compared must share
+their analysis module.
+
+Runs every experiment on every seed (same noise, same pushes: the seed and the experiment files'
+scenario are the same), keeps each run in ``DIR/<experiment name>/seed-<k>/`` (metrics.json, bag,
+plots), then writes ``DIR/comparison.md`` and ``DIR/comparison.json`` (per run and aggregated over
+seeds) and two figures: ``DIR/fig7_position_error.png`` (position error of every run, like the
+paper's Fig. 7) and ``DIR/fig8_commands.png`` (the tilt commands, Fig. 8), plus a per-seed bar
+chart of the headline metrics (``DIR/metrics.png``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from tactile_servo.paths import resolve_config_path
+from tactile_servo.run import add_driver_arguments, add_seeds_argument, run
+from tactile_servo.spec.experiment import load_experiment
+from tactile_servo.spec.scenarios import load_scenario_set
+from tactile_servo.studies.comparison import (aggregate, bottle_figures, bottle_markdown,
+                                              metrics_figure, pad_figures, pad_markdown,
+                                              scenario_figure)
+from tactile_servo.studies.spaces import parse_grid
+from tactile_servo.studies.sweep import run_sweep
+
+__all__ = ["compare", "compare_on_scenarios", "add_arguments", "main"]
+
+
+def compare(experiments: list[str], seeds: list[int], out: str | Path,
+            overwrite: bool = False, sets: list[str] = (), layout: str = "processes",
+            driver: str = "graph") -> dict:
+    """``sets`` (``node.param=value``) apply to the experiments that run that node; ``driver``
+    ``in-process`` runs each experiment in one process without ROS
+    (tactile_servo.run.in_process)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    exps = [load_experiment(resolve_config_path(p)) for p in experiments]
+    names = [e.name for e in exps]
+    if len(set(names)) != len(names):
+        raise ValueError(f"experiment names must differ, got {names}")
+    modules = {e.run.analysis.module for e in exps}
+    if len(modules) != 1:
+        raise ValueError(f"the experiments compared must share their analysis module, got "
+                         f"{sorted(modules)}")
+    def run_one(path, folder, seed, sets):
+        return run(path, folder, driver=driver, layout=layout, seed=seed, sets=sets,
+                   progress=True, overwrite=overwrite)
+    runs: dict[str, list[dict]] = {n: [] for n in names}
+    total = len(exps) * len(seeds)
+    for i, (path, exp) in enumerate((p, e) for p, e in zip(experiments, exps)):
+        for j, seed in enumerate(seeds):
+            print(f"[{i * len(seeds) + j + 1}/{total}] {exp.name} seed {seed}", flush=True)
+            mine = [s for s in sets if s.partition(".")[0] in exp.nodes]
+            runs[exp.name].append(run_one(path, out / exp.name / f"seed-{seed}", seed, mine))
+    if modules == {"pad"}:
+        result = {"seeds": seeds, "experiments": {n: str(p) for n, p in zip(names, experiments)},
+                  "sets": list(sets), "runs": runs}
+        (out / "comparison.json").write_text(json.dumps(result, indent=2))
+        (out / "comparison.md").write_text(pad_markdown(names, runs, seeds, sets))
+        result["figures"] = pad_figures(out, names, seeds, runs)
+        return result
+    summary = {n: aggregate(runs[n]) for n in names}
+    result = {"seeds": seeds, "experiments": {n: str(p) for n, p in zip(names, experiments)},
+              "sets": list(sets),
+              "summary": summary, "runs": runs}
+    (out / "comparison.json").write_text(json.dumps(result, indent=2))
+    (out / "comparison.md").write_text(bottle_markdown(names, summary, seeds, sets))
+    reference = {n: runs[n][0]["reference_m"] for n in names}
+    bottle_figures(out, names, seeds, reference)
+    metrics_figure(out, names, seeds, runs)
+    return result
+
+
+def compare_on_scenarios(experiments: list[str], scenarios: str, count: int | None,
+                         out: str | Path, sets: list[str] = (), driver: str = "in-process",
+                         workers: int | None = None, scheduler: str | None = None) -> dict:
+    """Every experiment on the first ``count`` scenarios of a set, each experiment a sweep
+    (:mod:`tactile_servo.studies.sweep`, on Dask) into ``DIR/<experiment name>/``; then the table
+    of the seed comparison over the scenarios (``comparison.md``, ``comparison.json``) and
+    ``scenarios.png`` (RMS position error and command total variation per scenario)."""
+    out = Path(out)
+    scenario_set = load_scenario_set(resolve_config_path(scenarios))
+    exps = [load_experiment(resolve_config_path(p)) for p in experiments]
+    names = [e.name for e in exps]
+    if len(set(names)) != len(names) or {e.run.analysis.module for e in exps} != {"bottle"}:
+        raise ValueError(f"--scenarios compares bottle experiments of different names, got "
+                         f"{names}")
+    runs, failed, ids = {}, {}, []
+    for path, exp in zip(experiments, exps):
+        mine = [s for s in sets if s.partition(".")[0] in exp.nodes]
+        grid = parse_grid([f"{k}={v}" for k, _, v in (s.partition("=") for s in mine)])
+        result = run_sweep(path, scenario_set, out / exp.name, count=count, grid=grid,
+                           driver=driver, workers=workers, scheduler=scheduler)
+        runs[exp.name] = [r["metrics"] for r in result.rows if r["status"] == "ok"]
+        failed[exp.name] = [r["run_id"] for r in result.rows if r["status"] != "ok"]
+        ids = [r["task"].scenario["index"] for r in result.rows]
+    summary = {n: aggregate(runs[n]) for n in names if runs[n]}
+    n_cases = len(ids)
+    label = (f"{n_cases} scenarios of {scenario_set.name} ({scenarios}); mean (min .. max) over "
+             f"scenarios." + "".join(f" {n}: {len(f)} runs failed ({', '.join(f[:5])})."
+                                     for n, f in failed.items() if f))
+    result = {"scenarios": scenarios, "count": n_cases, "experiments": dict(zip(names,
+                                                                               experiments)),
+              "sets": list(sets), "summary": summary, "failed_runs": failed, "runs": runs}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "comparison.json").write_text(json.dumps(result, indent=2))
+    (out / "comparison.md").write_text(bottle_markdown([n for n in names if n in summary], summary,
+                                                 [], sets, label))
+    scenario_figure(out, names, runs)
+    result["figures"] = ["scenarios.png"]
+    return result
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("experiments", nargs="+",
+                        help="experiment files (config/experiments/...)")
+    add_seeds_argument(parser)
+    parser.add_argument("--out", required=True,
+                        help="DIR/<experiment>/seed-<k>/, tables, figures")
+    parser.add_argument("--overwrite", action="store_true")
+    parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                        help="override a parameter in every experiment that runs NODE")
+    add_driver_arguments(parser, "as for experiment (with --scenarios: in-process unless "
+                                 "--graph)")
+    parser.add_argument("--scenarios", default=None, metavar="SET.yaml",
+                        help="instead of --seeds: the scenarios of a set "
+                             "(config/scenarios/...), each experiment a sweep on Dask")
+    parser.add_argument("--count", type=int, default=None,
+                        help="the first K scenarios of the set")
+    parser.add_argument("--graph", action="store_true",
+                        help="with --scenarios: the node graph per run")
+
+
+def main(args: argparse.Namespace) -> int:
+    seeds = args.seeds
+    try:
+        if args.scenarios:
+            result = compare_on_scenarios(args.experiments, args.scenarios, args.count,
+                                          args.out, args.set,
+                                          "graph" if args.graph else "in-process")
+        else:
+            result = compare(args.experiments, seeds, args.out, args.overwrite, args.set,
+                             args.layout, args.driver)
+    except KeyboardInterrupt:
+        return 130
+    print((Path(args.out) / "comparison.md").read_text())
+    figures = result.get("figures", ["fig7_position_error.png", "fig8_commands.png",
+                                     "metrics.png"])
+    print(f"wrote {args.out}/comparison.md, comparison.json, {', '.join(figures)}")
+    return 0

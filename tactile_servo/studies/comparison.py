@@ -1,0 +1,225 @@
+"""The tables and figures of a comparison, for each paper (no ROS at import: the bottle's figures
+read the runs' bags)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from tactile_servo.analysis.bottle import series_from_bag
+from tactile_servo.analysis.pad import STEPS_FILE
+
+__all__ = ["METRICS", "aggregate", "bottle_markdown", "bottle_figures", "metrics_figure",
+           "scenario_figure", "pad_markdown", "pad_figures"]
+
+METRICS = ("bottle_fell", "time_on_skin_s", "rms_position_error_m", "max_abs_position_error_m",
+           "oscillation_rms_m", "steady_error_m", "command_total_variation_rad",
+           "command_total_variation_common_rate_rad", "realtime_factor")
+
+
+def aggregate(runs: list[dict]) -> dict:
+    """A bottle experiment's runs summed up: falls, and per metric mean, min and max."""
+    out = {"runs": len(runs), "falls": int(sum(bool(r["bottle_fell"]) for r in runs))}
+    for key in METRICS[1:]:
+        # older metrics files lack the newer keys; a run without quiet samples has NaN
+        v = np.array([r.get(key, math.nan) for r in runs], dtype=float)
+        v = v[np.isfinite(v)]
+        out[key] = ({"mean": float(v.mean()), "min": float(v.min()), "max": float(v.max())}
+                    if len(v) else {"mean": math.nan, "min": math.nan, "max": math.nan})
+    over = [o for r in runs for o in r.get("overshoot_m", []) if o is not None]
+    out["overshoot_m"] = {"mean": float(np.mean(over)) if over else math.nan,
+                          "max": float(np.max(over)) if over else math.nan,
+                          "pushes": len(over)}
+    settle = [s for r in runs for s in r.get("settling_time_s", []) if s is not None]
+    out["settling_time_s"] = {"mean": float(np.mean(settle)) if settle else math.nan,
+                              "max": float(np.max(settle)) if settle else math.nan,
+                              "settled": len(settle),
+                              "pushes": sum(len(r.get("settling_time_s", [])) for r in runs)}
+    return out
+
+
+def bottle_markdown(names: list[str], summary: dict, seeds: list[int], sets=(),
+                    cases: str | None = None) -> str:
+    """The table of a bottle comparison (paper 000, section IV)."""
+    cases = cases or f"Seeds {', '.join(map(str, seeds))}; mean (min .. max) over seeds."
+    lines = [cases
+             + (f" Overrides: {', '.join(sets)}." if sets else ""), "",
+             "| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    lines.append("| falls | " + " | ".join(f"{summary[n]['falls']} / {summary[n]['runs']}"
+                                           for n in names) + " |")
+    units = {"rms_position_error_m": ("RMS position error [mm]", 1e3),
+             "max_abs_position_error_m": ("max position error [mm]", 1e3),
+             "oscillation_rms_m": ("oscillation (RMS in quiet windows) [mm]", 1e3),
+             "steady_error_m": ("steady error (mean in quiet windows) [mm]", 1e3),
+             "command_total_variation_rad": ("command total variation [rad]", 1.0),
+             "command_total_variation_common_rate_rad": ("command TV at 50 Hz [rad]", 1.0),
+             "time_on_skin_s": ("time on the skin [s]", 1.0),
+             "realtime_factor": ("real-time factor", 1.0)}
+    for key, (label, k) in units.items():
+        cells = [f"{k * summary[n][key]['mean']:.3g} ({k * summary[n][key]['min']:.3g} .. "
+                 f"{k * summary[n][key]['max']:.3g})" for n in names]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    cells = []
+    for n in names:
+        st = summary[n]["settling_time_s"]
+        cells.append(f"{st['mean']:.3g} s (max {st['max']:.3g}; {st['settled']}/{st['pushes']} "
+                     f"settled)" if st["settled"] else f"none of {st['pushes']} settled")
+    lines.append("| settling after a push | " + " | ".join(cells) + " |")
+    cells = [f"{1e3 * summary[n]['overshoot_m']['mean']:.3g} mm (max "
+             f"{1e3 * summary[n]['overshoot_m']['max']:.3g})" if summary[n]["overshoot_m"]["pushes"]
+             else "-" for n in names]
+    lines.append("| overshoot after a push | " + " | ".join(cells) + " |")
+    if len(names) == 2:
+        a, b = names
+        tv = summary[b]["command_total_variation_rad"]["mean"] / \
+            summary[a]["command_total_variation_rad"]["mean"]
+        rms = summary[b]["rms_position_error_m"]["mean"] / summary[a]["rms_position_error_m"]["mean"]
+        lines += ["", f"{b} / {a}: total variation x{tv:.2f}, RMS position error x{rms:.2f}."]
+    return "\n".join(lines) + "\n"
+
+
+def bottle_figures(out: Path, names: list[str], seeds: list[int],
+                   reference: dict[str, float]) -> None:
+    """``fig7_position_error.png`` and ``fig8_commands.png``: every run's position error and
+    tilt command, like the paper's Figs. 7 and 8 (from the runs' bags)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    series = {(n, s): series_from_bag(out / n / f"seed-{s}" / "bag") for n in names for s in seeds}
+    for fname, what, ylabel in (("fig7_position_error.png", "position", "position error [mm]"),
+                                ("fig8_commands.png", "command", "alpha command [deg]")):
+        fig, axes = plt.subplots(len(names), 1, figsize=(11, 3.2 * len(names)), sharex=True,
+                                 sharey=True, constrained_layout=True)
+        for ax, n in zip(np.atleast_1d(axes), names):
+            for s in seeds:
+                d = series[(n, s)]
+                if what == "position":
+                    ax.plot(d.t_truth, 1e3 * (d.c_true - reference[n]), lw=0.8,
+                            label=f"seed {s}")
+                else:
+                    ax.plot(d.t_tilt, np.degrees(d.alpha), lw=0.8, label=f"seed {s}")
+            ax.set_title(n)
+            ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+            ax.legend(loc="upper right", fontsize=8, ncol=len(seeds))
+        np.atleast_1d(axes)[-1].set_xlabel("sim time [s]")
+        fig.savefig(out / fname, dpi=100)
+        plt.close(fig)
+
+
+def metrics_figure(out: Path, names: list[str], seeds: list[int], runs: dict) -> None:
+    """``metrics.png``: the headline metrics per seed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = (("rms_position_error_m", 1e3, "RMS position error [mm]"),
+            ("max_abs_position_error_m", 1e3, "max position error [mm]"),
+            ("command_total_variation_rad", 1.0, "command total variation [rad]"))
+    fig, axes = plt.subplots(1, len(keys), figsize=(13, 3.8), constrained_layout=True)
+    width = 0.8 / len(names)
+    x = np.arange(len(seeds))
+    for ax, (key, k, label) in zip(axes, keys):
+        for i, n in enumerate(names):
+            ax.bar(x + i * width, [k * r[key] for r in runs[n]], width, label=n)
+        ax.set_xticks(x + width * (len(names) - 1) / 2, [f"seed {s}" for s in seeds])
+        ax.set_title(label)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0].legend(fontsize=8)
+    fig.savefig(out / "metrics.png", dpi=100)
+    plt.close(fig)
+
+
+def scenario_figure(out: Path, names: list[str], runs: dict) -> None:
+    """``scenarios.png``: RMS position error and command total variation per scenario."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
+    for n in names:
+        ok = [r for r in runs[n] if not r["bottle_fell"]]
+        axes[0].scatter([1e3 * r["rms_position_error_m"] for r in ok],
+                        [r["command_total_variation_rad"] for r in ok], s=14,
+                        label=f"{n} ({len(runs[n]) - len(ok)} falls)")
+    axes[0].set_xlabel("RMS position error [mm]")
+    axes[0].set_ylabel("command total variation [rad]")
+    axes[0].set_title("each scenario (falls left out)")
+    axes[0].legend(fontsize=8)
+    axes[1].boxplot([[1e3 * r["rms_position_error_m"] for r in runs[n] if not r["bottle_fell"]]
+                     or [np.nan] for n in names], tick_labels=names)
+    axes[1].set_ylabel("RMS position error [mm]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.savefig(out / "scenarios.png", dpi=100)
+    plt.close(fig)
+
+
+COMPARE_KEYS = ("steps_matched", "steps_total", "failed_step", "time_to_complete_s",
+                "teach_duration_s", "ncc_at_switch", "path_error_m", "max_contact_force_n")
+
+
+def _pad_cell(key: str, value) -> str:
+    if value is None:
+        return "-"
+    if key == "ncc_at_switch":
+        return f"{value['min']:.3f} / {value['median']:.3f}"
+    if key == "path_error_m":
+        return f"{1e3 * value['max']:.2f} / {1e3 * value['rms']:.2f}"
+    return f"{value:.3g}" if isinstance(value, float) else str(value)
+
+
+def pad_markdown(names: list[str], runs: dict[str, list[dict]], seeds: list[int],
+                 sets=()) -> str:
+    """One row per experiment and seed with the issue's keys, then completions per experiment."""
+    header = ["experiment", "seed", "steps matched", "failed step", "time to complete [s]",
+              "teach [s]", "NCC at switch min / median", "path error max / RMS [mm]",
+              "max contact force [N]"]
+    lines = [f"Seeds {', '.join(map(str, seeds))}." + (f" Overrides: {', '.join(sets)}."
+                                                       if sets else ""), "",
+             "| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    for n in names:
+        for seed, r in zip(seeds, runs[n]):
+            matched = f"{r['steps_matched']} / {r['steps_total']}"
+            cells = [n, str(seed), matched] + [_pad_cell(k, r.get(k)) for k in COMPARE_KEYS[2:]]
+            lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    for n in names:
+        done = [r for r in runs[n] if r["completed"]]
+        ratio = [r["time_to_complete_s"] / r["teach_duration_s"] for r in done]
+        lines.append(f"- {n}: {len(done)} of {len(runs[n])} runs matched every step"
+                     + (f"; time to complete / teach duration {min(ratio):.2f} .. "
+                        f"{max(ratio):.2f}" if ratio else ""))
+    return "\n".join(lines) + "\n"
+
+
+def pad_figures(out: Path, names: list[str], seeds: list[int], runs: dict) -> list[str]:
+    """``steps.png``: the desired step over time of every run (Figs. 7b and 9b)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(names), 1, figsize=(11, 3.0 * len(names)), sharex=True,
+                             constrained_layout=True, squeeze=False)
+    for ax, n in zip(axes[:, 0], names):
+        for seed in seeds:
+            path = out / n / f"seed-{seed}" / STEPS_FILE
+            if not path.is_file():
+                continue
+            t, step = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(0, 1), ndmin=2).T
+            ax.plot(t, step, lw=0.9, label=f"seed {seed}")
+        ax.axhline(runs[n][0]["steps_total"], color="0.5", ls=":", lw=0.8)
+        ax.set_title(n)
+        ax.set_ylabel("desired step")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right", fontsize=8, ncol=len(seeds))
+    axes[-1, 0].set_xlabel("sim time [s]")
+    fig.savefig(out / "steps.png", dpi=100)
+    plt.close(fig)
+    return ["steps.png"]

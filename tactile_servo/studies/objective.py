@@ -1,0 +1,26 @@
+"""What the sweeps and the tuners minimise: one score per parameter point over its runs."""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["objective"]
+
+
+def objective(rows: list[dict]) -> float:
+    """A parameter point's score over its runs, lower is better: the number of falls (and failed
+    runs) first; among equal counts, how soon the fallen runs fell (the mean share of their
+    duration off the skin, weight 0.5), then the mean RMS position error of the kept runs (over
+    0.1 m, capped below 1, weight 0.4999). So a controller that drops the bottle in every run
+    is still ranked: the longer it keeps it, the better (before, every such point scored the
+    same and the search had nothing to follow)."""
+    def fell(r):
+        return r["status"] != "ok" or r["metrics"].get("bottle_fell")
+
+    falls = [r for r in rows if fell(r)]
+    off = [1.0 if r["status"] != "ok" else
+           1.0 - r["metrics"]["time_on_skin_s"] / max(r["metrics"]["duration_s"], 1e-9)
+           for r in falls]
+    rms = [r["metrics"]["rms_position_error_m"] for r in rows if not fell(r)]
+    soon = float(np.mean(off)) if off else 0.0
+    error = min(float(np.mean(rms)) / 0.1, 1.0) if rms else 1.0
+    return len(falls) + 0.5 * soon + 0.4999 * error

@@ -1,0 +1,207 @@
+"""``tactile-servo tune pid|ddmpc``: both controllers tuned the same way, on the training set.
+
+Each controller's parameters are searched with the same engine (:mod:`tactile_servo.studies.sweep`:
+Optuna's TPE, ask-and-tell, the runs on Dask), the same run budget, the same training scenarios
+(``config/scenarios/bottle_train.yaml``, the first ``--count``) and the same objective
+(:func:`tactile_servo.studies.objective.objective`: falls first, then how soon they fell, then
+the mean RMS position error; the command's total variation is reported beside it). The search
+spaces (:data:`SPACES`) are the gains and filter of the PID and the weights, regularisation,
+horizons and control rate of the DDMPC (the rate with the dataset collected at it: :data:`DDMPC_RATE`;
+the order is the dataset's, chosen from the data).
+
+Writes, under ``--out DIR``: the sweep (``DIR/sweep.csv`` and the runs), ``DIR/pareto.png`` (RMS
+position error against command total variation of every point, its Pareto front marked), and the
+tuned experiment file ``config/experiments/tuned/<experiment>_tuned.yaml`` (``--write``; it
+extends the experiment with the best point's values) with its record
+``config/experiments/tuned/<experiment>_tuned.json`` (set, count, budget, objective, search seed,
+the best values and their scores).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from tactile_servo.paths import config_dir, resolve_config_path
+from tactile_servo.spec.scenarios import load_scenario_set
+from tactile_servo.studies.objective import objective
+from tactile_servo.studies.spaces import Space, parse_space
+from tactile_servo.studies.sweep import run_sweep
+
+__all__ = ["SPACES", "DDMPC_RATE", "EXPERIMENTS", "tune", "main"]
+
+EXPERIMENTS = {"pid": "experiments/bottle_pid.yaml", "ddmpc": "experiments/bottle_ddmpc.yaml"}
+
+# The DDMPC's control rate: 250 Hz / sample_every, each with the dataset collected at that rate
+# (config/experiments/bottle_ddmpc_collect*.yaml): data sampled at another rate describe
+# another discrete-time system, so the rate and its dataset are one choice; the input's rate
+# limit per step scales with the period, so that it stays 2 rad/s at every rate.
+# (83 Hz is not offered: the collection PID lost the bottle within the data window at that rate.)
+DDMPC_RATE = Space("ddmpc_controller.controller.sample_every", choices=(1, 2), linked=(
+    ("ddmpc_controller.dataset_file", ("datasets/bottle_ddmpc.npz",
+                                       "datasets/bottle_ddmpc_125hz.npz")),
+    ("ddmpc_controller.controller.ddmpc.du_max_rad", (0.008, 0.016))))
+
+# What is searched: the PID's gains and velocity filter; the DDMPC's weights, regularisation,
+# horizon L, data length N and rate. The system order n is not: it is chosen from the data (the
+# dataset's, from its Hankel singular values; tactile_servo.core.bottle.system_order).
+SPACES: dict[str, list[Space]] = {
+    "pid": parse_space(["pid_controller.pid.kp=1.0:10.0", "pid_controller.pid.ki=0.0:6.0",
+                        "pid_controller.pid.kd=0.1:1.5:log",
+                        "tactile_features.velocity.fir_cutoff_hz=4.0:20.0"]),
+    "ddmpc": parse_space(["ddmpc_controller.controller.ddmpc.q_velocity=0.01:1.0:log",
+                          "ddmpc_controller.controller.ddmpc.r_input=1.0:100.0:log",
+                          "ddmpc_controller.controller.ddmpc.lambda_h=100.0:10000.0:log",
+                          "ddmpc_controller.controller.ddmpc.lambda_sigma=100.0:100000.0:log",
+                          "ddmpc_controller.controller.ddmpc.horizon=20:60:int",
+                          "ddmpc_controller.controller.ddmpc.data_length=120:200:int"])
+    + [DDMPC_RATE],
+}
+
+
+def _pareto(points: np.ndarray) -> np.ndarray:
+    """Mask of the points (rows: rms, tv; lower is better) no other point dominates."""
+    keep = np.ones(len(points), bool)
+    for i, p in enumerate(points):
+        keep[i] = not np.any(np.all(points <= p, axis=1) & np.any(points < p, axis=1))
+    return keep
+
+
+def point_summary(rows: list[dict], j: int) -> dict:
+    mine = [r for r in rows if r["task"].point["point"] == j]
+    ok = [r["metrics"] for r in mine if r["status"] == "ok"]
+    return {"point": j, "runs": len(mine), "failed_runs": len(mine) - len(ok),
+            "falls": sum(bool(m["bottle_fell"]) for m in ok),
+            "mean_time_on_skin_s": float(np.mean([m["time_on_skin_s"] for m in ok]))
+            if ok else None,
+            "mean_rms_position_error_m": float(np.mean([m["rms_position_error_m"] for m in ok]))
+            if ok else None,
+            "mean_command_total_variation_rad": float(np.mean(
+                [m["command_total_variation_rad"] for m in ok])) if ok else None,
+            "objective": objective(mine)}
+
+
+def plot_pareto(summaries: list[dict], best: int, title: str, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    clean = [s for s in summaries if s["falls"] == 0 and s["failed_runs"] == 0]
+    fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
+    fell = [s for s in summaries if s not in clean and s["mean_rms_position_error_m"] is not None]
+    if fell:
+        ax.scatter([1e3 * s["mean_rms_position_error_m"] for s in fell],
+                   [s["mean_command_total_variation_rad"] for s in fell], c="0.7", s=14,
+                   label="a fall or a failed run")
+    if clean:
+        pts = np.array([[s["mean_rms_position_error_m"], s["mean_command_total_variation_rad"]]
+                        for s in clean])
+        front = _pareto(pts)
+        ax.scatter(1e3 * pts[:, 0], pts[:, 1], c="C0", s=16, label="no fall")
+        order = np.argsort(pts[front, 0])
+        ax.plot(1e3 * pts[front][order, 0], pts[front][order, 1], "C3.-", label="Pareto front")
+    b = summaries[best]
+    if b["mean_rms_position_error_m"] is not None:
+        ax.scatter([1e3 * b["mean_rms_position_error_m"]], [b["mean_command_total_variation_rad"]],
+                   marker="*", s=180, c="C2", label="chosen (objective)", zorder=5)
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax.set_xscale("log")  # log: a few wild points would squeeze the front into a corner
+    ax.set_yscale("log")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        axis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("mean RMS position error [mm]")
+    ax.set_ylabel("mean command total variation [rad]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def tune(controller: str, out: str | Path, *, budget: int, count: int, search_seed: int = 0,
+         scenarios: str = "scenarios/bottle_train.yaml", workers: int | None = None,
+         scheduler: str | None = None, write: bool = False, progress: bool = True) -> dict:
+    out = Path(out)
+    experiment = EXPERIMENTS[controller]
+    train = load_scenario_set(resolve_config_path(scenarios))
+    result = run_sweep(experiment, train, out, count=count, space=SPACES[controller],
+                       search="bayes", budget=budget, search_seed=search_seed, workers=workers,
+                       scheduler=scheduler, progress=progress)
+    summaries = [point_summary(result.rows, j) for j in range(len(result.points))]
+    best = int(np.argmin(result.scores))
+    name = Path(experiment).stem
+    plot_pareto(summaries, best, f"{name}: {len(result.points)} points x {count} training "
+                                 f"scenarios", out / "pareto.png")
+    record = {"experiment": experiment, "controller": controller, "scenarios": scenarios,
+              "count": count, "budget_runs": budget, "runs": len(result.rows),
+              "search": "optuna TPE (ask-and-tell), seed " + str(search_seed),
+              "space": [asdict(s) for s in SPACES[controller]],
+              "objective": "falls (and failed runs) first, then how soon the fallen runs fell, "
+                           "then the mean RMS position error of the kept runs "
+                           "(tactile_servo.studies.objective); command total variation reported",
+              "best": {"values": result.points[best], **summaries[best]},
+              "points": [{"values": p, **s} for p, s in zip(result.points, summaries)]}
+    (out / "tuning.json").write_text(json.dumps(record, indent=2))
+    if write:
+        folder = config_dir() / "experiments" / "tuned"
+        folder.mkdir(parents=True, exist_ok=True)
+        write_tuned(folder / f"{name}_tuned.yaml", experiment, result.points[best], record)
+        (folder / f"{name}_tuned.json").write_text(json.dumps(record, indent=2))
+    return record
+
+
+def write_tuned(path: Path, experiment: str, values: dict, record: dict) -> None:
+    """An experiment file that extends ``experiment`` with ``values`` (node.param -> value)."""
+    doc: dict = {"experiment": {"ros__parameters": {
+        "extends": experiment, "name": path.stem,
+        "controller": record["controller"] + "_tuned"}}}
+    for dotted, value in values.items():
+        node, _, rest = dotted.partition(".")
+        branch = doc.setdefault(node, {"ros__parameters": {}})["ros__parameters"]
+        *parents, leaf = rest.split(".")
+        for key in parents:
+            branch = branch.setdefault(key, {})
+        branch[leaf] = round(value, 6) if isinstance(value, float) else value
+    best = record["best"]
+    header = (f"# {path.stem}: {experiment} with the values `tactile-servo tune "
+              f"{record['controller']}` found\n# on {record['count']} training scenarios of "
+              f"{record['scenarios']}, budget {record['budget_runs']} runs ({record['search']});"
+              f"\n# objective: {record['objective']}.\n# Best point: {best['falls']} falls, mean "
+              f"time on the skin {best['mean_time_on_skin_s']} s, mean "
+              f"RMS {best['mean_rms_position_error_m']}, mean TV "
+              f"{best['mean_command_total_variation_rad']}. Record: {path.stem}.json\n")
+    path.write_text(header + yaml.safe_dump(doc, sort_keys=False))
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("controller", choices=sorted(EXPERIMENTS),
+                        help="the controller to tune (its experiment: bottle_<controller>.yaml)")
+    parser.add_argument("--budget", type=int, default=200, help="runs the search may spend")
+    parser.add_argument("--count", type=int, default=10, help="training scenarios per point")
+    parser.add_argument("--scenarios", default="scenarios/bottle_train.yaml")
+    parser.add_argument("--search-seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS")
+    parser.add_argument("--write", action="store_true",
+                        help="write config/experiments/tuned/<experiment>_tuned.yaml and .json")
+    parser.add_argument("--out", required=True)
+
+
+def main(args) -> int:
+    record = tune(args.controller, args.out, budget=args.budget, count=args.count,
+                  search_seed=args.search_seed, scenarios=args.scenarios, workers=args.workers,
+                  scheduler=args.scheduler, write=args.write)
+    b = record["best"]
+    print(f"best of {len(record['points'])} points ({record['runs']} runs): {b['values']}; "
+          f"falls {b['falls']}, mean time on skin {b['mean_time_on_skin_s']} s, mean RMS "
+          f"{b['mean_rms_position_error_m']}, mean TV "
+          f"{b['mean_command_total_variation_rad']}; {args.out}/tuning.json, pareto.png")
+    return 0

@@ -1,0 +1,109 @@
+"""Typed config dataclasses: ranges, cross-field checks, dotted names in errors."""
+import pytest
+
+from sim_bridge.bottle.arm_world import WorldConfig
+from sim_bridge.bottle.simulation import BottleSimulationConfig
+from sim_bridge.bottle.skin import SkinConfig
+from tactile_servo.core.config import ConfigError, flatten, from_flat, to_ros_yaml, validate
+from tactile_servo.nodes.registry import NODES
+
+
+def test_defaults_are_valid_and_every_leaf_is_documented():
+    cfg = validate(BottleSimulationConfig())
+    infos = list(flatten(cfg))
+    assert len(infos) > 30
+    assert all(i.doc for i in infos)
+    assert "world.physics.rate_hz" in {i.name for i in infos}
+
+
+@pytest.mark.parametrize("name, value, fragment", [
+    ("skin.readout.noise_counts", -1.0, "[0, 100000] counts"),
+    ("world.physics.rate_hz", 50.0, "[1000, 20000] Hz"),
+    ("skin.scan.frame_rate_hz", float("nan"), "finite"),
+    ("world.physics.solver_iterations", 2.5, "integer"),
+    ("skin.readout.stuck_tactels", [3, -2], "[0, inf]"),
+])
+def test_out_of_range_values_are_rejected_with_their_name(name, value, fragment):
+    with pytest.raises(ConfigError) as err:
+        from_flat(BottleSimulationConfig, {name: value})
+    expected = name + ("[1]" if isinstance(value, list) else "")
+    assert err.value.name == expected
+    assert fragment in str(err.value)
+
+
+def test_cross_field_checks_name_the_full_path():
+    with pytest.raises(ConfigError) as err:
+        from_flat(BottleSimulationConfig, {"world.disturbance.times_s": [1.0, 2.0],
+                                     "world.disturbance.impulses_n_s": [0.1]})
+    assert err.value.name == "world.disturbance.impulses_n_s"
+    with pytest.raises(ConfigError) as err:
+        from_flat(WorldConfig, {"arm.initial_positions_rad": [0.0] * 6})
+    assert err.value.name == "arm.initial_positions_rad"
+
+
+def test_integers_are_accepted_for_floats():
+    cfg = from_flat(BottleSimulationConfig, {"world.physics.rate_hz": 2400})
+    assert isinstance(cfg.world.physics.rate_hz, float) and cfg.world.physics.rate_hz == 2400.0
+
+
+def test_noise_free_switches_every_readout_effect_off():
+    r = SkinConfig().noise_free().readout
+    assert (r.noise_counts, r.drift_counts, r.gain_mismatch_std, r.quantize,
+            r.dead_from_calibration) == (0.0, 0.0, 0.0, False, False)
+
+
+def test_ros_yaml_lists_every_parameter():
+    import yaml
+
+    doc = yaml.safe_load(to_ros_yaml(BottleSimulationConfig, "n"))["n"]["ros__parameters"]
+
+    def leaves(d, prefix=""):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                yield from leaves(v, f"{prefix}{k}.")
+            else:
+                yield prefix + k
+    assert set(leaves(doc)) == {i.name for i in flatten(BottleSimulationConfig)}
+
+
+def test_an_experiment_that_extends_another_gets_its_sections_under_its_own(tmp_path):
+    from tactile_servo.paths import resolve_config_path
+    from tactile_servo.spec.experiment import load_experiment
+
+    base = load_experiment(resolve_config_path("experiments/bottle_ddmpc.yaml"))
+    variant = load_experiment(resolve_config_path(
+        "experiments/faults/bottle_ddmpc_sensor_faults.yaml"))
+    assert variant.files == [*base.files, variant.path]  # the nodes' --params-file order
+    assert base.files[0].name == "bottle_250hz.yaml"  # the base of the bottle experiments
+    assert variant.name == "bottle_ddmpc_sensor_faults" and variant.nodes == base.nodes
+    assert variant.run.lockstep_sets == base.run.lockstep_sets
+    assert variant.param("bottle_sim.sim.world.disturbance.times_s") == [5.0, 10.0, 15.0]
+    assert variant.param("bottle_sim.sim.faults.skin_pause_at_s") == [6.0]
+    own = {k: v for k, v in variant.params["ddmpc_controller"].items()
+           if not k.startswith("controller.solver_faults.")}
+    assert own == base.params["ddmpc_controller"]  # the rest comes from the base file
+    assert variant.param("ddmpc_controller.controller.solver_faults.at_s") == [13.0]
+
+
+def test_an_experiment_extending_a_missing_file_or_itself_is_refused(tmp_path):
+    from tactile_servo.spec.experiment import load_experiment
+
+    missing = tmp_path / "a.yaml"
+    missing.write_text("experiment:\n  ros__parameters:\n    extends: nowhere.yaml\n")
+    with pytest.raises(ConfigError, match="extends"):
+        load_experiment(missing)
+    loop = tmp_path / "b.yaml"
+    loop.write_text(f"experiment:\n  ros__parameters:\n    extends: {loop}\n")
+    with pytest.raises(ConfigError, match="extends"):
+        load_experiment(loop)
+
+
+@pytest.mark.parametrize("node", sorted(NODES))
+def test_the_shipped_parameter_files_are_what_the_dataclasses_generate(node):
+    """config/<node>.yaml is `tactile-servo params <node>`: a new or changed parameter shows up
+    in the file users start from (one source of truth: the dataclasses)."""
+    from tactile_servo.paths import resolve_config_path
+    from tactile_servo.tools.params import parameter_file
+
+    expected = parameter_file(node)
+    assert resolve_config_path(f"{node}.yaml").read_text() == expected

@@ -1,0 +1,203 @@
+"""The DDMPC core: Lemma 1, persistency of excitation, the QP against an independent solver."""
+import numpy as np
+import osqp
+import pytest
+from scipy import sparse
+
+from tactile_servo.core.bottle.ddmpc import Dataset, DatasetError, Ddmpc, DdmpcConfig, StepStatus
+from tactile_servo.core.bottle.hankel import hankel, persistency_rank
+
+
+def random_lti(rng, n=3, m=1, p=2):
+    A = rng.normal(size=(n, n))
+    A *= 0.9 / max(abs(np.linalg.eigvals(A)))
+    return A, rng.normal(size=(n, m)), rng.normal(size=(p, n)), rng.normal(size=(p, m))
+
+
+def simulate(system, u, x0):
+    A, B, C, D = system
+    x, ys = x0.copy(), []
+    for uk in u:
+        ys.append(C @ x + D @ uk)
+        x = A @ x + B @ uk
+    return np.array(ys)
+
+
+def test_hankel_layout():
+    H = hankel(np.arange(6.0), 3)
+    assert H.tolist() == [[0, 1, 2, 3], [1, 2, 3, 4], [2, 3, 4, 5]]
+    assert hankel(np.arange(12.0).reshape(6, 2), 2).shape == (4, 5)
+
+
+def test_lemma_1_data_spans_exactly_the_systems_trajectories():
+    rng = np.random.default_rng(0)
+    system = random_lti(rng)
+    n, L, N = 3, 10, 80
+    u = rng.normal(size=(N, 1))
+    y = simulate(system, u, rng.normal(size=3))
+    rank, needed = persistency_rank(u, L + n)
+    assert rank == needed
+    H = np.vstack([hankel(u, L), hankel(y, L)])
+    u_new = rng.normal(size=(L, 1))
+    y_new = simulate(system, u_new, rng.normal(size=3))  # another trajectory of the system
+    target = np.concatenate([u_new.ravel(), y_new.ravel()])
+    h, *_ = np.linalg.lstsq(H, target, rcond=None)
+    assert np.abs(H @ h - target).max() < 1e-8
+    y_wrong = y_new.copy()
+    y_wrong[4, 0] += 0.1  # not a trajectory any more
+    target = np.concatenate([u_new.ravel(), y_wrong.ravel()])
+    h, *_ = np.linalg.lstsq(H, target, rcond=None)
+    assert np.abs(H @ h - target).max() > 1e-3
+
+
+def dataset(rng, N=120, n=3, eps=0.0):
+    system = random_lti(rng, n=n)
+    u = rng.uniform(-0.2, 0.2, size=(N, 1))
+    y = simulate(system, u, np.zeros(n)) + rng.uniform(-eps, eps, size=(N, 2))
+    return Dataset(u, y, 300.0, n, max(eps, 1e-3), "test"), system
+
+
+def test_a_dataset_that_is_not_persistently_exciting_is_refused():
+    rng = np.random.default_rng(1)
+    data, _ = dataset(rng)
+    data.u[:] = 0.1  # constant input: rank 1
+    with pytest.raises(DatasetError, match="rank 1, needed 16"):
+        Ddmpc(data, DdmpcConfig(horizon=10, data_length=120), [0.0], [0.0, 0.0])
+
+
+SOLVED = {"proxsuite": "PROXQP_SOLVED", "daqp": "DAQP_SOLVED"}
+
+
+@pytest.mark.parametrize("solver", sorted(SOLVED))
+@pytest.mark.parametrize("seed", range(5))
+def test_qp_solution_equals_osqp_on_random_instances(seed, solver):
+    rng = np.random.default_rng(10 + seed)
+    data, system = dataset(rng, eps=0.01)
+    cfg = DdmpcConfig(horizon=10, data_length=120, du_max_rad=0.05, u_max_rad=0.2,
+                      lambda_h=1.0, lambda_sigma=1e3, q_position=10.0, q_velocity=1.0,
+                      eps_abs=1e-9, solver=solver)
+    ctrl = Ddmpc(data, cfg, [0.0], [0.0, 0.0])
+    u_past = rng.uniform(-0.1, 0.1, 3)
+    y_past = simulate(system, u_past[:, None], rng.normal(size=3) * 0.1)
+    h, status, _, _ = ctrl.solve(u_past, y_past)
+    assert status == SOLVED[solver]
+    P, g, A, b, C, lo, hi = ctrl.qp_matrices(u_past, y_past)
+    solver = osqp.OSQP()
+    solver.setup(sparse.csc_matrix(P), g, sparse.csc_matrix(np.vstack([A, C])),
+                 np.concatenate([b, lo]), np.concatenate([b, hi]), eps_abs=1e-10,
+                 eps_rel=1e-10, max_iter=200000, polishing=True, verbose=False)
+    ref = solver.solve(raise_error=False)
+    assert ref.info.status == "solved"
+    u_ours, u_ref = ctrl.Hu @ h, ctrl.Hu @ ref.x
+    assert np.abs(u_ours - u_ref).max() < 1e-5
+    cost = lambda x: 0.5 * x @ P @ x + g @ x  # noqa: E731
+    assert cost(h) == pytest.approx(cost(ref.x), rel=1e-6, abs=1e-9)
+
+
+def test_steps_are_within_limits_and_fall_back_without_nan():
+    rng = np.random.default_rng(3)
+    data, system = dataset(rng, eps=0.01)
+    cfg = DdmpcConfig(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1,
+                      steps_per_solve=3)
+    ctrl = Ddmpc(data, cfg, [0.0], [0.0, 0.0])
+    last = 0.0
+    statuses = []
+    for k in range(12):
+        u_past = np.full(3, last)
+        y_past = np.full((3, 2), 0.5 if k < 11 else np.nan)
+        step = ctrl.step(u_past, y_past)
+        assert np.isfinite(step.u) and abs(step.u) <= 0.1 + 1e-12
+        assert abs(step.u - last) <= 0.02 + 1e-12
+        last = step.u
+        statuses.append(step.status)
+    # a solve every 3rd step, its plan in between; step 11 would replay the plan of step 9,
+    # but its input is NaN: that is caught first, never passed off as a planned input
+    assert statuses[:11] == [StepStatus.SOLVED, StepStatus.PLAN, StepStatus.PLAN] * 3 + \
+        [StepStatus.SOLVED, StepStatus.PLAN]
+    assert statuses[11] is StepStatus.FALLBACK_BAD_INPUT and not step.ok
+
+
+def test_bench_reduced_qp_matches_the_full_formulation_in_cvxpy():
+    """The row-space reduction of h (N = 400: 347 -> 162 variables) is exact: the first input
+    equals that of eq. (6)-(9) written out in cvxpy with h and sigma as variables, and
+    both equal the tight reference. Also the bench's own smoke test."""
+    from tactile_servo.bench.ddmpc import measure
+
+    rows = measure("datasets/bottle_ddmpc.npz", [(400, 25)], steps=12,
+               solvers=("proxsuite", "osqp", "cvxpy"))
+    by = {r["solver"]: r for r in rows}
+    assert set(by) == {"proxsuite", "osqp", "cvxpy"}
+    for r in rows:
+        assert r["failures"] == 0 and r["max_abs_du0"] < 1e-5, r
+        assert {"N", "L", "p50_ms", "p99_ms", "max_ms"} <= set(r)
+
+
+@pytest.mark.parametrize("solver", sorted(SOLVED))
+def test_solver_failure_and_time_budget_fall_back_to_the_last_plan(solver):
+    rng = np.random.default_rng(4)
+    data, system = dataset(rng, eps=0.01)
+    base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1, solver=solver)
+    ctrl = Ddmpc(data, DdmpcConfig(**base), [0.0], [0.0, 0.0])
+    u_past, y_past = np.zeros(3), np.full((3, 2), 0.3)
+    first = ctrl.step(u_past, y_past)
+    assert first.ok and first.status is StepStatus.SOLVED
+    assert first.solver_status == SOLVED[solver]
+    plan = list(first.planned_u)
+    ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5)  # no solve is that fast
+    late = ctrl.step(np.full(3, first.u), y_past)
+    assert not late.ok and late.status is StepStatus.FALLBACK_OVER_TIME_BUDGET
+    assert late.solver_status == SOLVED[solver]  # solved, but too late
+    assert late.u == pytest.approx(np.clip(plan[1], first.u - 0.02, first.u + 0.02))
+    ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5, enforce_time_budget=False)
+    used = ctrl.step(np.full(3, late.u), y_past)
+    assert used.ok and used.status is StepStatus.SOLVED_OVER_TIME_BUDGET
+    failing = Ddmpc(data, DdmpcConfig(**base, max_iter=1), [0.0], [0.0, 0.0])
+    step = failing.step(u_past, y_past)
+    assert not step.ok and step.status is StepStatus.FALLBACK_SOLVER_FAILED
+    assert step.solver_status != SOLVED[solver] and np.isfinite(step.u)
+    assert abs(step.u) <= 0.02 + 1e-12  # no plan yet: towards u^s at the rate limit
+
+
+def test_daqp_solves_the_same_qp_as_proxsuite():
+    """The second solver on the same problems: the same first input (both to their
+    tolerances), also with the input bounds active."""
+    rng = np.random.default_rng(7)
+    data, system = dataset(rng, eps=0.01)
+    # the solvers' answers, not their speed: no fallback on a slow solve (a loaded machine)
+    base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1,
+                enforce_time_budget=False)
+    prox = Ddmpc(data, DdmpcConfig(**base, solver="proxsuite"), [0.0], [0.0, 0.0])
+    dq = Ddmpc(data, DdmpcConfig(**base, solver="daqp"), [0.0], [0.0, 0.0])
+    u = np.zeros(3)
+    active = 0
+    for k in range(40):
+        y = np.full((3, 2), 0.6 * np.sin(k / 5.0)) + rng.normal(0, 0.01, (3, 2))
+        a, b = prox.step(u, y), dq.step(u, y)
+        assert a.ok and b.ok and b.status is StepStatus.SOLVED and b.solver_status == "DAQP_SOLVED"
+        assert b.u == pytest.approx(a.u, abs=1e-6)
+        assert np.abs(b.planned_u - a.planned_u).max() < 1e-5
+        active += np.isclose(np.abs(a.planned_u), 0.1).any()
+        u = np.r_[u[1:], a.u]
+    assert active > 0  # some plans rest on the input bound
+
+
+def test_daqp_runs_are_reproducible_from_process_to_process():
+    """The bottle with the DDMPC on DAQP, 2 s in process, in three fresh processes: the same
+    commands to the last bit. (With proxsuite's AVX2 build the same run came out in two
+    rounding variants, 4 and 2 of 6 processes, 2026-12-13: docs/measurements.md.)"""
+    import subprocess
+    import sys
+
+    code = ("import hashlib\n"
+            "from tactile_servo.run.in_process import run_bottle_loop\n"
+            "from tactile_servo.run.graph import run_overrides\n"
+            "from tactile_servo.spec.experiment import load_experiment\n"
+            "exp = load_experiment('config/experiments/bottle_ddmpc.yaml')\n"
+            "sets = ['ddmpc_controller.controller.ddmpc.solver=daqp']\n"
+            "ov = run_overrides(exp, seed=2, duration_s=2.0, realtime=False, sets=sets,"
+            " bag=None)\n"
+            "series, _ = run_bottle_loop(exp, ov, 2.0)\n"
+            "print(hashlib.sha256(series.alpha.tobytes()).hexdigest())\n")
+    digests = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              check=True).stdout for _ in range(3)}
+    assert len(digests) == 1, digests

@@ -1,0 +1,190 @@
+"""Paper 001 on the simulated pad, in process (no ROS): the pad's kinematics, the initial
+Jacobian, the estimator against the pad's own finite-difference Jacobian, and a short teach run
+followed by the servo with the updated and with the fixed Jacobian."""
+import json
+
+import numpy as np
+import pytest
+
+from tactile_servo.core.errors import InputError
+from tactile_servo.core.pad.pad_ik import PadCommander, PadCommanderConfig, PadIk, PadIkConfig
+from tactile_servo.core.pad.tactile_jacobian import (JacobianEstimator, JacobianEstimatorConfig,
+                                                     JacobianFile)
+from tactile_servo.core.robot import pad_urdf_path
+from tactile_servo.paths import resolve_config_path
+from tactile_servo.run import run
+
+
+@pytest.fixture(scope="module")
+def ik():
+    return PadIk(pad_urdf_path(), PadIkConfig())
+
+
+def test_the_pad_face_jacobian_matches_finite_differences(ik):
+    q = np.array([0.03, -0.004, 0.12])
+    J = ik.jacobian(q)
+    h = 1e-7
+    fd = np.column_stack([(ik.pose(q + h * e) - ik.pose(q - h * e)) / (2 * h) for e in np.eye(3)])
+    assert J == pytest.approx(fd, abs=1e-6)
+    assert J[0, 2] != 0.0  # the roll axis is above the face: rolling moves it along y
+
+
+def test_the_commander_integrates_the_twist_and_stops_at_a_limit():
+    c = PadCommander(PadCommanderConfig())
+    with pytest.raises(InputError) as err:
+        c.command(np.zeros(3), 0.0)
+    assert err.value.field == "joint_states"
+    c.start(np.array([0.0, 0.0, 0.0]))
+    start = c.ik.pose(c.q)
+    c.command(np.array([0.01, -0.005, 0.02]), 0.0)  # anchors the time only
+    for k in range(1, 11):
+        q = c.command(np.array([0.01, -0.005, 0.02]), 0.01 * k)
+    assert c.ik.pose(q) - start == pytest.approx([0.001, -0.0005, 0.002], abs=1e-9)
+    with pytest.raises(InputError) as err:
+        c.command(np.array([0.0, np.nan, 0.0]), 0.2)
+    assert err.value.field == "z"
+    assert np.array_equal(c.q, q)  # the last valid command holds
+    for k in range(200):  # down at 10 mm/s for 2 s: the z stage stops at its lower limit
+        q = c.command(np.array([0.0, -0.01, 0.0]), 0.2 + 0.01 * (k + 1))
+    assert q[1] == pytest.approx(c.ik.lower[1]) and np.all(q >= c.ik.lower - 1e-12)
+    q_up = c.command(np.array([0.0, 0.01, 0.0]), 2.21 + 0.01)
+    assert q_up[1] > q[1]  # no wind-up: the first command up moves up
+
+
+def test_the_shipped_initial_jacobians_are_what_the_probe_run_gives():
+    """config/jacobians/*.npz are reproducible: the probe procedure (eq. 13-20) on a seeded,
+    deterministic world gives them again; the paper's y-only probes leave z and roll at 0."""
+    from tactile_servo.tools.probe_jacobian import ProbeConfig, probe_jacobian
+
+    for dofs in ("all", "y"):
+        shipped = JacobianFile.load(resolve_config_path(f"jacobians/start_region_{dofs}.npz"))
+        fresh = probe_jacobian(ProbeConfig(dofs=dofs))
+        assert shipped.dofs == fresh.dofs == dofs
+        assert fresh.J == pytest.approx(shipped.J, rel=1e-9, abs=1e-9)
+        assert np.linalg.norm(fresh.J[:, 0]) > 1e3  # kPa per metre along y
+        assert (np.linalg.norm(fresh.J[:, 1:]) > 0) == (dofs == "all")
+
+
+def test_the_estimator_converges_to_the_pads_finite_difference_jacobian(ik):
+    """Away from the start (60 mm along object 1, noise off) the initial Jacobian is ~100 %
+    wrong; eq. (11)-(12) fed small random moves of the pad bring the estimate within 20 % of the
+    pad's own central-difference Jacobian (each DoF's column within 50 %)."""
+    from sim_bridge.pad.simulation import PadSimulation, PadSimulationConfig
+
+    cfg = PadSimulationConfig()
+    cfg.pad = cfg.pad.noise_free()
+    cfg.world.initial_pose = [0.06, 0.0, 0.0]
+    base = np.array([0.06, -0.008, 0.0])
+    sim = PadSimulation(cfg)
+    try:
+        def hold(q, frames=30):
+            sim.set_joint_command(np.asarray(q, dtype=float))
+            for _ in range(frames):
+                frame = sim.step_frame()
+            return frame
+
+        hold(base, 60)
+        steps = np.array([2e-4, 1e-4, 4e-3])  # m, m, rad
+        J_fd = np.zeros((40, 3))
+        for k in range(3):
+            plus, minus = hold(base + steps * np.eye(3)[k]), hold(base - steps * np.eye(3)[k])
+            J_fd[:, k] = ((plus.image_kpa - minus.image_kpa).astype(float).ravel()
+                          / (ik.pose(plus.joint_positions)[k] - ik.pose(minus.joint_positions)[k]))
+        J0 = JacobianFile.load(resolve_config_path("jacobians/start_region_all.npz")).J
+        est = JacobianEstimator(J0, JacobianEstimatorConfig(rho=0.95))
+        error = lambda J: np.linalg.norm(J - J_fd) / np.linalg.norm(J_fd)
+        rng = np.random.default_rng(0)
+        previous = hold(base)
+        for _ in range(80):
+            frame = hold(base + rng.uniform(-1, 1, 3) * steps, 10)
+            est.update((frame.image_kpa - previous.image_kpa).astype(float).ravel(),
+                       ik.pose(frame.joint_positions) - ik.pose(previous.joint_positions))
+            previous = frame
+    finally:
+        sim.close()
+    assert error(J0) > 0.8
+    assert error(est.J) < 0.2, error(est.J)
+    columns = np.linalg.norm(est.J - J_fd, axis=0) / np.linalg.norm(J_fd, axis=0)
+    assert np.all(columns < 0.5), columns
+
+
+SHORT_TEACH = ["pad_teacher.motion.length_m=0.03"]  # 300 steps
+
+
+@pytest.fixture(scope="module")
+def short_demonstration(tmp_path_factory):
+    """The teach experiment over the first 30 mm of object 1 (300 steps), in process."""
+    out = tmp_path_factory.mktemp("teach")
+    m = run("config/experiments/jacobian_teach_object1.yaml", out, driver="in-process",
+            duration_s=4.5, sets=SHORT_TEACH)
+    return m, out / "demonstration.npz"
+
+
+def test_a_teach_run_writes_a_demonstration(short_demonstration):
+    from tactile_servo.core.pad.jacobian_servo import Demonstration
+
+    metrics, path = short_demonstration
+    demo = Demonstration.load(path, shape=(5, 8))
+    assert demo.steps == metrics["teach_steps"] == metrics["demonstration"]["steps"] == 300
+    assert demo.rate_hz == pytest.approx(100.0)
+    # the taught poses are the stages' measured positions: 0.1 mm per step along y at depth
+    assert np.diff(demo.taught_poses[50:, 0]) == pytest.approx(np.full(249, 1e-4), abs=2e-6)
+    assert demo.taught_poses[:, 1] == pytest.approx(np.full(300, -0.008), abs=2e-4)
+    assert demo.images.sum(axis=(1, 2)).min() > 5.0  # in contact all along
+
+
+@pytest.mark.parametrize("update,completes", [(True, True), (False, False)])
+def test_the_updated_jacobian_follows_the_short_demonstration_and_the_fixed_one_fails(
+        tmp_path, short_demonstration, update, completes):
+    """From 2 mm beside the taught start: with the online update every one of the 300 steps is
+    matched (path error well below the 10 mm bead spacing); the conventional fixed Jacobian
+    stops on the way (paper 001, Fig. 2), the step named, and the pad halted."""
+    _, demo = short_demonstration
+    sets = [f"jacobian_servo.demonstration_file={demo}",
+            f"jacobian_servo.servo.update_jacobian={str(update).lower()}"]
+    m = run("config/experiments/jacobian_object1.yaml", tmp_path, driver="in-process",
+            duration_s=8.0, sets=sets)
+    assert m["steps_total"] == 300
+    assert m["completed"] is completes, (m["steps_matched"], m["failed_step"])
+    if completes:
+        assert m["steps_matched"] == 300 and m["failed_step"] is None
+        assert m["time_to_complete_s"] <= 1.5 * m["teach_duration_s"]
+        assert m["path_error_m"]["rms"] < 0.002
+        assert (tmp_path / "run.png").is_file() and (tmp_path / "images.png").is_file()
+    else:
+        assert m["final_status"] == "FAILED" and m["failed_step"] == m["steps_matched"] < 300
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert saved["steps_matched"] == m["steps_matched"]
+
+
+def test_the_servo_commands_stay_finite_and_within_limits(tmp_path, short_demonstration):
+    from tactile_servo.run.in_process import run_pad_loop
+    from tactile_servo.run.lifecycle import run_overrides
+    from tactile_servo.spec.experiment import load_experiment
+    from tactile_servo.spec.pad_nodes import JacobianServoParams
+
+    exp = load_experiment(resolve_config_path("config/experiments/jacobian_object1.yaml"))
+    _, demo = short_demonstration
+    overrides = run_overrides(exp, seed=3, duration_s=4.0, realtime=False,
+                              sets=[f"jacobian_servo.demonstration_file={demo}"], bag=None)
+    series, _ = run_pad_loop(exp, overrides, 4.0)
+    limits = exp.config("jacobian_servo", JacobianServoParams, sets=overrides).servo.pi
+    assert np.all(np.isfinite(series.velocity))
+    assert np.all(np.abs(series.velocity) <= np.array(limits.max_velocity) + 1e-12)
+    assert len(series.status) == len(series.t_image) == 400
+
+
+def test_a_missing_demonstration_is_taught_first(tmp_path):
+    """As the DDMPC's experiment collects its data: jacobian_object2 with its demonstration
+    file missing runs its teach experiment (experiment.collect) into DIR/collect and follows
+    the demonstration that made, the one shipped (the same seeded world, bit for bit)."""
+    from tactile_servo.core.pad.jacobian_servo import Demonstration
+
+    m = run("config/experiments/jacobian_object2.yaml", tmp_path, driver="in-process",
+            duration_s=0.5,
+            sets=[f"jacobian_servo.demonstration_file={tmp_path / 'missing.npz'}"])
+    made = Demonstration.load(tmp_path / "collect" / "demonstration.npz")
+    shipped = Demonstration.load(resolve_config_path("demonstrations/object2.npz"))
+    assert m["steps_total"] == made.steps == shipped.steps == 1100
+    assert np.array_equal(made.images, shipped.images)
+    assert np.array_equal(made.taught_poses, shipped.taught_poses)

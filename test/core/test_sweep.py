@@ -1,0 +1,183 @@
+"""Sweeps on a local Dask cluster (2 workers, 127.0.0.1): the same metrics as the same runs one
+by one; failures and time-outs recorded while the sweep goes on; resume skips finished runs."""
+import csv
+import json
+
+import pytest
+
+from tactile_servo.paths import resolve_config_path
+from tactile_servo.run import run
+from tactile_servo.spec.scenarios import load_scenario_set
+from tactile_servo.studies.dispatch import RunTask, execute
+from tactile_servo.studies.objective import objective
+from tactile_servo.studies.spaces import parse_grid
+from tactile_servo.studies.sweep import run_sweep
+
+WALL_CLOCK = {"realtime_factor", "layout"}
+
+
+@pytest.fixture(scope="module")
+def short_pid(tmp_path_factory):
+    """bottle_pid for 1 s of sim time (a scenario's pushes come later: none acts)."""
+    path = tmp_path_factory.mktemp("exp") / "short_pid.yaml"
+    path.write_text("experiment:\n  ros__parameters:\n    extends: experiments/bottle_pid.yaml\n"
+                    "    name: short_pid\n    duration_s: 1.0\n")
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def swept(short_pid, tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep")
+    train = load_scenario_set(resolve_config_path("scenarios/bottle_train.yaml"))
+    grid = parse_grid(["pid_controller.pid.kp=4.0,-1.0"])  # -1: refused by the PID's checks
+    result = run_sweep(short_pid, train, out, count=2, grid=grid, workers=2)
+    return result, out, train
+
+
+def test_a_sweep_gives_the_metrics_of_the_same_runs_done_one_by_one(swept, short_pid):
+    result, out, train = swept
+    ok = [r for r in result.rows if r["status"] == "ok"]
+    assert len(result.rows) == 4 and len(ok) == 2
+    for r in ok:
+        t = r["task"]
+        alone = run(short_pid, None, driver="in-process", seed=t.seed, sets=list(t.sets))
+        assert {k: v for k, v in r["metrics"].items() if k not in WALL_CLOCK} == \
+            {k: v for k, v in alone.items() if k not in WALL_CLOCK}
+        assert t.seed == train.scenario(t.scenario["index"]).sim_seed
+    with open(out / "sweep.csv") as f:
+        table = list(csv.DictReader(f))
+    assert len(table) == 4
+    row = next(x for x in table if x["status"] == "ok")
+    assert row["param.pid_controller.pid.kp"] == "4.0"
+    assert float(row["scenario.bottle_sim.sim.world.bottle.mass_kg"]) > 0
+    assert float(row["rms_position_error_m"]) >= 0
+
+
+def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(swept):
+    result, out, _ = swept
+    failed = [r for r in result.rows if r["status"] == "error"]
+    assert len(failed) == 2 and all(r["task"].point["pid_controller.pid.kp"] == -1.0
+                                    for r in failed)
+    assert all("kp" in r["error"] for r in failed), failed[0]["error"]
+    assert result.scores[1] >= 2 > result.scores[0] == objective(
+        [r for r in result.rows if r["task"].point["point"] == 0])
+
+
+def test_a_run_over_its_time_limit_is_killed_and_recorded(tmp_path, short_pid):
+    slow = tmp_path / "slow.yaml"
+    slow.write_text("experiment:\n  ros__parameters:\n    extends: experiments/bottle_pid.yaml\n"
+                    "    name: slow\n    duration_s: 1000.0\n")
+    task = RunTask("slow", str(slow), 1, (), str(tmp_path / "run"), timeout_s=3.0)
+    r = execute(task)
+    # killed at its limit, not before it (how long after depends on the machine)
+    assert r["status"] == "timeout" and "3 s" in r["error"] and r["wall_s"] >= 3.0
+    assert json.loads((tmp_path / "run" / "result.json").read_text())["status"] == "timeout"
+
+
+def test_resume_skips_finished_runs_and_refuses_another_sweep(swept, short_pid):
+    result, out, train = swept
+    stamps = {r["run_id"]: (out / "runs" / r["run_id"] / "result.json").stat().st_mtime_ns
+              for r in result.rows}
+    again = run_sweep(short_pid, train, out, count=2, grid=parse_grid(
+        ["pid_controller.pid.kp=4.0,-1.0"]), workers=1)
+    assert [r["run_id"] for r in again.rows] == [r["run_id"] for r in result.rows]
+    assert all((out / "runs" / k / "result.json").stat().st_mtime_ns == v
+               for k, v in stamps.items())
+    with pytest.raises(ValueError, match="another sweep"):
+        run_sweep(short_pid, train, out, count=3, workers=1)
+
+
+def test_a_bayesian_search_spends_its_budget_and_writes_the_tuned_file(tmp_path, short_pid):
+    """Optuna's ask-and-tell on the cluster: budget 4 runs over 2 scenarios = 2 points, each
+    scored by the objective; the tuned experiment file extends the experiment with the best."""
+    from tactile_servo.spec.experiment import load_experiment
+    from tactile_servo.studies.spaces import parse_space
+    from tactile_servo.studies.tune import _pareto, point_summary, write_tuned
+
+    train = load_scenario_set(resolve_config_path("scenarios/bottle_train.yaml"))
+    result = run_sweep(short_pid, train, tmp_path / "s", count=2, search="bayes", budget=4,
+                       space=parse_space(["pid_controller.pid.kp=2.0:6.0",
+                                          "pid_controller.pid.ki=0:3:int"]),
+                       workers=2)
+    assert len(result.points) == 2 and len(result.rows) == 4 and len(result.scores) == 2
+    assert all(2.0 <= p["pid_controller.pid.kp"] <= 6.0 and
+               isinstance(p["pid_controller.pid.ki"], int) for p in result.points)
+    summary = point_summary(result.rows, 0)
+    assert summary["runs"] == 2 and summary["objective"] == result.scores[0]
+    record = {"controller": "pid", "count": 2, "scenarios": "scenarios/bottle_train.yaml",
+              "budget_runs": 4, "search": "test", "objective": "test",
+              "best": {**summary, "values": result.points[0]}}
+    path = tmp_path / "short_pid_tuned.yaml"
+    write_tuned(path, short_pid, result.points[0], record)
+    exp = load_experiment(path)
+    assert exp.param("pid_controller.pid.kp") == pytest.approx(result.points[0][
+        "pid_controller.pid.kp"], abs=1e-6)
+    assert exp.run.duration_s == 1.0  # the rest from the extended file
+    import numpy as np
+
+    assert _pareto(np.array([[1, 3], [2, 2], [3, 3], [2, 4]])).tolist() == \
+        [True, True, False, False]
+
+
+def test_the_local_cluster_listens_on_loopback_only():
+    """Scheduler, workers and their nannies on 127.0.0.1: nothing uses an external address."""
+    from tactile_servo.studies.dispatch import cluster_client
+
+    client, cluster = cluster_client(None, 2)
+    try:
+        info = client.scheduler_info()
+        addresses = [info["address"], *info["workers"]]
+        addresses += [n for n in client.run(lambda dask_worker: dask_worker.nanny).values() if n]
+        assert len(addresses) >= 3
+        assert all(a.startswith("tcp://127.0.0.1:") for a in addresses), addresses
+        assert not cluster.dashboard_link or "127.0.0.1" in cluster.dashboard_link
+    finally:
+        client.close()
+        cluster.close()
+
+
+def test_a_choice_dimension_sets_its_linked_parameters_with_it():
+    from tactile_servo.studies.spaces import Space, parse_space, random_points
+    from tactile_servo.studies.tune import DDMPC_RATE, SPACES
+
+    (rate,) = parse_space(["a.rate=choice:1,2,3"])
+    assert rate.choices == (1, 2, 3)
+    linked = Space("a.rate", choices=(1, 2), linked=(("a.data", ("x.npz", "y.npz")),))
+    points = random_points([linked, *parse_space(["a.k=0:1"])], 40, seed=3)
+    assert {(p["a.rate"], p["a.data"]) for p in points} == {(1, "x.npz"), (2, "y.npz")}
+    with pytest.raises(ValueError, match="one value per choice"):
+        Space("a.rate", choices=(1, 2), linked=(("a.data", ("x.npz",)),))
+    with pytest.raises(ValueError, match="choice"):
+        parse_space(["a.rate=choice:1"])
+    # the tuner's rates: each dataset was sampled at the frame rate / sample_every
+    from tactile_servo.core.bottle.ddmpc import Dataset
+    from tactile_servo.spec.experiment import load_experiment
+    from tactile_servo.studies.tune import EXPERIMENTS
+
+    exp = load_experiment(resolve_config_path(EXPERIMENTS["ddmpc"]))
+    frame_rate_hz = exp.param("bottle_sim.sim.skin.scan.frame_rate_hz")
+
+    assert DDMPC_RATE in SPACES["ddmpc"]
+    linked = dict(DDMPC_RATE.linked)
+    for every, file, du_max in zip(DDMPC_RATE.choices, linked["ddmpc_controller.dataset_file"],
+                                   linked["ddmpc_controller.controller.ddmpc.du_max_rad"]):
+        rate_hz = Dataset.load(resolve_config_path(file)).rate_hz
+        assert rate_hz == pytest.approx(frame_rate_hz / every, rel=1e-3), file
+        assert du_max * rate_hz == pytest.approx(2.0, rel=0.01)  # 2 rad/s at every rate
+
+
+def test_the_objective_ranks_falls_first_then_how_long_the_bottle_stayed_then_the_error():
+    from tactile_servo.studies.objective import objective
+
+    def row(fell, on_s=20.0, rms=0.002, status="ok"):
+        return {"status": status, "metrics": {"bottle_fell": fell, "time_on_skin_s": on_s,
+                                              "duration_s": 20.0, "rms_position_error_m": rms}}
+
+    kept_small, kept_large = [row(False, rms=0.001)] * 2, [row(False, rms=0.004)] * 2
+    assert objective(kept_small) < objective(kept_large) < 1.0
+    one_fall = [row(False), row(True, on_s=19.0)]
+    assert 1.0 < objective(one_fall) < 2.0 and objective(kept_large) < objective(one_fall)
+    # every run falls: the later the falls, the better; a failed run counts as at once
+    early, late = [row(True, on_s=2.0)] * 2, [row(True, on_s=15.0)] * 2
+    assert 2.0 < objective(late) < objective(early) < 3.0
+    assert objective([row(True, on_s=2.0), row(False, status="error")]) > objective(early)

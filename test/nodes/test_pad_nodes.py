@@ -1,0 +1,119 @@
+"""jacobian_servo and pad_ik as processes (paper 001), fed good and bad input by this test."""
+import math
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistStamped
+from sensor_msgs.msg import Image, JointState
+from test_nodes import QOS, Harness
+
+from tactile_servo.core.pad.jacobian_servo import Demonstration
+from tactile_servo.paths import resolve_config_path
+from tactile_servo.ros.codecs import from_time, image_32fc1, to_time, twist_message
+from tactile_servo.ros.skin_listener import SkinListener
+from tactile_servo.run.processes import NodeProcess, wait_until
+
+
+def pad_image(stamp, values):
+    msg = image_32fc1(np.asarray(values, dtype=np.float32))
+    msg.header.stamp = to_time(stamp)
+    return msg
+
+
+def twist(msg):
+    t = msg.twist
+    return np.array([t.linear.y, t.linear.z, t.angular.x, t.linear.x, t.angular.y, t.angular.z])
+
+
+def test_jacobian_servo_node_follows_stops_on_bad_images_and_reports_every_cycle(tmp_path):
+    demo = Demonstration.load(resolve_config_path("demonstrations/object1.npz"))
+    limits = np.array([0.05, 0.01, 0.05])
+    with SkinListener() as listener:
+        h = Harness(listener, "pad/image", Image, "pad/cmd_twist", TwistStamped)
+        statuses = []
+        listener.node.create_subscription(DiagnosticArray, "controller/jacobian_status",
+                                          statuses.append, QOS)
+        with NodeProcess("jacobian_servo", log_path=tmp_path / "j.log") as proc:
+            h.wait_connected("jacobian_servo")
+            shifted = np.roll(demo.images[0], 1, axis=1)  # the pattern a pitch off
+            outs = [h.send(pad_image(0.01, demo.images[0])),  # the first step itself: matched
+                    h.send(pad_image(0.02, shifted))]
+            nan = demo.images[1].copy()
+            nan[2, 3] = np.nan
+            outs.append(h.send(pad_image(0.03, nan)))
+            outs.append(h.send(pad_image(0.04, np.zeros((5, 8)))))  # no contact
+            wrong = pad_image(0.05, np.zeros((4, 8)))
+            outs.append(h.send(wrong))
+            bad_encoding = pad_image(0.06, demo.images[1])
+            bad_encoding.encoding = "mono8"
+            outs.append(h.send(bad_encoding))
+            assert wait_until(lambda: listener.spin_once(0.01) or len(statuses) >= 4, 5.0,
+                              poll_s=0.0)
+            proc.stop()
+    v = np.array([twist(o) for o in outs])
+    assert np.all(np.isfinite(v)) and np.all(v[:, 3:] == 0.0)
+    assert np.all(np.abs(v[:, :3]) <= limits + 1e-12)
+    assert np.any(v[1, :3] != 0.0)  # a shifted image: the servo moves the pad
+    assert np.all(v[2, :3] == 0.0)  # NaN: stopped
+    assert v[3, 0] == 0.0 and v[3, 1] > 0.0  # no contact: backs off (up), holds y and roll
+    assert np.all(v[4:, :3] == 0.0)  # malformed: rejected, stopped
+    assert [from_time(o.header.stamp) for o in outs] == pytest.approx(
+        [0.01, 0.02, 0.03, 0.04, 0.05, 0.06])
+    values = [{kv.key: kv.value for kv in s.status[0].values} for s in statuses]
+    assert [v["status"] for v in values[:4]] == ["FOLLOWING", "FOLLOWING", "BAD_INPUT",
+                                                  "NO_CONTACT"]
+    assert values[0]["step"] == "1" and float(values[0]["ncc"]) == pytest.approx(1.0)
+    assert values[0]["steps_total"] == str(demo.steps)
+    assert math.isfinite(float(values[0]["condition"]))
+    out = proc.output()
+    for field in ("height", "encoding"):
+        assert f"field '{field}'" in out, (field, out)
+
+
+def test_pad_ik_node_integrates_twists_and_rejects_what_the_robot_cannot_do(tmp_path):
+    with SkinListener() as listener:
+        h = Harness(listener, "pad/cmd_twist", TwistStamped, "joint_commands", JointState)
+        joints = listener.node.create_publisher(JointState, "joint_states", QOS)
+        with NodeProcess("pad_ik", log_path=tmp_path / "ik.log") as proc:
+            h.wait_connected("pad_ik")
+            state = JointState(name=["pad_y", "pad_z", "pad_roll"],
+                               position=[0.01, -0.008, 0.0])
+            state.header.stamp = to_time(0.0)
+            listener.wait_subscribed("pad_ik: state", joints)
+            # a twist before the first joint state gets no answer: repeat both until one comes
+            # (the joint state is latched by nothing, and delivery order across topics is free)
+            while not h.received:
+                joints.publish(state)
+                h.pub.publish(twist_message(to_time(0.01), (0.01, 0.0, 0.0)))
+                wait_until(lambda: listener.spin_once(0.01) or h.received, 1.0, poll_s=0.0)
+            first = h.received[0]
+            second = h.send(twist_message(to_time(0.02), (0.01, 0.0, 0.0)))
+            sideways = twist_message(to_time(0.03), (0.01, 0.0, 0.0))
+            sideways.twist.linear.x = 0.01
+            repeated = h.send(sideways)
+            nan = h.send(twist_message(to_time(0.04), (0.0, math.nan, 0.0)))
+            proc.stop()
+    assert list(first.name) == ["pad_y", "pad_z", "pad_roll"]
+    assert first.position.tolist() == pytest.approx([0.01, -0.008, 0.0], abs=1e-9)
+    assert second.position[0] == pytest.approx(0.01 + 0.01 * 0.01, abs=1e-9)
+    assert repeated.position.tolist() == nan.position.tolist() == second.position.tolist()
+    out = proc.output()
+    for field in ("twist.linear.x", "twist.linear.z"):
+        assert f"field '{field}'" in out, (field, out)
+
+
+@pytest.mark.parametrize("node,topic", [("pad_sim", "pad/image"), ("jacobian_servo", "pad/cmd_twist"),
+                                        ("pad_teacher", "pad/cmd_twist"),
+                                        ("pad_ik", "joint_commands")])
+def test_each_pad_node_starts_from_its_shipped_parameter_file(tmp_path, node, topic):
+    """rclpy reads config/<node>.yaml (``--params-file``); the node comes up, advertises its
+    output and stops cleanly on SIGINT."""
+    with SkinListener() as listener:
+        with NodeProcess(node, [resolve_config_path(f"{node}.yaml")],
+                         log_path=tmp_path / f"{node}.log") as proc:
+            assert wait_until(lambda: listener.spin_once(0.01) or
+                              listener.node.count_publishers("/" + topic) > 0, 30.0,
+                              poll_s=0.0), proc.output()
+            code = proc.stop()
+    assert code == 0, proc.output()
