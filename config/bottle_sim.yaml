@@ -107,7 +107,7 @@ bottle_sim:
           gain_mismatch_std: 0.1
           # std of the relative common-mode fluctuation of a row's drive: every tactel of the row
           # scaled by the same 1 + e; allowed [0, 0.5]
-          row_gain_noise: 0.25
+          row_gain_noise: 0.3125
           # correlation time of e (AR(1)); 0: new each frame (white) [s]; allowed [0, 100] s
           row_gain_time_constant_s: 0.025
           # std of the additive noise a row shares (ground bounce of its drive), new each frame
@@ -135,7 +135,7 @@ bottle_sim:
           controller_drift_time_constant_s: 1.0
           # share of a tactel's reading that follows the load only slowly (foam creep and the
           # piezoresistive material's relaxation): reading = (1 - c) f + c z; allowed [0, 1]
-          creep_fraction: 0.3
+          creep_fraction: 0.375
           # time constant of z towards a rising load [s]; allowed [0.0001, 100] s
           creep_rise_time_s: 0.05
           # time constant of z towards a falling load (slower than the rise: hysteresis) [s];

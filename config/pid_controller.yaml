@@ -24,6 +24,10 @@ pid_controller:
       alpha_rate_limit_rad_s: 2.0
       # command without contact [rad]; allowed [-1.5, 1.5] rad
       alpha_rest_rad: 0.0
+      # what the derivative acts on: velocity (the features' tactile velocity, through their filter)
+      # or position (the first difference of the position, unfiltered); allowed one of 'velocity',
+      # 'position'
+      derivative_input: "velocity"
     servo:
       # control every k-th feature sample, holding the command in between (2: 150 Hz, the DDMPC's
       # rate, for data collection); allowed [1, 100]

@@ -12,6 +12,7 @@ from types import ModuleType
 
 from tactile_servo import run
 from tactile_servo.analysis import ddmpc_dataset, report
+from tactile_servo.bench import calibration_map as bench_calibration_map
 from tactile_servo.bench import ddmpc as bench_ddmpc
 from tactile_servo.bench import graph as bench_graph
 from tactile_servo.bench import realtime as bench_realtime
@@ -55,6 +56,9 @@ COMMANDS: Table = {
                                "(latency, deadlines) idle and loaded"),
         "realtime": (bench_realtime, "experiments in real time on several seeds: falls, RMS "
                                      "error, the loop's end-to-end latency"),
+        "calibration-map": (bench_calibration_map, "where the PID and the DDMPC keep the bottle "
+                                                   "over the skin's read-out and the arm's lag, "
+                                                   "and where paper 000's claims hold"),
     }, "benchmarks that print numbers"),
 }
 

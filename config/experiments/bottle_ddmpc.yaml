@@ -37,15 +37,10 @@ bottle_sim:
           times_s: [5.0, 10.0, 15.0]
           impulses_n_s: [0.03, -0.045, 0.02]
 
-tactile_features:
-  ros__parameters:
-    velocity:
-      kind: fir
-      fir_order: 31
-      fir_cutoff_hz: 10.0
-
-# Deviations from the paper's defaults (m = 1, p = 2, L = 50, N = 200 kept): 150 Hz instead of
-# 250 Hz, normalised outputs, lambda_h = 1000; see README "DDMPC" for the numbers behind each.
+# The paper's structure (m = 1, p = 2, L = 50, N = 200, every frame at 250 Hz; n from the data).
+# The paper gives no weights: they and the input limits were tuned at the shipped skin the same
+# way as the PID (docs/calibration.md): tactile-servo tune ddmpc --budget 240 --count 6 (record:
+# config/experiments/tuned/bottle_ddmpc_tuned.json). Outputs normalised by the scales below.
 ddmpc_controller:
   ros__parameters:
     dataset_file: datasets/bottle_ddmpc.npz
@@ -58,11 +53,11 @@ ddmpc_controller:
         horizon: 50
         data_length: 200
         q_position: 1.0
-        q_velocity: 0.1
-        r_input: 10.0
-        lambda_h: 1000.0
-        lambda_sigma: 1000.0
-        u_max_rad: 0.25
-        du_max_rad: 0.008  # per step: 2 rad/s at 250 Hz
+        q_velocity: 0.030688
+        r_input: 6.033924
+        lambda_h: 103.0158
+        lambda_sigma: 50817.22
+        u_max_rad: 0.207707
+        du_max_rad: 0.002965  # per step: 0.74 rad/s at 250 Hz
         steps_per_solve: 1
         time_budget_s: 0.003

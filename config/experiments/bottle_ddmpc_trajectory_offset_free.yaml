@@ -1,7 +1,7 @@
 # Experiment bottle_ddmpc_trajectory_offset_free: Fig. 9's trajectory with an offset-free DDMPC
 # (beyond the paper): the equilibrium input u^s of the paper's formulation follows the integral
 # of the position error (ddmpc_controller.controller.equilibrium_gain; see
-# tactile_servo/core/ddmpc_servo.py), so a persistent forcing by the forearm's motion moves the
+# tactile_servo/core/bottle/ddmpc_servo.py), so a persistent forcing by the forearm's motion moves the
 # equilibrium instead of leaving a steady position error. (The incremental input form drops the
 # bottle on the noisy skin: docs/skin_noise.md.)
 #   tactile-servo compare config/experiments/bottle_ddmpc_trajectory.yaml \

@@ -1,6 +1,7 @@
-# Experiment bottle_pid: the paper's baseline (000, section IV). The tuned incremental PID keeps
-# the bottle at c_ref = 0.13 m on the forearm for 20 s with the default skin noise and three
-# pushes of different size and direction.
+# Experiment bottle_pid: the paper's baseline (000, section IV): an incremental PID with a high
+# derivative gain on the FIR velocity, saturation and a rate limit, tuned on the training
+# scenarios, balances the bottle at c_ref = 0.13 m on the forearm for 20 s on the shipped skin,
+# with oscillation (Fig. 7), through three pushes of different size and direction.
 #   tactile-servo experiment config/experiments/bottle_pid.yaml --out runs/pid
 # Each section below is a ROS 2 parameter file section of one node (see config/<node>.yaml for
 # every parameter with its meaning); the experiment section is read by the runner only.
@@ -30,19 +31,15 @@ bottle_sim:
           times_s: [5.0, 10.0, 15.0]
           impulses_n_s: [0.03, -0.045, 0.02]
 
-# Gains and velocity filter: the best of a two-stage grid search on training seeds 101-103
-# (never the evaluation seeds 1-5; records in experiments/tuning/), see docs/bottle.md "PID baseline".
-tactile_features:
-  ros__parameters:
-    velocity:
-      kind: fir
-      fir_order: 31
-      fir_cutoff_hz: 10.0
-
 pid_controller:
   ros__parameters:
     pid:
       reference_m: 0.13
-      kp: 4.0
-      ki: 3.0
-      kd: 0.6
+      # tuned at the shipped skin (docs/calibration.md): tactile-servo tune pid --budget 240
+      # --count 6 (record: config/experiments/tuned/bottle_pid_tuned.json)
+      kp: 3.674193
+      ki: 1.352203
+      kd: 0.691532
+      alpha_limit_rad: 0.216464
+      alpha_rate_limit_rad_s: 0.478352
+      derivative_input: velocity

@@ -171,7 +171,7 @@ class ReadoutConfig:
     # is off at 0. Defaults calibrated to the paper's Fig. 4: docs/skin_noise.md (what each
     # number rests on, the calibration)
     row_gain_noise: float = param(
-        0.25, "std of the relative common-mode fluctuation of a row's drive: every tactel of the "
+        0.3125, "std of the relative common-mode fluctuation of a row's drive: every tactel of the "
         "row scaled by the same 1 + e", low=0.0, high=0.5)
     row_gain_time_constant_s: float = param(
         0.025, "correlation time of e (AR(1)); 0: new each frame (white)", unit="s", low=0.0,
@@ -201,7 +201,7 @@ class ReadoutConfig:
         1.0, "correlation time of the controllers' gain and offset drift", unit="s", low=1e-3,
         high=1.0e4)
     creep_fraction: float = param(
-        0.3, "share of a tactel's reading that follows the load only slowly (foam creep and "
+        0.375, "share of a tactel's reading that follows the load only slowly (foam creep and "
         "the piezoresistive material's relaxation): reading = (1 - c) f + c z", low=0.0,
         high=1.0)
     creep_rise_time_s: float = param(0.05, "time constant of z towards a rising load", unit="s",

@@ -6,8 +6,9 @@ in-process driver (:class:`SeriesRecorder`); :func:`score` takes either. Figures
 """
 from __future__ import annotations
 
+import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,9 @@ from tactile_servo.core.config import ConfigError
 from tactile_servo.ros import topics
 from tactile_servo.spec.experiment import Experiment
 
-__all__ = ["BottleSeries", "SeriesRecorder", "series_from_bag", "score", "ddmpc_solver_stats",
+__all__ = ["BottleSeries", "SeriesRecorder", "series_from_bag", "save_series", "run_series",
+           "SERIES_NAME",
+           "score", "ddmpc_solver_stats",
            "reference", "disturbance_times", "fault_spans", "excused_windows"]
 
 TRUTH_TOPIC = topics.absolute(topics.CONTACT_TRUTH)
@@ -27,6 +30,7 @@ TILT_TOPIC = topics.absolute(topics.TILT)
 COMMAND_TOPIC = topics.absolute(topics.JOINT_COMMANDS)
 DDMPC_STATUS_TOPIC = topics.absolute(topics.DDMPC_STATUS)
 DIAGNOSTICS_TOPIC = topics.DIAGNOSTICS
+SERIES_NAME = "series.npz"  # an in-process run's series (a graph run has its bag)
 
 
 @dataclass
@@ -58,6 +62,21 @@ class BottleSeries:
     def start_s(self) -> float:
         """Sim time of the first ground-truth sample (a recorder that came late starts later)."""
         return float(self.t_truth[0]) if len(self.t_truth) else 0.0
+
+    def save(self, path: str | Path) -> None:
+        """The series as one ``.npz``: the arrays, and the rest as JSON (:meth:`load`)."""
+        arrays = {f.name: getattr(self, f.name) for f in fields(self)
+                  if isinstance(getattr(self, f.name), np.ndarray)}
+        rest = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in arrays}
+        np.savez_compressed(path, **arrays, extra=np.array(json.dumps(rest)))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "BottleSeries":
+        with np.load(path) as data:
+            values = {k: data[k] for k in data.files if k != "extra"}
+            rest = json.loads(str(data["extra"]))
+        rest["fault_events"] = [tuple(e) for e in rest["fault_events"]]
+        return cls(**values, **rest)
 
 
 class SeriesRecorder:
@@ -124,6 +143,23 @@ def series_from_bag(bag: str | Path, info: BagInfo | None = None) -> BottleSerie
     return rec.series()
 
 
+def save_series(s: BottleSeries, folder: Path) -> None:
+    """Leave an in-process run's series in its folder (what :func:`run_series` reads)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    s.save(folder / SERIES_NAME)
+
+
+def run_series(folder: str | Path) -> BottleSeries:
+    """The series of a run's output folder: from its bag (the graph driver) or from the
+    series file the in-process driver leaves."""
+    folder = Path(folder)
+    if (folder / "bag").is_dir():
+        return series_from_bag(folder / "bag")
+    if (folder / SERIES_NAME).is_file():
+        return BottleSeries.load(folder / SERIES_NAME)
+    raise FileNotFoundError(f"{folder}: no bag/ and no {SERIES_NAME}: not a bottle run's folder")
+
+
 def ddmpc_solver_stats(rows: list[dict]) -> dict:
     """Solves, fallbacks (by step status), solves over the time budget (used or not), solve time
     percentiles, iterations, the worst slack ratio of bound (10)."""
@@ -150,17 +186,17 @@ def reference(exp: Experiment, overrides: dict | None = None) -> float:
     """The set point, from the parameter ``analysis.reference_param`` names (a run's override
     of it first)."""
     name = exp.run.analysis.reference_param
-    node, _, key = name.partition(".")
-    value = (overrides or {}).get(node, {}).get(key, exp.param(name)) if name else None
+    value = exp.param(name, overrides=overrides) if name else None
     if value is None:
         raise ConfigError(f"{exp.path}: experiment.analysis.reference_param", name,
                           "node.param of a parameter this file sets")
     return float(value)
 
 
-def disturbance_times(exp: Experiment) -> list[float]:
-    return [float(t) for t in exp.param(f"{exp.run.simulator}.sim.world.disturbance.times_s",
-                                        [])]
+def disturbance_times(exp: Experiment, overrides: dict | None = None) -> list[float]:
+    """The pushes' sim times as the run had them (its override of the schedule first)."""
+    return sorted(float(t) for t in exp.param(
+        f"{exp.run.simulator}.sim.world.disturbance.times_s", [], overrides))
 
 
 LANDING_S = 0.3  # after a lift: the bottle drops 1 mm and comes to rest on the skin
@@ -193,7 +229,8 @@ def score(s: BottleSeries, exp: Experiment, *, seed: int, duration_s: float,
     ref = reference(exp, overrides)
     m = compute_metrics(controller=exp.run.controller, seed=seed, t=s.t_truth, c_true=s.c_true,
                         gap=s.gap, t_cmd=s.t_tilt, alpha=s.alpha, reference_m=ref,
-                        disturbance_times_s=disturbance_times(exp), duration_s=duration_s,
+                        disturbance_times_s=disturbance_times(exp, overrides),
+                        duration_s=duration_s,
                         wall_time_s=wall_time_s,
                         settling_band_m=exp.run.analysis.settling_band_m,
                         excused_windows_s=excused_windows(s)).to_dict()

@@ -25,7 +25,7 @@ def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path,
     import matplotlib.pyplot as plt
 
     ref = reference(exp, overrides)
-    pushes = disturbance_times(exp)
+    pushes = disturbance_times(exp, overrides)
     fig, axes = plt.subplots(4, 1, figsize=(11, 10), sharex=True, constrained_layout=True)
     ax = axes[0]
     if len(s.t_features):

@@ -44,7 +44,7 @@ def plot(s: PadSeries, exp: Experiment, seed: int, out: Path, overrides: dict | 
     t = np.array([r["t"] for r in s.status])
     steps = np.array([int(r["step"]) for r in s.status])
     ncc = np.array([float(r["ncc"]) for r in s.status])
-    threshold = exp.param("jacobian_servo.servo.sequencer.ncc_threshold", 0.9)
+    threshold = exp.param("jacobian_servo.servo.sequencer.ncc_threshold", 0.9, overrides)
     measured = poses(s.q)
     taught = poses(demo.taught_poses[np.clip(steps, 0, demo.steps - 1)]) if len(steps) \
         else np.zeros((0, 3))

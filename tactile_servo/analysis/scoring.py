@@ -9,7 +9,9 @@ Each paper's analysis gives
   it ran);
 * ``plot(series, exp, seed, out_dir, overrides)``: the run's figures;
 * optionally ``report_figures(series, exp, seed, out_dir, overrides)``: more figures for the
-  report of ``tactile-servo analyze`` (:mod:`tactile_servo.analysis.report`).
+  report of ``tactile-servo analyze`` (:mod:`tactile_servo.analysis.report`);
+* optionally ``save_series(series, out_dir)``: what an in-process run, which has no bag, leaves
+  of its series for the figures drawn later (a comparison's).
 
 The in-process driver builds the same series without a bag, so both drivers are scored by the
 same code (:func:`analyse_series`).
@@ -32,12 +34,13 @@ class Analysis:
     score: Callable[..., dict]
     plot: Callable[..., None]
     report_figures: Callable[..., None] | None = None
+    save_series: Callable[..., None] | None = None
 
 
 # experiment.analysis.module -> its analysis
 ANALYSES: dict[str, Analysis] = {
     "bottle": Analysis(bottle.series_from_bag, bottle.score, bottle_plots.plot,
-                       bottle_plots.report_figures),
+                       bottle_plots.report_figures, bottle.save_series),
     "pad": Analysis(pad.series_from_bag, pad.score, pad_plots.plot),
 }
 

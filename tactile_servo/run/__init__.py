@@ -30,18 +30,22 @@ DRIVERS = ("graph", "in-process")
 def run(experiment: str | Path, out: str | Path | None = None, *, driver: str = "graph",
         layout: str = "processes", seed: int | None = None, duration_s: float | None = None,
         sets: list[str] = (), realtime: bool = False, progress: bool = False,
-        overwrite: bool = False) -> dict:
+        overwrite: bool = False, figures: bool = True) -> dict:
     """Run an experiment file (relative: config/) and return its metrics; with ``out``, the
     run's files go there (the graph needs it: the bag). A collection run the experiment needs
-    first runs with the same driver."""
+    first runs with the same driver. ``figures=False`` (in process) leaves the plots and the
+    series file out of ``out``: a study's thousand runs are read from their metrics."""
     if driver not in DRIVERS:
         raise ValueError(f"driver {driver!r}: one of {DRIVERS}")
+    if not figures and driver != "in-process":
+        raise ValueError("figures=False is for the in-process driver (the graph's report "
+                         "draws them from the bag)")
     plan = RunPlan.of(experiment, seed, duration_s)
     again = functools.partial(run, driver=driver)  # for the collection run
     if driver == "in-process":
         if realtime:
             raise ValueError("--realtime needs the graph (--driver graph)")
-        return run_in_process(plan, out, again, sets, progress, overwrite)
+        return run_in_process(plan, out, again, sets, progress, overwrite, figures)
     if out is None:
         raise ValueError("the graph driver records a bag: give an output folder")
     return run_graph(plan, out, again, sets, realtime, progress, overwrite, layout)

@@ -29,7 +29,7 @@ from sim_bridge.pad.simulation import PadSimulation, PadSimulationConfig
 from tactile_servo.analysis.bottle import SeriesRecorder
 from tactile_servo.analysis.pad import PadSeriesRecorder
 from tactile_servo.analysis.products import finish_run
-from tactile_servo.analysis.scoring import analyse_series
+from tactile_servo.analysis.scoring import analyse_series, analysis_of
 from tactile_servo.core.bottle.features import TactileFeatures
 from tactile_servo.core.bottle.forearm_ik import ForearmCommander
 from tactile_servo.core.bottle.servo import TiltController
@@ -202,10 +202,11 @@ LOOPS = {"bottle_sim": run_bottle_loop, "pad_sim": run_pad_loop}
 
 
 def run_in_process(plan: RunPlan, out: str | Path | None, runner: Runner, sets: list[str] = (),
-                   progress: bool = False, overwrite: bool = False) -> dict:
-    """Run an experiment in process; its metrics (and, with ``out``, ``metrics.json``, plots
-    and a collection run's dataset) like the graph driver's. ``runner`` makes a collection
-    run's data first."""
+                   progress: bool = False, overwrite: bool = False,
+                   figures: bool = True) -> dict:
+    """Run an experiment in process; its metrics (and, with ``out``, ``metrics.json``, a
+    collection run's dataset and, unless not ``figures``, the plots and the series they are
+    drawn from) like the graph driver's. ``runner`` makes a collection run's data first."""
     exp, seed, duration = plan.experiment, plan.seed, plan.duration_s
     run = exp.run
     out_dir = None if out is None else Path(out)
@@ -220,10 +221,13 @@ def run_in_process(plan: RunPlan, out: str | Path | None, runner: Runner, sets: 
     overrides = run_overrides(exp, seed=seed, duration_s=duration, realtime=False, sets=sets,
                               bag=None)
     series, wall = LOOPS[run.simulator](exp, overrides, duration, progress)
-    metrics = analyse_series(series, exp, out_dir, seed=seed, duration_s=duration,
-                             wall_time_s=wall, overrides=overrides)
+    metrics = analyse_series(series, exp, out_dir if figures else None, seed=seed,
+                             duration_s=duration, wall_time_s=wall, overrides=overrides)
     metrics["layout"] = "in-process"
     if out_dir is not None:
+        save_series = analysis_of(exp).save_series
+        if figures and save_series is not None:  # what figures drawn later need
+            save_series(series, out_dir)
         finish_run(exp, metrics, series, f"in-process run of {exp.name} seed {seed}", out_dir,
                    overrides)
     return metrics

@@ -204,10 +204,12 @@ class Experiment:
             return dict(p)
         return {k[len(strip):]: v for k, v in p.items() if k.startswith(strip)}
 
-    def param(self, dotted: str, default: Any = None) -> Any:
-        """``node.param`` from the file (``default`` if the node's section does not set it)."""
+    def param(self, dotted: str, default: Any = None, overrides: dict | None = None) -> Any:
+        """``node.param`` as a run used it: the run's ``overrides`` (node -> dotted -> value)
+        first, then the file (``default`` if neither sets it)."""
         node, _, name = dotted.partition(".")
-        return self.params.get(node, {}).get(name, default)
+        mine = (overrides or {}).get(node, {})
+        return mine[name] if name in mine else self.params.get(node, {}).get(name, default)
 
     def config(self, node: str, cls: type, strip: str = "", sets: dict | None = None):
         """A validated config dataclass from a node's section and ``sets`` (overrides of that

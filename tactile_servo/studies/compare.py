@@ -26,7 +26,6 @@ from tactile_servo.spec.scenarios import load_scenario_set
 from tactile_servo.studies.comparison import (aggregate, bottle_figures, bottle_markdown,
                                               metrics_figure, pad_figures, pad_markdown,
                                               scenario_figure)
-from tactile_servo.studies.spaces import parse_grid
 from tactile_servo.studies.sweep import run_sweep
 
 __all__ = ["compare", "compare_on_scenarios", "add_arguments", "main"]
@@ -34,10 +33,10 @@ __all__ = ["compare", "compare_on_scenarios", "add_arguments", "main"]
 
 def compare(experiments: list[str], seeds: list[int], out: str | Path,
             overwrite: bool = False, sets: list[str] = (), layout: str = "processes",
-            driver: str = "graph") -> dict:
+            driver: str = "graph", duration_s: float | None = None) -> dict:
     """``sets`` (``node.param=value``) apply to the experiments that run that node; ``driver``
     ``in-process`` runs each experiment in one process without ROS
-    (tactile_servo.run.in_process)."""
+    (tactile_servo.run.in_process); ``duration_s`` replaces the files' durations."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     exps = [load_experiment(resolve_config_path(p)) for p in experiments]
@@ -50,7 +49,7 @@ def compare(experiments: list[str], seeds: list[int], out: str | Path,
                          f"{sorted(modules)}")
     def run_one(path, folder, seed, sets):
         return run(path, folder, driver=driver, layout=layout, seed=seed, sets=sets,
-                   progress=True, overwrite=overwrite)
+                   duration_s=duration_s, progress=True, overwrite=overwrite)
     runs: dict[str, list[dict]] = {n: [] for n in names}
     total = len(exps) * len(seeds)
     for i, (path, exp) in enumerate((p, e) for p, e in zip(experiments, exps)):
@@ -94,9 +93,8 @@ def compare_on_scenarios(experiments: list[str], scenarios: str, count: int | No
     runs, failed, ids = {}, {}, []
     for path, exp in zip(experiments, exps):
         mine = [s for s in sets if s.partition(".")[0] in exp.nodes]
-        grid = parse_grid([f"{k}={v}" for k, _, v in (s.partition("=") for s in mine)])
-        result = run_sweep(path, scenario_set, out / exp.name, count=count, grid=grid,
-                           driver=driver, workers=workers, scheduler=scheduler)
+        result = run_sweep(path, scenario_set, out / exp.name, count=count, grid={},
+                           driver=driver, workers=workers, scheduler=scheduler, sets=mine)
         runs[exp.name] = [r["metrics"] for r in result.rows if r["status"] == "ok"]
         failed[exp.name] = [r["run_id"] for r in result.rows if r["status"] != "ok"]
         ids = [r["task"].scenario["index"] for r in result.rows]
@@ -124,6 +122,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True,
                         help="DIR/<experiment>/seed-<k>/, tables, figures")
     parser.add_argument("--overwrite", action="store_true")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="sim seconds of every run of --seeds (default: each file's)")
     parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                         help="override a parameter in every experiment that runs NODE")
     add_driver_arguments(parser, "as for experiment (with --scenarios: in-process unless "
@@ -146,7 +146,7 @@ def main(args: argparse.Namespace) -> int:
                                           "graph" if args.graph else "in-process")
         else:
             result = compare(args.experiments, seeds, args.out, args.overwrite, args.set,
-                             args.layout, args.driver)
+                             args.layout, args.driver, args.duration)
     except KeyboardInterrupt:
         return 130
     print((Path(args.out) / "comparison.md").read_text())

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tactile_servo.analysis.bottle import series_from_bag
+from tactile_servo.analysis.bottle import run_series
 from tactile_servo.analysis.pad import STEPS_FILE
 
 __all__ = ["METRICS", "aggregate", "bottle_markdown", "bottle_figures", "metrics_figure",
@@ -82,13 +82,14 @@ def bottle_markdown(names: list[str], summary: dict, seeds: list[int], sets=(),
 def bottle_figures(out: Path, names: list[str], seeds: list[int],
                    reference: dict[str, float]) -> None:
     """``fig7_position_error.png`` and ``fig8_commands.png``: every run's position error and
-    tilt command, like the paper's Figs. 7 and 8 (from the runs' bags)."""
+    tilt command, like the paper's Figs. 7 and 8 (from the runs' bags, or an in-process run's
+    series file)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    series = {(n, s): series_from_bag(out / n / f"seed-{s}" / "bag") for n in names for s in seeds}
+    series = {(n, s): run_series(out / n / f"seed-{s}") for n in names for s in seeds}
     for fname, what, ylabel in (("fig7_position_error.png", "position", "position error [mm]"),
                                 ("fig8_commands.png", "command", "alpha command [deg]")):
         fig, axes = plt.subplots(len(names), 1, figsize=(11, 3.2 * len(names)), sharex=True,

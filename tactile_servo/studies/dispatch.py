@@ -36,6 +36,8 @@ class RunTask:
     scenario: dict = field(default_factory=dict)  # index, seed, values: for the table
     point: dict = field(default_factory=dict)  # the parameters: for the table
     layout: str = "processes"  # the graph's (tactile-servo experiment --layout)
+    figures: bool = True  # the run's plots (in process: False leaves them out)
+    duration_s: float | None = None  # sim seconds (None: the experiment file's)
 
 
 def execute(task: RunTask) -> dict:
@@ -74,16 +76,21 @@ def execute(task: RunTask) -> dict:
 
 def make_tasks(experiment: str, scenarios: list[Scenario], points: list[dict], out: Path,
                driver: str, timeout_s: float, first_point: int = 0,
-               layout: str = "processes") -> list[RunTask]:
+               layout: str = "processes", sets: tuple[str, ...] = (),
+               figures: bool = True) -> list[RunTask]:
+    """Every (point, scenario) run; a run's overrides are the scenario's, then ``sets`` (the
+    same for every run: the sweep's fixed ``--set``), then the point's (later ones win)."""
     tasks = []
     for j, point in enumerate(points, start=first_point):
         for sc in scenarios:
             run_id = f"{sc.id}-p{j:04d}"
-            sets = tuple(sc.sets()) + tuple(f"{k}={value_text(v)}" for k, v in point.items())
-            tasks.append(RunTask(run_id, experiment, sc.sim_seed, sets, str(out / "runs" / run_id),
+            run_sets = (tuple(sc.sets()) + tuple(sets)
+                        + tuple(f"{k}={value_text(v)}" for k, v in point.items()))
+            tasks.append(RunTask(run_id, experiment, sc.sim_seed, run_sets,
+                                 str(out / "runs" / run_id),
                                  driver, timeout_s,
                                  {"index": sc.index, "sim_seed": sc.sim_seed, **sc.values},
-                                 {"point": j, **point}, layout))
+                                 {"point": j, **point}, layout, figures))
     return tasks
 
 

@@ -16,9 +16,10 @@ __all__ = ["bayes_search"]
 
 def bayes_search(client, experiment: str, scenarios: list[Scenario], space: list[Space],
                  budget: int, seed: int, out: Path, driver: str, timeout_s: float,
-                 retry_failed: bool, batch: int, progress: bool, layout: str):
-    """Optuna's TPE by ask-and-tell: ``batch`` trials per round, each run on every scenario,
-    until ``budget`` runs are spent."""
+                 retry_failed: bool, batch: int, progress: bool, layout: str,
+                 sets: tuple[str, ...] = (), figures: bool = True):
+    """Optuna's TPE by ask-and-tell: ``batch`` trials per round, each run on every scenario
+    (with the fixed overrides ``sets``), until ``budget`` runs are spent."""
     import optuna  # loaded only for a search
 
     if not space:
@@ -39,7 +40,8 @@ def bayes_search(client, experiment: str, scenarios: list[Scenario], space: list
             trials = [study.ask(dists) for _ in range(n)]
             batch_points = [expand_point(space, t.params) for t in trials]
             tasks = make_tasks(experiment, scenarios, batch_points, out, driver, timeout_s,
-                               first_point=len(points), layout=layout)
+                               first_point=len(points), layout=layout, sets=sets,
+                               figures=figures)
             got = dispatch(client, tasks, out, retry_failed, bar)
             for k, (trial, point) in enumerate(zip(trials, batch_points)):
                 j = len(points) + k

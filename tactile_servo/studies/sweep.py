@@ -37,6 +37,7 @@ from tqdm import tqdm
 
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.run import LAYOUTS
+from tactile_servo.spec.experiment import load_experiment, parse_sets
 from tactile_servo.spec.scenarios import ScenarioSet, load_scenario_set
 from tactile_servo.studies.dispatch import cluster_client, dispatch, make_tasks
 from tactile_servo.studies.objective import objective
@@ -60,10 +61,14 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
               random_n: int = 0, search: str = "", budget: int = 0, search_seed: int = 0,
               driver: str = "in-process", timeout_s: float = 600.0, workers: int | None = None,
               scheduler: str | None = None, retry_failed: bool = False,
-              progress: bool = True, layout: str = "processes") -> SweepResult:
-    """The sweep (see the module docstring); returns every run's row."""
+              progress: bool = True, layout: str = "processes",
+              sets: list[str] = (), figures: bool = True) -> SweepResult:
+    """The sweep (see the module docstring); returns every run's row. ``sets``
+    (``node.param=value``) apply to every run, over the scenario's values; ``figures=False``
+    leaves each run's plots and series out (in process)."""
     out = Path(out)
     experiment = str(resolve_config_path(experiment))
+    parse_sets(list(sets), load_experiment(experiment))  # a bad --set fails here, not per run
     scenarios = scenario_set.scenarios(count)
     workers = workers or os.cpu_count() or 1
     definition = {"experiment": experiment, "scenarios": str(scenario_set.path),
@@ -72,6 +77,8 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
                   "budget": budget, "search_seed": search_seed, "driver": driver}
     if driver == "graph" and layout != "processes":
         definition["layout"] = layout  # (absent for the default: older sweeps still resume)
+    if sets:
+        definition["sets"] = list(sets)  # (likewise)
     definition = json.loads(json.dumps(definition))  # as sweep.json holds it (tuples: lists)
     check_definition(out, definition)
     client, cluster = cluster_client(scheduler, workers)
@@ -80,12 +87,12 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
             rows, points, scores = bayes_search(client, experiment, scenarios, space, budget,
                                           search_seed, out, driver, timeout_s, retry_failed,
                                           len(client.scheduler_info()["workers"]), progress,
-                                          layout)
+                                          layout, tuple(sets), figures)
         else:
             points = grid_points(grid or {}) if not random_n else \
                 random_points(list(space), random_n, search_seed)
             tasks = make_tasks(experiment, scenarios, points, out, driver, timeout_s,
-                               layout=layout)
+                               layout=layout, sets=tuple(sets), figures=figures)
             with tqdm(total=len(tasks), unit="run", desc="sweep", disable=not progress) as bar:
                 rows = dispatch(client, tasks, out, retry_failed, bar)
             scores = [objective([r for r in rows if r["task"].point["point"] == j])
@@ -105,6 +112,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="scenario set (config/scenarios/...)")
     parser.add_argument("--count", type=int, default=None,
                         help="the first K scenarios of the set (default: the set's count)")
+    parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                        help="a fixed override of every run, over the scenario's values "
+                             "(repeatable)")
     parser.add_argument("--grid", action="append", default=[], metavar="NODE.PARAM=V1,V2",
                         help="a factor of the grid (repeat for more)")
     parser.add_argument("--space", action="append", default=[],
@@ -128,6 +138,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="an existing Dask scheduler (tcp://host:port) instead of a local "
                              "cluster on 127.0.0.1")
+    parser.add_argument("--no-figures", action="store_true",
+                        help="leave each run's plots and series out (in process)")
     parser.add_argument("--retry-failed", action="store_true",
                         help="on resume, run again the runs that failed or timed out")
     parser.add_argument("--out", required=True, help="DIR: sweep.csv, sweep.json, runs/<id>/")
@@ -143,7 +155,7 @@ def main(args) -> int:
                            driver="graph" if args.graph else "in-process",
                            timeout_s=args.timeout, workers=args.workers,
                            scheduler=args.scheduler, retry_failed=args.retry_failed,
-                           layout=args.layout)
+                           layout=args.layout, sets=args.set, figures=not args.no_figures)
     except KeyboardInterrupt:
         print("interrupted: start the same command again to resume", file=sys.stderr)
         return 130

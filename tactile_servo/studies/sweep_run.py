@@ -19,7 +19,8 @@ def main(argv: list[str]) -> int:
     out = Path(task["out"])
     try:
         run(task["experiment"], out, driver=task["driver"], layout=task["layout"],
-            seed=task["seed"], sets=task["sets"], overwrite=True)
+            seed=task["seed"], sets=task["sets"], overwrite=True,
+            figures=task.get("figures", True), duration_s=task.get("duration_s"))
     except Exception:
         (out / "error.txt").write_text(traceback.format_exc())
         return 1

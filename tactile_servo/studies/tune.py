@@ -5,9 +5,10 @@ Optuna's TPE, ask-and-tell, the runs on Dask), the same run budget, the same tra
 (``config/scenarios/bottle_train.yaml``, the first ``--count``) and the same objective
 (:func:`tactile_servo.studies.objective.objective`: falls first, then how soon they fell, then
 the mean RMS position error; the command's total variation is reported beside it). The search
-spaces (:data:`SPACES`) are the gains and filter of the PID and the weights, regularisation,
-horizons and control rate of the DDMPC (the rate with the dataset collected at it: :data:`DDMPC_RATE`;
-the order is the dataset's, chosen from the data).
+spaces (:data:`SPACES`) are the PID's gains, saturation and derivative input, and the DDMPC's
+weights and regularisation (its horizon, data length and rate are the paper's; its order is the
+dataset's, chosen from the data). ``--set`` fixes parameters of every run, e.g. a skin
+calibration to tune at; the tuned file carries them.
 
 Writes, under ``--out DIR``: the sweep (``DIR/sweep.csv`` and the runs), ``DIR/pareto.png`` (RMS
 position error against command total variation of every point, its Pareto front marked), and the
@@ -32,34 +33,31 @@ from tactile_servo.studies.objective import objective
 from tactile_servo.studies.spaces import Space, parse_space
 from tactile_servo.studies.sweep import run_sweep
 
-__all__ = ["SPACES", "DDMPC_RATE", "EXPERIMENTS", "tune", "main"]
+__all__ = ["SPACES", "EXPERIMENTS", "tune", "main"]
 
 EXPERIMENTS = {"pid": "experiments/bottle_pid.yaml", "ddmpc": "experiments/bottle_ddmpc.yaml"}
 
-# The DDMPC's control rate: 250 Hz / sample_every, each with the dataset collected at that rate
-# (config/experiments/bottle_ddmpc_collect*.yaml): data sampled at another rate describe
-# another discrete-time system, so the rate and its dataset are one choice; the input's rate
-# limit per step scales with the period, so that it stays 2 rad/s at every rate.
-# (83 Hz is not offered: the collection PID lost the bottle within the data window at that rate.)
-DDMPC_RATE = Space("ddmpc_controller.controller.sample_every", choices=(1, 2), linked=(
-    ("ddmpc_controller.dataset_file", ("datasets/bottle_ddmpc.npz",
-                                       "datasets/bottle_ddmpc_125hz.npz")),
-    ("ddmpc_controller.controller.ddmpc.du_max_rad", (0.008, 0.016))))
-
-# What is searched: the PID's gains and velocity filter; the DDMPC's weights, regularisation,
-# horizon L, data length N and rate. The system order n is not: it is chosen from the data (the
-# dataset's, from its Hankel singular values; tactile_servo.core.bottle.system_order).
+# What is searched, on the same budget for both; neither searches the features (one tactile
+# velocity for both, the paper's FIR: config/experiments/base/bottle_250hz.yaml). The PID as paper
+# 000 describes it (section IV: incremental, high derivative gain, saturation): its gains, its
+# output saturation and rate limit, and what its derivative acts on, the features' FIR velocity or the first
+# difference of the position (tactile_servo.core.bottle.pid). The DDMPC keeps the paper's
+# structure (250 Hz, L = 50, N = 200; the order n from its data:
+# tactile_servo.core.bottle.system_order); the paper gives no weights, so its weights and
+# regularisation are searched, with the same input limits as the PID's (eq. 8: u in U).
 SPACES: dict[str, list[Space]] = {
-    "pid": parse_space(["pid_controller.pid.kp=1.0:10.0", "pid_controller.pid.ki=0.0:6.0",
-                        "pid_controller.pid.kd=0.1:1.5:log",
-                        "tactile_features.velocity.fir_cutoff_hz=4.0:20.0"]),
+    "pid": parse_space(["pid_controller.pid.kp=1.0:12.0", "pid_controller.pid.ki=0.0:6.0",
+                        "pid_controller.pid.kd=0.1:3.0:log",
+                        "pid_controller.pid.alpha_limit_rad=0.05:0.25",
+                        "pid_controller.pid.alpha_rate_limit_rad_s=0.25:2.0:log",
+                        "pid_controller.pid.derivative_input=choice:velocity,position"]),
     "ddmpc": parse_space(["ddmpc_controller.controller.ddmpc.q_velocity=0.01:1.0:log",
-                          "ddmpc_controller.controller.ddmpc.r_input=1.0:100.0:log",
+                          "ddmpc_controller.controller.ddmpc.r_input=1.0:300.0:log",
                           "ddmpc_controller.controller.ddmpc.lambda_h=100.0:10000.0:log",
                           "ddmpc_controller.controller.ddmpc.lambda_sigma=100.0:100000.0:log",
-                          "ddmpc_controller.controller.ddmpc.horizon=20:60:int",
-                          "ddmpc_controller.controller.ddmpc.data_length=120:200:int"])
-    + [DDMPC_RATE],
+                          "ddmpc_controller.controller.ddmpc.u_max_rad=0.05:0.25",
+                          # per step at 250 Hz: 0.25 to 2 rad/s, the PID's rate limit range
+                          "ddmpc_controller.controller.ddmpc.du_max_rad=0.001:0.008:log"]),
 }
 
 
@@ -128,13 +126,15 @@ def plot_pareto(summaries: list[dict], best: int, title: str, path: Path) -> Non
 
 def tune(controller: str, out: str | Path, *, budget: int, count: int, search_seed: int = 0,
          scenarios: str = "scenarios/bottle_train.yaml", workers: int | None = None,
-         scheduler: str | None = None, write: bool = False, progress: bool = True) -> dict:
+         scheduler: str | None = None, write: bool = False, progress: bool = True,
+         sets: list[str] = ()) -> dict:
     out = Path(out)
     experiment = EXPERIMENTS[controller]
     train = load_scenario_set(resolve_config_path(scenarios))
     result = run_sweep(experiment, train, out, count=count, space=SPACES[controller],
                        search="bayes", budget=budget, search_seed=search_seed, workers=workers,
-                       scheduler=scheduler, progress=progress)
+                       scheduler=scheduler, progress=progress, sets=list(sets),
+                       figures=False)  # the runs are ranked by their metrics
     summaries = [point_summary(result.rows, j) for j in range(len(result.points))]
     best = int(np.argmin(result.scores))
     name = Path(experiment).stem
@@ -143,7 +143,7 @@ def tune(controller: str, out: str | Path, *, budget: int, count: int, search_se
     record = {"experiment": experiment, "controller": controller, "scenarios": scenarios,
               "count": count, "budget_runs": budget, "runs": len(result.rows),
               "search": "optuna TPE (ask-and-tell), seed " + str(search_seed),
-              "space": [asdict(s) for s in SPACES[controller]],
+              "space": [asdict(s) for s in SPACES[controller]], "sets": list(sets),
               "objective": "falls (and failed runs) first, then how soon the fallen runs fell, "
                            "then the mean RMS position error of the kept runs "
                            "(tactile_servo.studies.objective); command total variation reported",
@@ -153,7 +153,9 @@ def tune(controller: str, out: str | Path, *, budget: int, count: int, search_se
     if write:
         folder = config_dir() / "experiments" / "tuned"
         folder.mkdir(parents=True, exist_ok=True)
-        write_tuned(folder / f"{name}_tuned.yaml", experiment, result.points[best], record)
+        fixed = {k: yaml.safe_load(v) for k, _, v in (s.partition("=") for s in sets)}
+        write_tuned(folder / f"{name}_tuned.yaml", experiment, {**fixed, **result.points[best]},
+                    record)
         (folder / f"{name}_tuned.json").write_text(json.dumps(record, indent=2))
     return record
 
@@ -190,6 +192,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--search-seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS")
+    parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                        help="a fixed override of every run (e.g. the skin to tune at), "
+                             "written into the tuned file with the best values (repeatable)")
     parser.add_argument("--write", action="store_true",
                         help="write config/experiments/tuned/<experiment>_tuned.yaml and .json")
     parser.add_argument("--out", required=True)
@@ -198,7 +203,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args) -> int:
     record = tune(args.controller, args.out, budget=args.budget, count=args.count,
                   search_seed=args.search_seed, scenarios=args.scenarios, workers=args.workers,
-                  scheduler=args.scheduler, write=args.write)
+                  scheduler=args.scheduler, write=args.write, sets=args.set)
     b = record["best"]
     print(f"best of {len(record['points'])} points ({record['runs']} runs): {b['values']}; "
           f"falls {b['falls']}, mean time on skin {b['mean_time_on_skin_s']} s, mean RMS "

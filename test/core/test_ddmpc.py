@@ -173,7 +173,9 @@ def test_daqp_solves_the_same_qp_as_proxsuite():
     for k in range(40):
         y = np.full((3, 2), 0.6 * np.sin(k / 5.0)) + rng.normal(0, 0.01, (3, 2))
         a, b = prox.step(u, y), dq.step(u, y)
-        assert a.ok and b.ok and b.status is StepStatus.SOLVED and b.solver_status == "DAQP_SOLVED"
+        # solved, possibly over the time budget on a loaded machine (not enforced here)
+        assert a.ok and b.ok and b.solver_status == "DAQP_SOLVED"
+        assert b.status in (StepStatus.SOLVED, StepStatus.SOLVED_OVER_TIME_BUDGET)
         assert b.u == pytest.approx(a.u, abs=1e-6)
         assert np.abs(b.planned_u - a.planned_u).max() < 1e-5
         active += np.isclose(np.abs(a.planned_u), 0.1).any()

@@ -19,6 +19,21 @@ def test_incremental_form_equals_the_positional_pd_when_unsaturated():
         assert alpha == pytest.approx(cfg.kp * (c - cfg.reference_m) + cfg.kd * v, abs=1e-12)
 
 
+def test_on_the_position_the_derivative_is_the_first_difference_and_ignores_the_velocity():
+    cfg = PidConfig(kp=3.0, kd=0.05, ki=0.0, alpha_limit_rad=1.0, alpha_rate_limit_rad_s=100.0,
+                    derivative_input="position")
+    pid = IncrementalPid(cfg)
+    rng = np.random.default_rng(3)
+    previous = None
+    for k in range(200):
+        c = 0.13 + rng.normal(0, 0.0005)  # small steps: below the rate limit
+        alpha = pid.step(True, c, rng.normal(0, 1.0), DT)  # a wild velocity: not used
+        e = c - cfg.reference_m
+        e_dot = 0.0 if previous is None else (e - previous) / DT
+        assert alpha == pytest.approx(cfg.kp * e + cfg.kd * e_dot, abs=1e-9), k
+        previous = e
+
+
 def test_integral_removes_a_constant_error_term():
     cfg = PidConfig(kp=0.0, kd=0.0, ki=2.0, alpha_limit_rad=1.0, alpha_rate_limit_rad_s=100.0)
     pid = IncrementalPid(cfg)

@@ -1,6 +1,7 @@
 """The skin is as noisy as paper 000 says (section II-C, Fig. 4), on a rolling bottle."""
 import pytest
 
+from tactile_servo.bench.calibration_map import FIR_NOISE_MIN
 from tactile_servo.bench.skin_noise import configs, rolling_velocity_noise
 
 
@@ -10,11 +11,12 @@ def default_skin():
 
 
 def test_the_velocity_is_not_usable_even_after_the_fir(default_skin):
-    """The noise that passes the features' FIR-31 (10 Hz) has at least half the RMS of the true
-    velocity, and the raw differences' error is larger than the signal."""
+    """The noise that passes the features' FIR-31 (10 Hz) has at least 0.3 of the RMS of the
+    true velocity (claim 1 of docs/calibration.md), and the raw differences' error is larger
+    than the signal."""
     vn = default_skin
     assert vn.samples > 1500  # in contact the whole time
-    assert vn.fir_ratio >= 0.5, vn
+    assert vn.fir_ratio >= FIR_NOISE_MIN, vn
     assert vn.raw_ratio > 1.0, vn
 
 

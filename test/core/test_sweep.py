@@ -119,6 +119,32 @@ def test_a_bayesian_search_spends_its_budget_and_writes_the_tuned_file(tmp_path,
         [True, True, False, False]
 
 
+def test_a_sweeps_fixed_sets_override_the_scenario_and_the_point_overrides_them(tmp_path):
+    from tactile_servo.studies.dispatch import make_tasks
+
+    train = load_scenario_set(resolve_config_path("scenarios/bottle_train.yaml"))
+    fixed = ("bottle_sim.sim.world.bottle.mass_kg=0.7", "pid_controller.pid.kp=1.0")
+    task, = make_tasks("x.yaml", train.scenarios(1), [{"pid_controller.pid.kp": 5.0}], tmp_path,
+                       "in-process", 10.0, sets=fixed)
+    last = {}
+    for s in task.sets:  # the run applies them in order: the last one of a key wins
+        key, _, value = s.partition("=")
+        last[key] = value
+    assert last["bottle_sim.sim.world.bottle.mass_kg"] == "0.7"
+    assert last["pid_controller.pid.kp"] == "5.0"
+    assert any(s.startswith("bottle_sim.sim.world.bottle.mass_kg=") and s != fixed[0]
+               for s in task.sets)  # the scenario's own draw came first
+
+
+def test_a_bad_fixed_set_is_refused_before_any_run(tmp_path, short_pid):
+    from tactile_servo.core.config import ConfigError
+
+    train = load_scenario_set(resolve_config_path("scenarios/bottle_train.yaml"))
+    with pytest.raises(ConfigError, match="node one of"):
+        run_sweep(short_pid, train, tmp_path, count=1, sets=["no_such_node.x=1"], workers=1)
+    assert not (tmp_path / "runs").exists()
+
+
 def test_the_local_cluster_listens_on_loopback_only():
     """Scheduler, workers and their nannies on 127.0.0.1: nothing uses an external address."""
     from tactile_servo.studies.dispatch import cluster_client
@@ -138,7 +164,6 @@ def test_the_local_cluster_listens_on_loopback_only():
 
 def test_a_choice_dimension_sets_its_linked_parameters_with_it():
     from tactile_servo.studies.spaces import Space, parse_space, random_points
-    from tactile_servo.studies.tune import DDMPC_RATE, SPACES
 
     (rate,) = parse_space(["a.rate=choice:1,2,3"])
     assert rate.choices == (1, 2, 3)
@@ -149,21 +174,21 @@ def test_a_choice_dimension_sets_its_linked_parameters_with_it():
         Space("a.rate", choices=(1, 2), linked=(("a.data", ("x.npz",)),))
     with pytest.raises(ValueError, match="choice"):
         parse_space(["a.rate=choice:1"])
-    # the tuner's rates: each dataset was sampled at the frame rate / sample_every
-    from tactile_servo.core.bottle.ddmpc import Dataset
+
+
+def test_the_ddmpc_tuner_keeps_the_papers_structure_and_searches_only_its_weights_and_limits():
     from tactile_servo.spec.experiment import load_experiment
-    from tactile_servo.studies.tune import EXPERIMENTS
+    from tactile_servo.studies.tune import EXPERIMENTS, SPACES
 
     exp = load_experiment(resolve_config_path(EXPERIMENTS["ddmpc"]))
-    frame_rate_hz = exp.param("bottle_sim.sim.skin.scan.frame_rate_hz")
-
-    assert DDMPC_RATE in SPACES["ddmpc"]
-    linked = dict(DDMPC_RATE.linked)
-    for every, file, du_max in zip(DDMPC_RATE.choices, linked["ddmpc_controller.dataset_file"],
-                                   linked["ddmpc_controller.controller.ddmpc.du_max_rad"]):
-        rate_hz = Dataset.load(resolve_config_path(file)).rate_hz
-        assert rate_hz == pytest.approx(frame_rate_hz / every, rel=1e-3), file
-        assert du_max * rate_hz == pytest.approx(2.0, rel=0.01)  # 2 rad/s at every rate
+    ddmpc = "ddmpc_controller.controller."
+    assert (exp.param(ddmpc + "ddmpc.horizon"), exp.param(ddmpc + "ddmpc.data_length"),
+            exp.param(ddmpc + "sample_every")) == (50, 200, 1)  # L, N, every 250 Hz frame
+    assert exp.param("bottle_sim.sim.skin.scan.frame_rate_hz") == 250.0
+    searched = {s.param for s in SPACES["ddmpc"]}
+    assert searched and all(p.startswith(ddmpc + "ddmpc.") for p in searched)
+    assert not searched & {ddmpc + "ddmpc.horizon", ddmpc + "ddmpc.data_length",
+                           ddmpc + "sample_every", "ddmpc_controller.dataset_file"}
 
 
 def test_the_objective_ranks_falls_first_then_how_long_the_bottle_stayed_then_the_error():
@@ -181,3 +206,17 @@ def test_the_objective_ranks_falls_first_then_how_long_the_bottle_stayed_then_th
     early, late = [row(True, on_s=2.0)] * 2, [row(True, on_s=15.0)] * 2
     assert 2.0 < objective(late) < objective(early) < 3.0
     assert objective([row(True, on_s=2.0), row(False, status="error")]) > objective(early)
+
+
+def test_both_tuners_search_the_same_input_limits():
+    """Saturation and rate limit over the same ranges for both (the DDMPC's rate limit is per
+    control step, at 250 Hz)."""
+    from tactile_servo.studies.tune import SPACES
+
+    pid = {s.param.rsplit(".", 1)[1]: s for s in SPACES["pid"]}
+    ddmpc = {s.param.rsplit(".", 1)[1]: s for s in SPACES["ddmpc"]}
+    assert (pid["alpha_limit_rad"].low, pid["alpha_limit_rad"].high) == \
+        (ddmpc["u_max_rad"].low, ddmpc["u_max_rad"].high)
+    rate, step = pid["alpha_rate_limit_rad_s"], ddmpc["du_max_rad"]
+    assert (rate.low, rate.high, rate.log) == pytest.approx((250.0 * step.low, 250.0 * step.high,
+                                                              step.log))

@@ -17,8 +17,8 @@ METRIC_KEYS = {"controller", "seed", "duration_s", "bottle_fell", "time_on_skin_
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_pid_keeps_the_bottle_on_for_20_s_on_the_earlier_skin_with_three_pushes(tmp_path, seed):
-    """The PID's graph on the skin without its read-out effects (white tactel noise, drift): on the
-    default skin, as noisy as paper 000's, the PID loses the bottle (README "Results")."""
+    """The PID's graph on the skin without its read-out effects (white tactel noise, drift), where
+    it balances tightly; on the shipped skin it balances with oscillation (docs/calibration.md)."""
     from tactile_servo.bench.skin_noise import effects_off_sets
 
     metrics = run("config/experiments/bottle_pid.yaml", tmp_path, seed=seed,
@@ -71,6 +71,9 @@ def test_ddmpc_keeps_the_bottle_on_for_20_s_on_the_noisy_skin_with_three_pushes(
 
 # wall-clock figures: never equal between two runs
 WALL_CLOCK = {"realtime_factor", "message_counts", "layout"}
+# the DDMPC's: solve times, and the count of solves over the time budget (a slow moment of the
+# machine), which lockstep does not enforce
+DDMPC_WALL_CLOCK = {"solve_time_ms", "max_slack_ratio", "over_time_budget"}
 
 
 def _same(graph: dict, in_process: dict, rel: float, settle_s: float):
@@ -78,9 +81,9 @@ def _same(graph: dict, in_process: dict, rel: float, settle_s: float):
     ``settle_s``, everything else exactly."""
     for key in set(graph) - WALL_CLOCK:
         g, p = graph[key], in_process[key]
-        if key == "ddmpc":  # solve times are wall clock; the rest is the controller's
-            g = {k: v for k, v in g.items() if k not in ("solve_time_ms", "max_slack_ratio")}
-            p = {k: v for k, v in p.items() if k not in ("solve_time_ms", "max_slack_ratio")}
+        if key == "ddmpc":  # the rest is the controller's
+            g = {k: v for k, v in g.items() if k not in DDMPC_WALL_CLOCK}
+            p = {k: v for k, v in p.items() if k not in DDMPC_WALL_CLOCK}
             assert g == p, (g, p)
             assert graph[key]["max_slack_ratio"] == pytest.approx(
                 in_process[key]["max_slack_ratio"], rel=rel, abs=0.0)
@@ -88,8 +91,8 @@ def _same(graph: dict, in_process: dict, rel: float, settle_s: float):
             assert len(g) == len(p) and all((a is None) == (b is None) for a, b in zip(g, p))
             assert [a for a in g if a is not None] == pytest.approx(
                 [b for b in p if b is not None], abs=settle_s), (g, p)
-        elif isinstance(g, float):
-            assert g == pytest.approx(p, rel=rel, abs=0.0), (key, g, p)
+        elif isinstance(g, float):  # NaN: no quiet window in a short run with a push, in both
+            assert g == pytest.approx(p, rel=rel, abs=0.0, nan_ok=True), (key, g, p)
         else:
             assert g == p, (key, g, p)
 
@@ -194,7 +197,7 @@ def _bag_reads_with_rosbags_and_mcap_ros2(bag):
 FAULTS_SOON = ["bottle_sim.sim.faults.skin_pause_at_s=[1.0]",
                "bottle_sim.sim.faults.noise_burst_at_s=[1.5]",
                "bottle_sim.sim.faults.tactels_die_at_s=[2.0]",
-               "bottle_sim.sim.faults.lift_at_s=[2.5]", "bottle_sim.sim.faults.lift_s=0.3"]
+               "bottle_sim.sim.faults.lift_at_s=[2.5]", "bottle_sim.sim.faults.lift_s=0.5"]
 
 
 def _node_states(bag) -> list[tuple[str, int, str]]:

@@ -5,6 +5,8 @@
 # filters, the IK's command period and the dead-tactel check (every 5th frame: 50 Hz) follow the
 # frame rate. The controllers' rates are in their experiments (the PID at every frame by
 # default; the DDMPC's sample_every and per-step limit). Not an experiment to run by itself.
+# The tactile velocity is the paper's (eq. 2 through a 31st-order FIR, Fig. 4), the same for
+# every bottle experiment: both controllers, and the DDMPC's data, see one feature pipeline.
 experiment:
   ros__parameters:
     name: bottle_250hz
@@ -24,6 +26,9 @@ tactile_features:
     features:
       dead_detect_every: 5
     velocity:
+      kind: fir
+      fir_order: 31
+      fir_cutoff_hz: 10.0
       nominal_rate_hz: 250.0
 
 forearm_ik:

@@ -1,4 +1,4 @@
-# The tuned DDMPC balancing the bottle, watched live in Foxglove: bottle_ddmpc_tuned.yaml with the scene
+# The DDMPC balancing the bottle, watched live in Foxglove: bottle_ddmpc.yaml with the scene
 # publisher (robot description, the skin's pressure as a coloured cloud, the bottle as a marker)
 # and the Foxglove bridge (ws://127.0.0.1:8765; /tf from the joint states). Real time, so the
 # view runs at the robot's pace; the bag records the scene topics too.
@@ -7,7 +7,7 @@
 # Layout -> Import from file -> config/foxglove/tactile_servo.json
 experiment:
   ros__parameters:
-    extends: experiments/tuned/bottle_ddmpc_tuned.yaml
+    extends: experiments/bottle_ddmpc.yaml
     name: bottle_ddmpc_live
     nodes: [bottle_sim, tactile_features, ddmpc_controller, forearm_ik, scene_publisher,
             foxglove_bridge, bag_recorder]

@@ -6,8 +6,11 @@ elbow). The incremental (velocity) form updates the command by
 
 .. math:: \\Delta\\alpha_k = K_p (e_k - e_{k-1}) + K_i\\,T\\,e_k + K_d (\\dot e_k - \\dot e_{k-1})
 
-with ``e_dot = c_dot`` the measured tactile velocity (the paper's "high gain on the derivative
-term" acts on it), then saturates ``alpha_k = clip(alpha_{k-1} + clip(Delta, +-r T), +-alpha_max)``.
+with ``e_dot`` the measured tactile velocity (``derivative_input: velocity``: the features'
+``c_dot``, eq. 2 through their filter, the paper's FIR) or the first difference of the position it
+is given (``position``: ``(e_k - e_{k-1}) / T``, unfiltered); the paper's "high gain on the
+derivative term" acts on it. Then the output saturates,
+``alpha_k = clip(alpha_{k-1} + clip(Delta, +-r T), +-alpha_max)``.
 Saturating the accumulated output is the incremental form's anti-windup. Without contact the
 command decays to ``alpha_rest`` at the rate limit, and the increments restart on the next contact.
 """
@@ -38,6 +41,10 @@ class PidConfig:
                                           high=100.0, live=True)
     alpha_rest_rad: float = param(0.0, "command without contact", unit="rad", low=-1.5,
                                   high=1.5)
+    derivative_input: str = param(
+        "velocity", "what the derivative acts on: velocity (the features' tactile velocity, "
+        "through their filter) or position (the first difference of the position, unfiltered)",
+        choices=("velocity", "position"))
 
 
 class IncrementalPid:
@@ -65,7 +72,11 @@ class IncrementalPid:
             self._prev = None
             delta = cfg.alpha_rest_rad - self.alpha
         else:
-            e, e_dot = position_m - cfg.reference_m, velocity_m_s
+            e = position_m - cfg.reference_m
+            if cfg.derivative_input == "velocity":
+                e_dot = velocity_m_s
+            else:  # the first difference; none on a contact's first sample
+                e_dot = 0.0 if self._prev is None else (e - self._prev[0]) / dt_s
             if self._prev is None:
                 self._prev = (e, e_dot)
                 # first sample of a contact: no history for the increments; act on P and D once
