@@ -17,6 +17,12 @@ jacobian_servo:
       contact_min: 5.0
       # speed away from the object without contact [m/s]; allowed [0, 1] m/s
       back_off_speed_m_s: 0.002
+      # beyond the paper: the estimate's y column is the demonstration's own image slope along y at
+      # the desired step (central differences over taught_slope_m), the update (eq. 11-12) learning
+      # z and roll around it; allowed true or false
+      taught_y_column: false
+      # half the span of the demonstration's slope along y [m]; allowed [1e-05, 0.1] m
+      taught_slope_m: 0.001
       pi:
         # K of eq. (4), per DoF (y, z, roll) [1/s] (live: settable while running); allowed [0,
         # 1e+06]
@@ -29,12 +35,35 @@ jacobian_servo:
         # velocity limits (y, z in m/s, roll in rad/s) (live: settable while running); allowed [0,
         # 10]
         max_velocity: [0.05, 0.01, 0.05]
+        # beyond the paper: amplitude of a square wave added to each DoF's velocity (y, z in m/s,
+        # roll in rad/s), so that the update keeps learning every column (persistent excitation); 0:
+        # none (live: settable while running); allowed [0, 1]
+        excitation: [0.0, 0.0, 0.0]
+        # beyond the paper: once the first step matched, this times the travel gate's error along y
+        # (taught travel to the desired step minus the servo's own) is added to the y velocity, so
+        # that a pad the image no longer moves is pulled along the taught path; 0: none [1/s] (live:
+        # settable while running); allowed [0, 10000] 1/s
+        travel_gain: 0.0
+        # with the pull on: keep the image's own y correction while the travel gate's error exceeds
+        # its window (false: only the pull moves y until the pad is back within it) (live: settable
+        # while running); allowed true or false
+        image_y_off_path: true
+        # the square waves' frequencies (y, z, roll), different so that the DoF are told apart [Hz];
+        # allowed [0.01, 1000] Hz
+        excitation_hz: [5.0, 7.0, 3.0]
       sequencer:
         # the desired image advances when the normalised cross-correlation with the observed one
         # reaches this; allowed [-1, 1]
         ncc_threshold: 0.9
         # a step not matched within this ends the run as a failure [s]; allowed [0, 3600] s
         step_timeout_s: 5.0
+        # beyond the paper (0 = its rule alone): a step is accepted only if the servo's commanded
+        # travel (y, z) since the first step matched is within this of the taught travel to the step
+        # [m]; allowed [0, 1] m
+        travel_window_m: 0.0
+        # beyond the paper (0 = ncc_threshold): the first step needs this NCC, so that the servo has
+        # arrived at the taught start where the travel gate takes its origin; allowed [0, 1]
+        first_step_ncc: 0.0
         # beyond the paper (0 = its rule alone): a step also needs the observed image to correlate
         # at least as well with it as with the step this many steps back, so that the desired step
         # cannot run ahead of a pad that has stopped; allowed [0, 100000]

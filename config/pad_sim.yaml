@@ -58,6 +58,11 @@ pad_sim:
           pitch_m: 0.005
           # std of the elastomer's spreading of a point load [m]; allowed [0.0001, 0.05] m
           spread_sigma_m: 0.003
+          # share each contact's force over the patch its bump makes in the elastomer (radius and
+          # indentation); false: every contact a point; allowed true or false
+          contact_patch: true
+          # patch elements per axis of a curved contact (odd); allowed [1, 101]
+          patch_samples: 9
           # frames per second of the whole array (the barometers are read in turn by one bus) [Hz];
           # allowed [1, 1000] Hz
           frame_rate_hz: 100.0

@@ -19,8 +19,9 @@ from tactile_servo.bench import realtime as bench_realtime
 from tactile_servo.bench import skin as bench_skin
 from tactile_servo.bench import skin_noise as bench_skin_noise
 from tactile_servo.bench import sweep as bench_sweep
-from tactile_servo.studies import compare, sweep, tune
-from tactile_servo.tools import add_tf, demo, params, probe_jacobian, replay, skin_calibration
+from tactile_servo.studies import compare, regulation, sweep, tune
+from tactile_servo.tools import (add_tf, demo, fit_jacobian, params, probe_jacobian, replay,
+                                 skin_calibration)
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
@@ -42,6 +43,10 @@ COMMANDS: Table = {
     "dataset": (ddmpc_dataset, "cut a DDMPC dataset out of a collection bag"),
     "probe-jacobian": (probe_jacobian, "paper 001's initial Jacobian (eq. 13-20) from probe "
                                        "motions in the starting region of the pad world"),
+    "regulation": (regulation, "beyond paper 001: servo to one taught image from offsets, the "
+                               "convergence basins of the dynamic and the fixed Jacobian"),
+    "fit-jacobian": (fit_jacobian, "paper 001's conventional fixed Jacobian: least squares "
+                                   "over a whole teach run"),
     "demo": (demo, "run the bottle world and plot a frame and the contact"),
     "params": (params, "print a node's documented default parameter file"),
     "skin": (skin_calibration, "skin layout tools (calibrate)"),

@@ -1,7 +1,9 @@
 # Paper 001 on object 1: the tactile servo with the dynamic Jacobian estimator follows the taught
 # sequence of pressure images from 2 mm beside the taught start. The initial Jacobian comes from
 # probe motions of all three DoF in the starting region (config/jacobians/start_region_all.npz,
-# `tactile-servo probe-jacobian`), the same for object 2. A missing demonstration is taught first.
+# `tactile-servo probe-jacobian`), the same for objects 2 and 3. A missing demonstration is taught
+# first. The step switching is the paper's (NCC >= 0.9) with a travel gate, and the servo's y
+# is pulled along the taught path (both beyond the paper: docs/jacobian_servo.md).
 #   tactile-servo experiment config/experiments/jacobian_object1.yaml --out runs/jacobian1
 experiment:
   ros__parameters:
@@ -39,9 +41,16 @@ jacobian_servo:
         gain: [100.0, 100.0, 10.0]
         integral_time_s: 0.2
         max_velocity: [0.05, 0.01, 0.05]
+        # beyond the paper: the taught path's pull on y (docs/jacobian_servo.md, chosen on the
+        # training scenarios: 10 /s 6 of 10 on object 2, 30 /s 8 of 10, 100 /s 5 of 10)
+        travel_gain: 30.0
       sequencer:
         ncc_threshold: 0.9
         step_timeout_s: 5.0
+        # beyond the paper: no match more than 2 mm from where the servo's own travel puts the
+        # pad along the taught path, and the first step matched only once the pad has arrived
+        travel_window_m: 0.002
+        first_step_ncc: 0.99
       estimator:
         rho: 0.9
         initial_weight: 1.0e+8

@@ -70,10 +70,10 @@ class PadSimulation(SimWorld):
             if before_step is not None:
                 before_step(self.world.time_s)
             self.world.step()
-        xy, forces = self.world.contact_points()
-        image = self.pad.read(xy, forces)
+        contacts = self.world.contacts()
+        image = self.pad.read(contacts)
         q, qd = self.world.joint_state()
-        return PadFrame(self.world.time_s, image, q, qd, float(forces.sum()))
+        return PadFrame(self.world.time_s, image, q, qd, float(contacts.forces_n.sum()))
 
     def set_joint_command(self, positions: np.ndarray, stamp_s: float | None = None) -> None:
         self.world.set_joint_command(positions)  # no command delay in the pad world yet

@@ -8,9 +8,11 @@ body and a pattern of bumps along y; a user adds an object by writing such a fil
 
 The pad's elastomer is the pad link's contact compliance (``contactStiffness``,
 ``contactDamping``): pressing deeper gives more force smoothly, as a soft layer does.
-:meth:`PadWorld.contact_points` returns the contacts between pad and object only, in the pad's
-face frame (x across, y along, in metres) with their normal forces: the pad model spreads them
-through the elastomer onto the tactels; nothing uses the object's pose.
+:meth:`PadWorld.contacts` returns the contacts between pad and object only, in the pad's
+face frame (x across, y along, in metres) with their normal forces and indentations, and the
+curvature radii of the bump each one is on (from the object's description: which bump a contact
+belongs to is the one whose surface it lies on); the pad model shares each force over the patch
+the bump makes in the elastomer and spreads it onto the tactels.
 """
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet
 
+from sim_bridge.pad.sensor import PadContacts
 from sim_bridge.physics import new_world
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.robot import PAD_JOINT_NAMES, pad_urdf_path
@@ -145,24 +148,47 @@ class PadWorld:
         s = self.sim.getLinkState(self.robot, self.face_link, computeForwardKinematics=1)
         return np.array(s[4]), np.array(self.sim.getMatrixFromQuaternion(s[5])).reshape(3, 3)
 
-    def contact_points(self) -> tuple[np.ndarray, np.ndarray]:
-        """Contacts of the pad with the object: (k, 2) positions in the face frame (x, y [m])
-        and their normal forces [N] (>= 0). From the simulator's contacts only."""
+    # a contact within this of a curved bump's surface is on that bump
+    ON_SURFACE_M = 5e-4
+
+    def bump_radii(self, point_on_object: np.ndarray) -> tuple[float, float]:
+        """Curvature radii (along x, along y) of the object's surface at a contact point (world
+        frame, the object's own: it does not move): a bead's radius both ways, a disc's (axis
+        along x) along y only, inf for flat faces (ridges, the bar)."""
+        obj = self.object
+        px, py, pz = point_on_object
+        best, radii = self.ON_SURFACE_M, (math.inf, math.inf)
+        for kind, y, size, height in zip(obj.kinds, obj.positions_y_m, obj.sizes_m,
+                                         obj.heights_m):
+            if kind == "box":
+                continue
+            dz = pz - (height - size)
+            r = math.sqrt(px**2 + (py - y)**2 + dz**2) if kind == "sphere" else \
+                math.hypot(py - y, dz)
+            if abs(r - size) < best:
+                best = abs(r - size)
+                radii = (size, size) if kind == "sphere" else (math.inf, size)
+        return radii
+
+    def contacts(self) -> PadContacts:
+        """Contacts of the pad with the object, in the face frame (x, y [m]), with their normal
+        forces [N], indentations [m] and the bumps' curvature radii. From the simulator's
+        contacts and the object's description."""
         points = self.sim.getContactPoints(bodyA=self.body, bodyB=self.robot,
                                            linkIndexB=self.pad_link)
-        if not points:
-            return np.zeros((0, 2)), np.zeros(0)
-        origin, R = self.face_pose()
-        xy, forces = [], []
+        origin, R = self.face_pose() if points else (None, None)
+        xy, forces, depth, radii = [], [], [], []
         for c in points:
             if c[8] > 0.0 or c[9] <= 0.0:  # separated, or no load
                 continue
             local = R.T @ (np.array(c[6]) - origin)  # positionOnB, in the face frame
             xy.append(local[:2])
             forces.append(c[9])
+            depth.append(-c[8])
+            radii.append(self.bump_radii(np.array(c[5])))
         if not xy:
-            return np.zeros((0, 2)), np.zeros(0)
-        return np.array(xy), np.array(forces)
+            return PadContacts.none()
+        return PadContacts(np.array(xy), np.array(forces), np.array(depth), np.array(radii))
 
     def close(self) -> None:
         if self.sim is not None:

@@ -8,11 +8,12 @@ from pathlib import Path
 import numpy as np
 
 from tactile_servo.core.pad.jacobian_servo import Demonstration
+from tactile_servo.core.pad.ncc import normalized_cross_correlation
 from tactile_servo.core.pad.teach_motion import TeachMotion
 from tactile_servo.spec.experiment import Experiment
 from tactile_servo.spec.pad_nodes import PadTeacherParams
 
-__all__ = ["teach_window", "teach_frames", "cut_demonstration"]
+__all__ = ["teach_window", "teach_frames", "cut_demonstration", "self_similarity"]
 
 
 def teach_window(s, exp: Experiment, overrides: dict) -> tuple[float, float]:
@@ -44,3 +45,25 @@ def cut_demonstration(exp: Experiment, overrides: dict, s, source: str, target: 
     demo.save(target)
     return {"file": str(target.resolve()), "steps": demo.steps, "rate_hz": rate,
             "source": source}
+
+
+def self_similarity(demo: Demonstration, threshold: float = 0.9, far_m: float = 0.010,
+                    every: int = 20) -> dict:
+    """How discriminative NCC matching is on a demonstration: for every ``every``-th step, how
+    many of the following steps in a row still match it (NCC >= ``threshold``), and whether a
+    step more than ``far_m`` away along y matches it (an alias). The taught joints' y is the
+    face's along the path (the teach run holds roll at zero)."""
+    ncc = normalized_cross_correlation
+    y = demo.taught_poses[:, 0]
+    run_lengths, aliased, sampled = [], 0, list(range(0, demo.steps, every))
+    for k in sampled:
+        n = 0
+        while k + n + 1 < demo.steps and ncc(demo.images[k], demo.images[k + n + 1]) >= threshold:
+            n += 1
+        run_lengths.append(n)
+        far = np.flatnonzero(np.abs(y - y[k]) > far_m)
+        if any(ncc(demo.images[k], demo.images[j]) >= threshold for j in far):
+            aliased += 1
+    return {"sampled": len(sampled), "next_matching_median": float(np.median(run_lengths)),
+            "next_matching_range": [int(min(run_lengths)), int(max(run_lengths))],
+            "aliased": aliased}

@@ -178,6 +178,10 @@ def score(s: PadSeries, exp: Experiment, *, seed: int, duration_s: float, wall_t
            "completed": complete, "final_status": status[-1] if status else None,
            "failed_step": failed[0] if failed else None,
            "teach_duration_s": demo.steps / demo.rate_hz}
+    # how far along the taught path the servo got: the taught y of the last step it matched
+    last = min(out["steps_matched"], demo.steps) - 1
+    out["tracked_y_m"] = (float(poses(demo.taught_poses[[0, last]])[1, 0]
+                                - poses(demo.taught_poses[[0]])[0, 0]) if last >= 0 else 0.0)
     out["time_to_complete_s"] = float(t[status.index("COMPLETE")] - t[0]) if complete else None
     out["time_ratio"] = (out["time_to_complete_s"] / out["teach_duration_s"]) if complete \
         else None

@@ -13,6 +13,7 @@ drawn again on its own (and on any machine) from the file alone. Every scenario 
       count: 200                     # the default --count
       draws:                         # node.param: {uniform: [low, high]} | {choice: [a, b, ...]}
         bottle_sim.sim.world.bottle.mass_kg: {uniform: [0.35, 0.65]}
+        # a list parameter, each element over its own range: {uniform: [[lows], [highs]]}
       pushes:                        # optional: pushes on the bottle (paper 000, Fig. 9)
         param: bottle_sim.sim.world.disturbance   # its times_s and impulses_n_s are set
         count: [1, 3]                # pushes per run (both ends included)
@@ -54,7 +55,10 @@ class Draw:
 
     def sample(self, rng: np.random.Generator) -> Any:
         if self.kind == "uniform":
-            return float(rng.uniform(*self.values))
+            low, high = self.values
+            if isinstance(low, tuple):  # a list parameter: each element over its own range
+                return [round(float(v), 9) for v in rng.uniform(low, high)]
+            return float(rng.uniform(low, high))
         return self.values[int(rng.integers(len(self.values)))]
 
 
@@ -131,6 +135,18 @@ def _pair(where: str, value, kind=float) -> tuple:
     return low, high
 
 
+def _uniform_range(where: str, value) -> tuple:
+    """[low, high] of numbers, or of equal-length lists (a list parameter drawn per element)."""
+    if isinstance(value, (list, tuple)) and len(value) == 2 and all(
+            isinstance(v, (list, tuple)) for v in value):
+        low, high = value
+        if len(low) != len(high) or not low:
+            raise ConfigError(where, value, "[[lows], [highs]] of the same length")
+        pairs = [_pair(where, [a, b]) for a, b in zip(low, high)]
+        return tuple(a for a, _ in pairs), tuple(b for _, b in pairs)
+    return _pair(where, value)
+
+
 def _node_param(where: str, name: str) -> str:
     node, dot, rest = str(name).partition(".")
     if not (node and dot and rest):
@@ -169,7 +185,7 @@ def load_scenario_set(path: str | Path) -> ScenarioSet:
             raise ConfigError(w, spec, "{uniform: [low, high]} or {choice: [values]}")
         kind, values = next(iter(spec.items()))
         if kind == "uniform":
-            draws.append(Draw(param, kind, _pair(f"{w}.uniform", values)))
+            draws.append(Draw(param, kind, _uniform_range(f"{w}.uniform", values)))
         else:
             if not isinstance(values, list) or not values:
                 raise ConfigError(f"{w}.choice", values, "a non-empty list")

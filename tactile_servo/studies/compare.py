@@ -87,9 +87,10 @@ def compare_on_scenarios(experiments: list[str], scenarios: str, count: int | No
     scenario_set = load_scenario_set(resolve_config_path(scenarios))
     exps = [load_experiment(resolve_config_path(p)) for p in experiments]
     names = [e.name for e in exps]
-    if len(set(names)) != len(names) or {e.run.analysis.module for e in exps} != {"bottle"}:
-        raise ValueError(f"--scenarios compares bottle experiments of different names, got "
-                         f"{names}")
+    modules = {e.run.analysis.module for e in exps}
+    if len(set(names)) != len(names) or len(modules) != 1:
+        raise ValueError(f"--scenarios compares experiments of one kind (bottle or pad) and "
+                         f"different names, got {names} ({sorted(modules)})")
     runs, failed, ids = {}, {}, []
     for path, exp in zip(experiments, exps):
         mine = [s for s in sets if s.partition(".")[0] in exp.nodes]
@@ -98,6 +99,9 @@ def compare_on_scenarios(experiments: list[str], scenarios: str, count: int | No
         runs[exp.name] = [r["metrics"] for r in result.rows if r["status"] == "ok"]
         failed[exp.name] = [r["run_id"] for r in result.rows if r["status"] != "ok"]
         ids = [r["task"].scenario["index"] for r in result.rows]
+    if modules == {"pad"}:
+        return _pad_scenarios_result(out, scenarios, scenario_set.name, names, experiments,
+                                     runs, failed, ids, sets)
     summary = {n: aggregate(runs[n]) for n in names if runs[n]}
     n_cases = len(ids)
     label = (f"{n_cases} scenarios of {scenario_set.name} ({scenarios}); mean (min .. max) over "
@@ -112,6 +116,24 @@ def compare_on_scenarios(experiments: list[str], scenarios: str, count: int | No
                                                  [], sets, label))
     scenario_figure(out, names, runs)
     result["figures"] = ["scenarios.png"]
+    return result
+
+
+def _pad_scenarios_result(out: Path, scenarios: str, set_name: str, names: list[str],
+                          experiments: list[str], runs: dict, failed: dict, ids: list[int],
+                          sets) -> dict:
+    """The pad's table over scenarios: one row per experiment and scenario."""
+    labels = [f"{set_name}-{i:05d}" for i in ids]
+    result = {"scenarios": scenarios, "count": len(ids),
+              "experiments": dict(zip(names, experiments)), "sets": list(sets),
+              "failed_runs": failed, "runs": runs}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "comparison.json").write_text(json.dumps(result, indent=2))
+    text = pad_markdown(names, runs, labels, sets, label_name="scenario")
+    text += "".join(f"- {n}: {len(f)} runs failed to run ({', '.join(f[:5])})\n"
+                    for n, f in failed.items() if f)
+    (out / "comparison.md").write_text(text)
+    result["figures"] = []
     return result
 
 

@@ -161,8 +161,9 @@ def scenario_figure(out: Path, names: list[str], runs: dict) -> None:
     plt.close(fig)
 
 
-COMPARE_KEYS = ("steps_matched", "steps_total", "failed_step", "time_to_complete_s",
-                "teach_duration_s", "ncc_at_switch", "path_error_m", "max_contact_force_n")
+COMPARE_KEYS = ("steps_matched", "steps_total", "tracked_y_m", "failed_step",
+                "time_to_complete_s", "teach_duration_s", "ncc_at_switch", "path_error_m",
+                "max_contact_force_n")
 
 
 def _pad_cell(key: str, value) -> str:
@@ -172,17 +173,22 @@ def _pad_cell(key: str, value) -> str:
         return f"{value['min']:.3f} / {value['median']:.3f}"
     if key == "path_error_m":
         return f"{1e3 * value['max']:.2f} / {1e3 * value['rms']:.2f}"
+    if key == "tracked_y_m":
+        return f"{1e3 * value:.1f}"
     return f"{value:.3g}" if isinstance(value, float) else str(value)
 
 
-def pad_markdown(names: list[str], runs: dict[str, list[dict]], seeds: list[int],
-                 sets=()) -> str:
-    """One row per experiment and seed with the issue's keys, then completions per experiment."""
-    header = ["experiment", "seed", "steps matched", "failed step", "time to complete [s]",
+def pad_markdown(names: list[str], runs: dict[str, list[dict]], seeds: list,
+                 sets=(), label_name: str = "seed") -> str:
+    """One row per experiment and seed (or scenario) with the issue's keys, then completions
+    and the largest path error at a match per experiment."""
+    header = ["experiment", label_name, "steps matched", "tracked along y [mm]", "failed step",
+              "time to complete [s]",
               "teach [s]", "NCC at switch min / median", "path error max / RMS [mm]",
               "max contact force [N]"]
-    lines = [f"Seeds {', '.join(map(str, seeds))}." + (f" Overrides: {', '.join(sets)}."
-                                                       if sets else ""), "",
+    first = (f"Seeds {', '.join(map(str, seeds))}." if label_name == "seed" else
+             f"{len(seeds)} scenarios: {seeds[0]} .. {seeds[-1]}." if seeds else "No runs.")
+    lines = [first + (f" Overrides: {', '.join(sets)}." if sets else ""), "",
              "| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     for n in names:
         for seed, r in zip(seeds, runs[n]):
@@ -193,9 +199,12 @@ def pad_markdown(names: list[str], runs: dict[str, list[dict]], seeds: list[int]
     for n in names:
         done = [r for r in runs[n] if r["completed"]]
         ratio = [r["time_to_complete_s"] / r["teach_duration_s"] for r in done]
+        errors = [r["path_error_m"]["max"] for r in runs[n] if r.get("path_error_m")]
         lines.append(f"- {n}: {len(done)} of {len(runs[n])} runs matched every step"
                      + (f"; time to complete / teach duration {min(ratio):.2f} .. "
-                        f"{max(ratio):.2f}" if ratio else ""))
+                        f"{max(ratio):.2f}" if ratio else "")
+                     + (f"; path error at a match at most {1e3 * max(errors):.2f} mm"
+                        if errors else ""))
     return "\n".join(lines) + "\n"
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["objective"]
+__all__ = ["objective", "pad_objective"]
 
 
 def objective(rows: list[dict]) -> float:
@@ -13,6 +13,9 @@ def objective(rows: list[dict]) -> float:
     0.1 m, capped below 1, weight 0.4999). So a controller that drops the bottle in every run
     is still ranked: the longer it keeps it, the better (before, every such point scored the
     same and the search had nothing to follow)."""
+    if any(r["status"] == "ok" and "steps_total" in r["metrics"] for r in rows):
+        return pad_objective(rows)
+
     def fell(r):
         return r["status"] != "ok" or r["metrics"].get("bottle_fell")
 
@@ -24,3 +27,22 @@ def objective(rows: list[dict]) -> float:
     soon = float(np.mean(off)) if off else 0.0
     error = min(float(np.mean(rms)) / 0.1, 1.0) if rms else 1.0
     return len(falls) + 0.5 * soon + 0.4999 * error
+
+
+def pad_objective(rows: list[dict]) -> float:
+    """Paper 001's servo, the same shape: the runs that did not match every step (and failed
+    runs) first; among equal counts, the mean share of the steps they left unmatched (weight
+    0.5), then, over the completed runs, the time to complete against the teach duration (up to
+    2x) and the path error's RMS at the matches (up to 3 mm), equally weighted (weight 0.4999)."""
+    def done(r):
+        return r["status"] == "ok" and r["metrics"]["completed"]
+
+    left = [r for r in rows if not done(r)]
+    unmatched = [1.0 if r["status"] != "ok" else
+                 1.0 - r["metrics"]["steps_matched"] / max(r["metrics"]["steps_total"], 1)
+                 for r in left]
+    quality = [0.5 * min(r["metrics"]["time_ratio"] / 2.0, 1.0)
+               + 0.5 * min(r["metrics"]["path_error_m"]["rms"] / 0.003, 1.0)
+               for r in rows if done(r)]
+    share = float(np.mean(unmatched)) if unmatched else 0.0
+    return len(left) + 0.5 * share + 0.4999 * (float(np.mean(quality)) if quality else 1.0)

@@ -34,7 +34,8 @@ def pad_run(matched, total=1570, t=None, failed=None):
     return {"steps_matched": matched, "steps_total": total, "completed": matched == total,
             "failed_step": failed, "time_to_complete_s": t, "teach_duration_s": 15.7,
             "ncc_at_switch": {"min": 0.9, "median": 0.97},
-            "path_error_m": {"max": 0.002, "rms": 0.0005}, "max_contact_force_n": 9.5}
+            "path_error_m": {"max": 0.002, "rms": 0.0005}, "max_contact_force_n": 9.5,
+            "tracked_y_m": matched * 1e-4}
 
 
 def test_the_pad_comparison_has_a_row_per_run_and_counts_completions():
@@ -43,9 +44,13 @@ def test_the_pad_comparison_has_a_row_per_run_and_counts_completions():
     runs = {"updated": [pad_run(1570, t=16.0), pad_run(1570, t=17.27)],
             "fixed": [pad_run(52, failed=52), pad_run(51, failed=51)]}
     md = pad_markdown(["updated", "fixed"], runs, [1, 2])
-    assert "| updated | 1 | 1570 / 1570 | - | 16 | 15.7 | 0.900 / 0.970 | 2.00 / 0.50 | 9.5 |" \
-        in md
-    assert "| fixed | 2 | 51 / 1570 | 51 | - |" in md
+    assert "| updated | 1 | 1570 / 1570 | 157.0 | - | 16 | 15.7 | 0.900 / 0.970 | 2.00 / 0.50 " \
+           "| 9.5 |" in md
+    assert "| fixed | 2 | 51 / 1570 | 5.1 | 51 | - |" in md
     assert "- updated: 2 of 2 runs matched every step; time to complete / teach duration " \
-           "1.02 .. 1.10" in md
-    assert "- fixed: 0 of 2 runs matched every step\n" in md
+           "1.02 .. 1.10; path error at a match at most 2.00 mm" in md
+    assert "- fixed: 0 of 2 runs matched every step; path error at a match at most 2.00 mm\n" in md
+    scenarios = pad_markdown(["fixed"], runs, ["pad_eval-00000", "pad_eval-00001"],
+                             label_name="scenario")
+    assert scenarios.startswith("2 scenarios: pad_eval-00000 .. pad_eval-00001.")
+    assert "| fixed | pad_eval-00001 | 51 / 1570 |" in scenarios

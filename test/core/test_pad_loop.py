@@ -188,3 +188,60 @@ def test_a_missing_demonstration_is_taught_first(tmp_path):
     assert m["steps_total"] == made.steps == shipped.steps == 1100
     assert np.array_equal(made.images, shipped.images)
     assert np.array_equal(made.taught_poses, shipped.taught_poses)
+
+
+def test_the_teach_run_fit_recovers_a_linear_pad_and_averages_a_bead_pattern_away():
+    """The conventional fixed Jacobian (least squares over a whole teach run, eq. 20): on images
+    linear in y it recovers the slope exactly; on the shipped object-1 demonstration, whose
+    image changes along y turn sign every few millimetres, the whole run's fit is a small
+    fraction of the start region's slope (paper 001, Fig. 2: one linear map cannot hold along
+    the pattern)."""
+    from tactile_servo.core.pad.jacobian_servo import Demonstration
+    from tactile_servo.tools.fit_jacobian import fit_teach_jacobian
+
+    probes = JacobianFile.load(resolve_config_path("jacobians/start_region_all.npz"))
+    rng = np.random.default_rng(5)
+    slope = rng.normal(size=(5, 8)) * 1e4  # kPa/m
+    ys = np.arange(200) * 1e-4
+    linear = Demonstration(np.array([1.0 + slope * y for y in ys]), 100.0, "linear",
+                           np.column_stack([ys, np.full(200, -0.008), np.zeros(200)]))
+    fit = fit_teach_jacobian(linear, probes, lag=10)
+    assert fit.J[:, 0] == pytest.approx(slope.ravel(), rel=1e-4)
+    assert np.array_equal(fit.J[:, 1:], probes.J[:, 1:])  # z and roll: the probes'
+    shipped = Demonstration.load(resolve_config_path("demonstrations/object1.npz"))
+    whole = fit_teach_jacobian(shipped, probes, lag=10)
+    assert np.linalg.norm(whole.J[:, 0]) < 0.2 * np.linalg.norm(probes.J[:, 0])
+    with pytest.raises(ValueError, match="lag"):
+        fit_teach_jacobian(linear, probes, lag=0)
+
+
+def test_self_similarity_counts_the_next_matching_steps_and_aliases():
+    """On a pattern that repeats every 10 mm every step has an alias 10 mm on; on a ramp none."""
+    from tactile_servo.analysis.demonstration import self_similarity
+    from tactile_servo.core.pad.jacobian_servo import Demonstration
+
+    ys = np.arange(400) * 1e-4  # 40 mm in 0.1 mm steps
+    x = (np.arange(8) - 3.5) * 0.003
+    periodic = np.array([np.tile(np.cos(2 * np.pi * (x + y) / 0.010), (5, 1)) for y in ys])
+    poses = np.column_stack([ys, np.zeros(400), np.zeros(400)])
+    stats = self_similarity(Demonstration(periodic, 100.0, "periodic", poses), every=100)
+    assert stats["sampled"] == 4 and stats["aliased"] == 4
+    assert 5 <= stats["next_matching_median"] <= 20
+    ramp = np.array([np.tile(np.exp(-((x - (y - 0.02)) / 0.004) ** 2), (5, 1)) for y in ys])
+    assert self_similarity(Demonstration(ramp, 100.0, "one bump", poses), every=100)[
+        "aliased"] == 0
+
+
+def test_regulation_reaches_a_taught_image_from_a_small_offset_and_writes_its_basins(tmp_path):
+    """The regulation study on a one-point grid: 1 mm beside the taught start, both Jacobians
+    (the probe one is taken there) bring the pad back onto the taught image's pose."""
+    from tactile_servo.studies.regulation import RegulationSpec, regulation_study
+
+    spec = RegulationSpec(steps=[0], y_offsets_m=[0.001], z_offsets_m=[0.0],
+                          roll_offsets_rad=[0.0], duration_s=2.0)
+    result = regulation_study(spec, tmp_path, workers=1)
+    assert len(result["rows"]) == 4  # two planes, dynamic and fixed
+    assert all(r["converged"] for r in result["rows"]), [r["error"] for r in result["rows"]]
+    assert (tmp_path / "basins.png").stat().st_size > 0
+    assert json.loads((tmp_path / "regulation.json").read_text())["summary"][
+        "step 0, y-z, dynamic"] == "1 of 1"

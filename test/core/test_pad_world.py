@@ -3,7 +3,7 @@ parameter files, the barometric pad (no ROS)."""
 import numpy as np
 import pytest
 
-from sim_bridge.pad.sensor import PadConfig, PadSensor
+from sim_bridge.pad.sensor import PadConfig, PadContacts, PadSensor
 from sim_bridge.pad.world import PadWorld, PadWorldConfig
 from tactile_servo.core.config import ConfigError
 from tactile_servo.spec.objects import ObjectConfig, load_object
@@ -13,7 +13,7 @@ def settle(world, pose, steps=400):
     world.set_joint_command(pose)
     for _ in range(steps):
         world.step()
-    return world.contact_points()
+    return world.contacts()
 
 
 @pytest.fixture(scope="module")
@@ -24,8 +24,8 @@ def world():
 
 
 def test_pressing_deeper_gives_more_force_and_no_contact_above_the_beads(world):
-    _, f_above = settle(world, [0.0, -0.006, 0.0])  # face 4 mm above the object, 1 mm above beads
-    forces = [settle(world, [0.0, z, 0.0])[1].sum() for z in (-0.0075, -0.008, -0.0085)]
+    f_above = settle(world, [0.0, -0.006, 0.0]).forces_n  # 4 mm above the object, 1 above beads
+    forces = [settle(world, [0.0, z, 0.0]).forces_n.sum() for z in (-0.0075, -0.008, -0.0085)]
     assert f_above.size == 0
     assert 0.5 < forces[0] < forces[1] < forces[2] < 50.0, forces
 
@@ -37,9 +37,10 @@ def test_the_contacts_move_with_the_pad_and_the_image_carries_their_force(world)
     pad = PadSensor(PadConfig().noise_free(), seed=1)
     contacts = []
     for y in (0.0, 0.002):
-        xy, f = settle(world, [y, -0.008, 0.0])
+        c = settle(world, [y, -0.008, 0.0])
+        xy, f = c.xy_m, c.forces_n
         contacts.append(xy[np.argsort(xy[:, 1])])
-        total = pad.read(xy, f).sum() * 1e3 * pad.config.layout.pitch_m ** 2  # back to newtons
+        total = pad.read(c).sum() * 1e3 * pad.config.layout.pitch_m ** 2  # back to newtons
         assert 0.6 * f.sum() < total < 1.05 * f.sum()
     middle = lambda c: c[np.abs(c[:, 1]) < 0.015]  # beads that stay under the pad
     a, b = middle(contacts[0]), middle(contacts[1])
@@ -48,12 +49,65 @@ def test_the_contacts_move_with_the_pad_and_the_image_carries_their_force(world)
 
 
 def test_the_read_out_is_seeded_and_noisy_only_when_asked():
-    xy, f = np.array([[0.0, 0.001]]), np.array([2.0])
-    a, b = PadSensor(PadConfig(), 3).read(xy, f), PadSensor(PadConfig(), 3).read(xy, f)
+    c = PadContacts.points([[0.0, 0.001]], [2.0])
+    a, b = PadSensor(PadConfig(), 3).read(c), PadSensor(PadConfig(), 3).read(c)
     assert np.array_equal(a, b)
     clean = PadSensor(PadConfig().noise_free(), 3)
-    assert np.array_equal(clean.read(xy, f), clean.read(xy, f))
-    assert not np.array_equal(PadSensor(PadConfig(), 4).read(xy, f), a)
+    assert np.array_equal(clean.read(c), clean.read(c))
+    assert not np.array_equal(PadSensor(PadConfig(), 4).read(c), a)
+
+
+def bead_image(radius_m: float, contact_patch: bool):
+    """The noise-free image of one bead 3 mm high pressed 1.5 mm into the pad."""
+    obj = ObjectConfig(name="one bead", body_width_m=0.03, kinds=["sphere"],
+                       positions_y_m=[0.0012], sizes_m=[radius_m], heights_m=[0.003])
+    w = PadWorld(PadWorldConfig(initial_pose=[0.0, -0.0085, 0.0]), obj)
+    try:
+        c = settle(w, [0.0, -0.0085, 0.0], steps=600)
+    finally:
+        w.close()
+    cfg = PadConfig().noise_free()
+    cfg.layout.contact_patch = contact_patch
+    return PadSensor(cfg, 1).read(c), c
+
+
+def test_beads_of_equal_height_and_different_radius_press_different_images():
+    """The elastomer feels shape: at the same indentation and force, a bead of 8 mm radius
+    spreads its force over a wider patch than one of 2 mm (a lower, wider peak). With every
+    contact a point (the earlier model) the two images are the same."""
+    small, c_small = bead_image(0.002, contact_patch=True)
+    large, c_large = bead_image(0.008, contact_patch=True)
+    assert c_small.radii_m.tolist() == [[0.002, 0.002]] and c_large.radii_m.tolist() == \
+        [[0.008, 0.008]]
+    assert c_small.forces_n == pytest.approx(c_large.forces_n, rel=1e-3)  # same force
+    assert c_small.depth_m[0] == pytest.approx(0.0015, abs=2e-4)
+    assert large.max() < 0.85 * small.max()
+    assert np.linalg.norm(large - small) > 0.1 * np.linalg.norm(small)
+    points_small, _ = bead_image(0.002, contact_patch=False)
+    points_large, _ = bead_image(0.008, contact_patch=False)
+    assert np.allclose(points_small, points_large, atol=0.02)
+
+
+def test_a_patch_shares_the_contact_force_and_grows_with_radius_and_depth():
+    pad = PadSensor(PadConfig().noise_free(), 1)
+
+    def spread(radius, depth):
+        c = PadContacts(np.array([[0.0, 0.0]]), np.array([3.0]), np.array([depth]),
+                        np.array([[radius, radius]]))
+        xy, f = pad.patch_elements(c)
+        assert f.sum() == pytest.approx(3.0) and np.all(f >= 0)
+        return float(np.sqrt(np.average(np.sum(xy**2, axis=1), weights=f)))
+
+    assert spread(0.002, 0.001) < spread(0.006, 0.001)
+    assert spread(0.004, 0.0005) < spread(0.004, 0.002)
+    disc = PadContacts(np.array([[0.0, 0.0]]), np.array([3.0]), np.array([0.001]),
+                       np.array([[np.inf, 0.004]]))
+    xy, _ = pad.patch_elements(disc)
+    assert np.all(xy[:, 0] == 0.0) and np.ptp(xy[:, 1]) > 0.005  # a strip across the pad
+    flat = PadContacts(np.array([[0.001, 0.002]]), np.array([1.0]), np.array([0.001]),
+                       np.array([[np.inf, np.inf]]))
+    xy, f = pad.patch_elements(flat)
+    assert xy.tolist() == [[0.001, 0.002]] and f.tolist() == [1.0]  # a flat face: its point
 
 
 def test_the_shipped_objects_share_their_starting_region_and_differ_after_it():

@@ -80,3 +80,16 @@ def test_a_bad_set_is_refused_naming_the_field(tmp_path, change, field):
     with pytest.raises(ConfigError) as err:
         load_scenario_set(path)
     assert err.value.name.endswith(f"scenarios.{field}"), err.value.name
+
+
+def test_the_pad_sets_are_disjoint_and_draw_the_start_pose_per_element():
+    train = load_scenario_set(resolve_config_path("scenarios/pad_train.yaml"))
+    evaluation = load_scenario_set(resolve_config_path("scenarios/pad_eval.yaml"))
+    assert train.sim_seeds[1] < evaluation.sim_seeds[0]
+    key = "pad_sim.sim.world.initial_pose"
+    poses = np.array([s.values[key] for s in evaluation.scenarios(50)])
+    assert poses.shape == (50, 3)
+    assert np.all(np.abs(poses[:, 0]) <= 0.005) and np.all(np.abs(poses[:, 2]) <= 0.02)
+    assert np.all((poses[:, 1] >= -0.0085) & (poses[:, 1] <= -0.0075))
+    assert np.ptp(poses[:, 0]) > 0.008  # the elements are drawn apart, each over its range
+    assert f"{key}=[" in evaluation.scenario(0).sets()[0]

@@ -210,6 +210,89 @@ def test_sequencer_advances_at_the_threshold_only():
     assert seq.done and len(seq.ncc_at_switch) == 3
 
 
+def test_the_travel_gate_refuses_a_match_where_the_pad_has_not_travelled():
+    """A periodic pattern (beads every 10 mm): the image 10 mm on matches the step exactly, but
+    the servo's own travel says the pad is not there, so the step is refused; where the travel
+    agrees it is accepted. The first step takes the gate's origin."""
+    demo, ys = demo_along_y(steps=60)  # 0.25 mm per step
+    cfg = SequencerConfig(ncc_threshold=0.9, travel_window_m=0.002)
+    seq = StepSequencer(demo, cfg)
+    seq.observe(0.0, demo.images[0], travel=np.array([0.003, 0.0, 0.0]))
+    assert seq.index == 1 and seq.travel_origin.tolist() == [0.003, 0.0]
+    for k in range(1, 40):  # travelled with the steps: every one accepted
+        seq.observe(0.01 * k, demo.images[k], travel=np.array([0.003 + ys[k], 0.0, 0.0]))
+    assert seq.index == 40 and seq.travel_rejections == 0
+    aliased = bead_image(ys[40] + 0.010)  # one bead spacing on: the same image
+    assert normalized_cross_correlation(aliased, demo.images[40]) > 0.999
+    seq.observe(0.5, aliased, travel=np.array([0.003 + ys[40] + 0.010, 0.0, 0.0]))
+    assert seq.index == 40 and seq.travel_rejections == 1
+    assert seq.travel_error(np.array([0.003 + ys[40] + 0.010, 0.0, 0.0])) == \
+        pytest.approx(0.010)
+    plain = StepSequencer(demo, SequencerConfig(ncc_threshold=0.9))  # the paper's rule
+    plain.index = 40
+    plain.observe(0.5, aliased, travel=np.array([0.013, 0.0, 0.0]))
+    assert plain.index == 41
+
+
+def test_the_first_step_can_ask_for_a_closer_match():
+    demo, _ = demo_along_y(steps=5)
+    near = bead_image(0.0006)  # 0.6 mm off the taught start
+    ncc = normalized_cross_correlation(near, demo.images[0])
+    assert 0.9 < ncc < 0.99
+    seq = StepSequencer(demo, SequencerConfig(ncc_threshold=0.9, first_step_ncc=0.99))
+    seq.observe(0.0, near)
+    assert seq.index == 0
+    seq.observe(0.01, demo.images[0])
+    assert seq.index == 1
+    seq.observe(0.02, near)  # later steps: the paper's threshold
+    assert seq.index == 2
+
+
+def test_the_excitation_is_a_square_wave_per_dof_within_the_limits_and_the_pull_follows_travel():
+    demo, ys = demo_along_y(steps=60)
+    cfg = JacobianServoConfig(contact_min=0.0)
+    cfg.pi.gain = [0.0, 0.0, 0.0]  # the excitation alone
+    cfg.pi.excitation = [0.002, 0.0005, 0.01]
+    cfg.pi.excitation_hz = [5.0, 7.0, 3.0]
+    servo = JacobianServo(numeric_jacobian(), demo, cfg)
+    v = np.array([servo.update(0.01 * k, demo.images[0]).velocity for k in range(100)])
+    assert np.allclose(np.abs(v), [0.002, 0.0005, 0.01])
+    flips = (np.diff(np.sign(v), axis=0) != 0).sum(axis=0)  # 2 per period over 1 s
+    assert flips.tolist() == [9, 13, 5]
+    assert np.allclose(v.mean(axis=0), 0.0, atol=[2.1e-4, 1e-4, 2.1e-3])
+    cfg.pi.max_velocity = [0.001, 0.01, 0.05]
+    servo = JacobianServo(numeric_jacobian(), demo, cfg)
+    assert abs(servo.update(0.0, demo.images[0]).velocity[0]) == 0.001  # clipped
+    # the pull: the desired step 5 mm (20 steps) ahead of the servo's travel
+    cfg = JacobianServoConfig(contact_min=0.0)
+    cfg.pi.gain = [0.0, 0.0, 0.0]
+    cfg.pi.travel_gain = 2.0
+    servo = JacobianServo(numeric_jacobian(), demo, cfg)
+    first = servo.update(0.0, demo.images[0]).velocity  # matches step 0 at travel 0
+    assert first[0] == pytest.approx(2.0 * ys[1])  # the next step's taught travel
+    servo.sequencer.index = 20
+    out = servo.update(0.01, demo.images[0])  # travelled first[0] * 0.01 s since
+    assert out.velocity[0] == pytest.approx(2.0 * (ys[20] - first[0] * 0.01))
+    assert out.velocity[1:].tolist() == [0, 0]
+
+
+def test_the_taught_y_column_is_the_demonstrations_slope_where_the_pad_should_be():
+    from tactile_servo.core.pad.jacobian_servo import taught_y_slope
+
+    demo, ys = demo_along_y(steps=60)  # 0.25 mm per step
+    slope = taught_y_slope(demo, 0.0005)
+    k = 30
+    expected = ((demo.images[k + 2] - demo.images[k - 2]) / (ys[k + 2] - ys[k - 2])).ravel()
+    assert slope[k] == pytest.approx(expected)
+    assert slope[0] == pytest.approx(((demo.images[2] - demo.images[0]) / ys[2]).ravel())
+    cfg = JacobianServoConfig(contact_min=0.0, taught_y_column=True, taught_slope_m=0.0005)
+    servo = JacobianServo(numeric_jacobian(), demo, cfg)
+    servo.sequencer.index = k
+    servo.update(0.0, demo.images[k])  # the first image: no update, the column set at step k
+    assert servo.estimator.J[:, 0] == pytest.approx(slope[k])
+    assert servo.estimator.J[:, 1:] == pytest.approx(numeric_jacobian()[:, 1:])
+
+
 @pytest.mark.parametrize("images,poses,field", [
     (np.zeros((0, 5, 8)), np.zeros((0, 3)), "images"),
     (np.full((2, 5, 8), np.nan), np.zeros((2, 3)), "images"),

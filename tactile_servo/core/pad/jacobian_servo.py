@@ -6,7 +6,12 @@ Per pressure image (the pad's frame, flattened to ``p``, n tactels):
    step; when the normalised cross-correlation of the observed image with it reaches
    ``ncc_threshold`` (0.9, the paper's), the next step becomes the desired one, until every
    step is matched. A step not matched within ``step_timeout_s`` ends the run as a failure
-   naming the step (never a hang).
+   naming the step (never a hang). Beyond the paper, a **travel gate** (``travel_window_m``):
+   a step is accepted only where the servo's own travel since it matched the first step (the
+   integral of the pose increments it commanded: odometry, not the robot's state) is within the
+   window of the taught travel to that step. Images along a bead pattern repeat (NCC >= 0.9
+   more than 10 mm apart on every shipped object), so without it a pad that slid one bead on
+   "matches" steps where it is not.
 2. **Jacobian update** (eq. 11-12,
    :class:`tactile_servo.core.pad.tactile_jacobian.JacobianEstimator`) from the image change
    since the last image and the pose increment the servo commanded in between (its own command:
@@ -15,7 +20,9 @@ Per pressure image (the pad's frame, flattened to ``p``, n tactels):
 3. **PI law** (eq. 4): ``u = K J^+ (e + (1/T_i) int e dt)``, ``e = p_des - p_cur``, with the
    damped pseudo-inverse of the estimate, the integral frozen while the command saturates
    (anti-windup), each DoF's velocity clipped to its limit. ``u`` is a pad velocity (y, z in m/s,
-   roll in rad/s); the IK turns the pose it integrates to joint commands.
+   roll in rad/s); the IK turns the pose it integrates to joint commands. Beyond the paper, an
+   optional square-wave excitation (``pi.excitation``) is added to it, so that the update keeps
+   seeing motion along every DoF (persistent excitation).
 
 Without contact (total pressure below ``contact_min``) the servo backs off: it commands
 ``back_off_speed_m_s`` away from the object (+z: the z stage's positive direction lifts the pad)
@@ -39,7 +46,8 @@ from tactile_servo.core.pad.tactile_jacobian import (JacobianEstimator, Jacobian
                                                      JacobianUpdate, damped_pseudo_inverse)
 
 __all__ = ["DemonstrationError", "Demonstration", "SequencerConfig", "StepSequencer",
-           "PiConfig", "JacobianServoConfig", "ServoStatus", "PadServoOutput", "JacobianServo"]
+           "PiConfig", "JacobianServoConfig", "taught_y_slope", "ServoStatus", "PadServoOutput",
+           "JacobianServo"]
 
 DOF = ("y", "z", "roll")
 
@@ -51,8 +59,9 @@ class DemonstrationError(InputError):
 @dataclass
 class Demonstration:
     """The taught sequence: one desired pressure image per step (rows x cols, the pad's unit),
-    the rate they were taken at, where they came from, and the taught pad poses (y, z, roll), kept
-    for evaluation only (the servo never reads them)."""
+    the rate they were taken at, where they came from, and the taught joint positions (y, z,
+    roll): how far the teach run had moved at each step, which the travel gate and the pull
+    compare with the servo's own travel, and the evaluation with the pad's pose."""
 
     images: np.ndarray  # (steps, rows, cols) float32
     rate_hz: float
@@ -108,6 +117,14 @@ class SequencerConfig:
                                  high=1.0)
     step_timeout_s: float = param(5.0, "a step not matched within this ends the run as a "
                                   "failure", unit="s", low=0.0, high=3600.0)
+    travel_window_m: float = param(0.0, "beyond the paper (0 = its rule alone): a step is "
+                                   "accepted only if the servo's commanded travel (y, z) since "
+                                   "the first step matched is within this of the taught travel "
+                                   "to the step", unit="m", low=0.0, high=1.0)
+    first_step_ncc: float = param(0.0, "beyond the paper (0 = ncc_threshold): the first step "
+                                  "needs this NCC, so that the servo has arrived at the taught "
+                                  "start where the travel gate takes its origin", low=0.0,
+                                  high=1.0)
     lookback_steps: int = param(0, "beyond the paper (0 = its rule alone): a step also needs "
                                 "the observed image to correlate at least as well with it as "
                                 "with the step this many steps back, so that the desired step "
@@ -125,6 +142,8 @@ class StepSequencer:
 
     def reset(self) -> None:
         self.index = 0
+        self.travel_origin: np.ndarray | None = None  # the servo's travel at the first match
+        self.travel_rejections = 0  # image matches the travel gate refused
         self.step_started_s: float | None = None
         self.ncc_at_switch: list[float] = []
         self.failed_step: int | None = None
@@ -138,9 +157,27 @@ class StepSequencer:
     def desired(self) -> np.ndarray:
         return self.demo.images[min(self.index, self.demo.steps - 1)]
 
-    def observe(self, stamp_s: float, image: np.ndarray) -> float:
-        """The NCC of ``image`` with the desired step; advances on a match, records a failure
-        on a time-out (the index then stays on the failed step)."""
+    def travel_lag(self, travel: np.ndarray) -> np.ndarray:
+        """Taught travel to the desired step minus the servo's ``travel`` since the first
+        match (y, z) [m]; zero before the first match."""
+        if self.travel_origin is None:
+            return np.zeros(2)
+        taught = self.demo.taught_poses
+        expected = taught[min(self.index, self.demo.steps - 1), :2] - taught[0, :2]
+        return expected - (np.asarray(travel)[:2] - self.travel_origin)
+
+    def travel_error(self, travel: np.ndarray | None) -> float:
+        """How far (y, z) the servo's ``travel`` since the first match is from the taught
+        travel to the desired step [m]; 0 before the first match or without a travel."""
+        if travel is None:
+            return 0.0
+        return float(np.linalg.norm(self.travel_lag(travel)))
+
+    def observe(self, stamp_s: float, image: np.ndarray,
+                travel: np.ndarray | None = None) -> float:
+        """The NCC of ``image`` with the desired step; advances on a match (within the travel
+        gate, if on, for ``travel``: the servo's commanded y, z since its start), records a
+        failure on a time-out (the index then stays on the failed step)."""
         if self.done or self.failed_step is not None:
             return self.last_ncc
         if self.step_started_s is None:
@@ -148,8 +185,19 @@ class StepSequencer:
         ncc = normalized_cross_correlation(self.desired, image)
         self.last_ncc = ncc
         back = self.config.lookback_steps
-        if ncc >= self.config.ncc_threshold and (back == 0 or self.index < back or ncc >= \
-                normalized_cross_correlation(self.demo.images[self.index - back], image)):
+        threshold = self.config.ncc_threshold
+        if self.index == 0 and self.config.first_step_ncc > 0:
+            threshold = self.config.first_step_ncc
+        matched = ncc >= threshold and (
+            back == 0 or self.index < back or
+            ncc >= normalized_cross_correlation(self.demo.images[self.index - back], image))
+        window = self.config.travel_window_m
+        if matched and window > 0 and self.travel_error(travel) > window:
+            self.travel_rejections += 1
+            matched = False
+        if matched:
+            if self.index == 0 and travel is not None:
+                self.travel_origin = np.asarray(travel, dtype=float)[:2].copy()
             self.ncc_at_switch.append(ncc)
             self.index += 1
             self.step_started_s = stamp_s
@@ -182,8 +230,26 @@ class PiConfig:
     max_velocity: list[float] = param([0.05, 0.01, 0.05], "velocity limits (y, z in m/s, roll in "
                                       "rad/s)", low=0.0, high=10.0, live=True)
 
+    excitation: list[float] = param([0.0, 0.0, 0.0], "beyond the paper: amplitude of a square "
+                                    "wave added to each DoF's velocity (y, z in m/s, roll in "
+                                    "rad/s), so that the update keeps learning every column "
+                                    "(persistent excitation); 0: none", low=0.0, high=1.0,
+                                    live=True)
+    travel_gain: float = param(0.0, "beyond the paper: once the first step matched, this times "
+                               "the travel gate's error along y (taught travel to the desired "
+                               "step minus the servo's own) is added to the y velocity, so that "
+                               "a pad the image no longer moves is pulled along the taught path; "
+                               "0: none", unit="1/s", low=0.0, high=1e4, live=True)
+    image_y_off_path: bool = param(True, "with the pull on: keep the image's own y correction "
+                                   "while the travel gate's error exceeds its window (false: "
+                                   "only the pull moves y until the pad is back within it)",
+                                   live=True)
+    excitation_hz: list[float] = param([5.0, 7.0, 3.0], "the square waves' frequencies (y, z, "
+                                       "roll), different so that the DoF are told apart",
+                                       unit="Hz", low=0.01, high=1000.0)
+
     def check(self):
-        for name in ("gain", "max_velocity"):
+        for name in ("gain", "max_velocity", "excitation", "excitation_hz"):
             if len(getattr(self, name)) != len(DOF):
                 raise ConfigError(name, getattr(self, name), f"{len(DOF)} values (y, z, roll)")
 
@@ -196,6 +262,12 @@ class JacobianServoConfig:
                                "(the pad's unit, summed over tactels)", low=0.0)
     back_off_speed_m_s: float = param(0.002, "speed away from the object without contact",
                                       unit="m/s", low=0.0, high=1.0)
+    taught_y_column: bool = param(False, "beyond the paper: the estimate's y column is the "
+                                  "demonstration's own image slope along y at the desired step "
+                                  "(central differences over taught_slope_m), the update "
+                                  "(eq. 11-12) learning z and roll around it")
+    taught_slope_m: float = param(0.001, "half the span of the demonstration's slope along y",
+                                  unit="m", low=1e-5, high=0.1)
     pi: PiConfig = field(default_factory=PiConfig)
     sequencer: SequencerConfig = field(default_factory=SequencerConfig)
     estimator: JacobianEstimatorConfig = field(default_factory=JacobianEstimatorConfig)
@@ -219,6 +291,7 @@ class PadServoOutput:
     condition: float  # of the Jacobian estimate
     update: JacobianUpdate | None
     message: str = ""
+    travel_error_m: float = 0.0  # the travel gate's measure for the desired step
 
     def status_values(self, steps_total: int) -> dict[str, str]:
         """This output as ``controller/jacobian_status`` carries it (one writer: the node
@@ -230,7 +303,23 @@ class PadServoOutput:
                 "update": u.status.value if u is not None else "NONE",
                 "update_norm": f"{u.change_norm:.6g}" if u is not None else "0",
                 "velocity": ",".join(f"{v:.9g}" for v in self.velocity),
+                "travel_error": f"{self.travel_error_m:.6g}",
                 "message": self.message}
+
+
+def taught_y_slope(demo: Demonstration, half_span_m: float) -> np.ndarray:
+    """(steps, n) the demonstration's image change per metre along y at each step: central
+    differences between the steps ``half_span_m`` before and after it (one-sided at the ends).
+    The taught joints' y is the face's along the path (the teach run holds roll at zero)."""
+    y = demo.taught_poses[:, 0]
+    images = demo.images.reshape(demo.steps, -1).astype(float)
+    lo = np.searchsorted(y, y - half_span_m).clip(0, demo.steps - 1)
+    hi = (np.searchsorted(y, y + half_span_m, side="right") - 1).clip(0, demo.steps - 1)
+    span = y[hi] - y[lo]
+    slope = np.zeros_like(images)
+    ok = span > 0
+    slope[ok] = (images[hi[ok]] - images[lo[ok]]) / span[ok, None]
+    return slope
 
 
 class JacobianServo:
@@ -245,12 +334,16 @@ class JacobianServo:
             raise DemonstrationError("images", f"{demonstration.images[0].size} tactels per "
                                                f"image, the Jacobian has {n} rows")
         self.sequencer = StepSequencer(demonstration, config.sequencer)
+        self._taught_slope = taught_y_slope(demonstration, config.taught_slope_m) \
+            if config.taught_y_column else None
         self._use_pi(config.pi)
         self.reset()
 
     def _use_pi(self, pi: PiConfig) -> None:
         self.gain = np.asarray(pi.gain, dtype=float)
         self.v_max = np.asarray(pi.max_velocity, dtype=float)
+        self.excitation = np.asarray(pi.excitation, dtype=float)
+        self.excitation_hz = np.asarray(pi.excitation_hz, dtype=float)
 
     def retune(self, config: JacobianServoConfig) -> None:
         """New PI gains, integral time or velocity limits (the live parameters of
@@ -265,6 +358,8 @@ class JacobianServo:
         self._integral = np.zeros(self.estimator.shape[0])
         self._last: tuple[float, np.ndarray] | None = None  # (stamp, image) of the last update
         self.velocity = np.zeros(len(DOF))  # commanded since the last image
+        self.travel = np.zeros(len(DOF))  # the integral of the commanded velocity (odometry)
+        self._start_s: float | None = None  # the first image's stamp (the excitation's phase)
 
     def _stop(self, status: ServoStatus, ncc: float, message: str,
               update: JacobianUpdate | None = None) -> PadServoOutput:
@@ -281,9 +376,14 @@ class JacobianServo:
                               f"image of {p.size} values, finite: {bool(np.all(np.isfinite(p)))}")
         dt = 0.0 if self._last is None else stamp_s - self._last[0]
         update = None
-        if self._last is not None and dt > 0 and cfg.update_jacobian:
-            # u(k) of eq. (5): the pose increment this servo commanded between the two images
-            update = self.estimator.update(p - self._last[1], self.velocity * dt)
+        if self._taught_slope is not None:  # the y column where the pad should be
+            self.estimator.J[:, 0] = self._taught_slope[min(self.sequencer.index,
+                                                            self.sequencer.demo.steps - 1)]
+        if self._last is not None and dt > 0:
+            self.travel = self.travel + self.velocity * dt
+            if cfg.update_jacobian:
+                # u(k) of eq. (5): the pose increment this servo commanded between the images
+                update = self.estimator.update(p - self._last[1], self.velocity * dt)
         self._last = (stamp_s, p)
         if p.sum() < cfg.contact_min:
             self._integral[:] = 0.0
@@ -295,7 +395,7 @@ class JacobianServo:
             return PadServoOutput(self.velocity.copy(), ServoStatus.NO_CONTACT,
                                   self.sequencer.index, math.nan, self.estimator.condition(),
                                   update, "no contact: backing off")
-        ncc = self.sequencer.observe(stamp_s, image)
+        ncc = self.sequencer.observe(stamp_s, image, self.travel)
         if self.sequencer.failed_step is not None:
             return self._stop(ServoStatus.FAILED, ncc, f"step {self.sequencer.failed_step} not "
                                                        f"matched within "
@@ -318,9 +418,21 @@ class JacobianServo:
         saturated = np.abs(v) > self.v_max
         if not saturated.any():
             self._integral = integral  # anti-windup: integrate only while unsaturated
+        if cfg.pi.travel_gain > 0:
+            lag = self.sequencer.travel_lag(self.travel)
+            window = cfg.sequencer.travel_window_m
+            if not cfg.pi.image_y_off_path and window > 0 and np.linalg.norm(lag) > window:
+                v[0] = 0.0  # off the taught path: the path alone brings the pad back
+            v[0] += cfg.pi.travel_gain * lag[0]
+        if np.any(self.excitation > 0):
+            if self._start_s is None:
+                self._start_s = stamp_s
+            phase = 2.0 * math.pi * self.excitation_hz * (stamp_s - self._start_s)
+            v = v + self.excitation * np.where(np.sin(phase) >= 0.0, 1.0, -1.0)
         v = np.clip(v, -self.v_max, self.v_max)
         if not np.all(np.isfinite(v)):
             return self._stop(ServoStatus.BAD_JACOBIAN, ncc, "non-finite command", update)
         self.velocity = v
         return PadServoOutput(v.copy(), ServoStatus.FOLLOWING, self.sequencer.index, ncc,
-                              self.estimator.condition(), update)
+                              self.estimator.condition(), update,
+                              travel_error_m=self.sequencer.travel_error(self.travel))

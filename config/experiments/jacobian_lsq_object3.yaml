@@ -1,0 +1,13 @@
+# Paper 001's conventional servo on object 3: the same law with one fixed Jacobian whose y
+# column is fitted by least squares over the whole teach run (eq. 20 over its 1 mm motions,
+# `tactile-servo fit-jacobian demonstrations/object3.npz --out config/jacobians/teach_object3.npz`;
+# the teach run moves along y only, so z and roll come from the start region's probes).
+experiment:
+  ros__parameters:
+    extends: experiments/jacobian_fixed_object3.yaml
+    name: jacobian_lsq_object3
+    controller: jacobian_lsq
+
+jacobian_servo:
+  ros__parameters:
+    jacobian_file: jacobians/teach_object3.npz
