@@ -293,6 +293,35 @@ def test_the_taught_y_column_is_the_demonstrations_slope_where_the_pad_should_be
     assert servo.estimator.J[:, 1:] == pytest.approx(numeric_jacobian()[:, 1:])
 
 
+def test_with_the_stage_lag_modelled_the_update_learns_from_the_lagged_increment():
+    """Eq. 5's u(k) is the commanded increment; with ``stage_time_constant_s`` the update is fed
+    the increment a first-order lag of the commanded pose makes (and the odometry stays the
+    command's)."""
+    demo, _ = demo_along_y(steps=60)
+    seen = {}
+    for tau in (0.0, 0.02):
+        cfg = JacobianServoConfig(contact_min=0.0, stage_time_constant_s=tau)
+        cfg.pi.gain = [0.0, 0.0, 0.0]
+        cfg.pi.excitation = [0.002, 0.0, 0.0]  # +2 mm/s along y for the first 0.1 s
+        servo = JacobianServo(numeric_jacobian(), demo, cfg)
+        inputs = []
+        real = servo.estimator.update
+        servo.estimator.update = lambda dp, u: (inputs.append(np.array(u)), real(dp, u))[1]
+        for k in range(4):
+            servo.update(0.01 * k, demo.images[0])
+        seen[tau] = np.array(inputs)[:, 0]
+        assert servo.travel[0] == pytest.approx(3 * 0.002 * 0.01)
+    assert seen[0.0] == pytest.approx([2e-5, 2e-5, 2e-5])
+    a = 1.0 - np.exp(-0.5)
+    stage, expected = 0.0, []
+    for k in range(1, 4):
+        step = a * (k * 2e-5 - stage)
+        stage += step
+        expected.append(step)
+    assert seen[0.02] == pytest.approx(expected)
+    assert seen[0.02].sum() < seen[0.0].sum()
+
+
 @pytest.mark.parametrize("images,poses,field", [
     (np.zeros((0, 5, 8)), np.zeros((0, 3)), "images"),
     (np.full((2, 5, 8), np.nan), np.zeros((2, 3)), "images"),

@@ -262,6 +262,11 @@ class JacobianServoConfig:
                                "(the pad's unit, summed over tactels)", low=0.0)
     back_off_speed_m_s: float = param(0.002, "speed away from the object without contact",
                                       unit="m/s", low=0.0, high=1.0)
+    stage_time_constant_s: float = param(0.0, "beyond the paper (0 = eq. 5's u(k), the "
+                                         "commanded increment): the update learns from the "
+                                         "increment a first-order lag of this time constant "
+                                         "makes of the commanded pose (the stages' own lag)",
+                                         unit="s", low=0.0, high=10.0)
     taught_y_column: bool = param(False, "beyond the paper: the estimate's y column is the "
                                   "demonstration's own image slope along y at the desired step "
                                   "(central differences over taught_slope_m), the update "
@@ -359,6 +364,7 @@ class JacobianServo:
         self._last: tuple[float, np.ndarray] | None = None  # (stamp, image) of the last update
         self.velocity = np.zeros(len(DOF))  # commanded since the last image
         self.travel = np.zeros(len(DOF))  # the integral of the commanded velocity (odometry)
+        self._stage = np.zeros(len(DOF))  # the travel through the stage's modelled lag
         self._start_s: float | None = None  # the first image's stamp (the excitation's phase)
 
     def _stop(self, status: ServoStatus, ncc: float, message: str,
@@ -381,9 +387,15 @@ class JacobianServo:
                                                             self.sequencer.demo.steps - 1)]
         if self._last is not None and dt > 0:
             self.travel = self.travel + self.velocity * dt
+            # u(k) of eq. (5): the pose increment this servo commanded between the images, or,
+            # with the stage's lag modelled, the increment a first-order lag of it made
+            u = self.velocity * dt
+            tau = cfg.stage_time_constant_s
+            if tau > 0:
+                u = (1.0 - math.exp(-dt / tau)) * (self.travel - self._stage)
+            self._stage = self._stage + u
             if cfg.update_jacobian:
-                # u(k) of eq. (5): the pose increment this servo commanded between the images
-                update = self.estimator.update(p - self._last[1], self.velocity * dt)
+                update = self.estimator.update(p - self._last[1], u)
         self._last = (stamp_s, p)
         if p.sum() < cfg.contact_min:
             self._integral[:] = 0.0
