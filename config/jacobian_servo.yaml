@@ -17,6 +17,10 @@ jacobian_servo:
       contact_min: 5.0
       # speed away from the object without contact [m/s]; allowed [0, 1] m/s
       back_off_speed_m_s: 0.002
+      # beyond the paper (0 = eq. 5's u(k), the commanded increment): the update learns from the
+      # increment a first-order lag of this time constant makes of the commanded pose (the stages'
+      # own lag) [s]; allowed [0, 10] s
+      stage_time_constant_s: 0.0
       # beyond the paper: the estimate's y column is the demonstration's own image slope along y at
       # the desired step (central differences over taught_slope_m), the update (eq. 11-12) learning
       # z and roll around it; allowed true or false
