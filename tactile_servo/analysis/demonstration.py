@@ -53,16 +53,17 @@ def self_similarity(demo: Demonstration, threshold: float = 0.9, far_m: float = 
     many of the following steps in a row still match it (NCC >= ``threshold``), and whether a
     step more than ``far_m`` away along y matches it (an alias). The taught joints' y is the
     face's along the path (the teach run holds roll at zero)."""
-    ncc = normalized_cross_correlation
     y = demo.taught_poses[:, 0]
     run_lengths, aliased, sampled = [], 0, list(range(0, demo.steps, every))
     for k in sampled:
         n = 0
-        while k + n + 1 < demo.steps and ncc(demo.images[k], demo.images[k + n + 1]) >= threshold:
+        while k + n + 1 < demo.steps and normalized_cross_correlation(
+                demo.images[k], demo.images[k + n + 1]) >= threshold:
             n += 1
         run_lengths.append(n)
         far = np.flatnonzero(np.abs(y - y[k]) > far_m)
-        if any(ncc(demo.images[k], demo.images[j]) >= threshold for j in far):
+        if any(normalized_cross_correlation(demo.images[k], demo.images[j]) >= threshold
+               for j in far):
             aliased += 1
     return {"sampled": len(sampled), "next_matching_median": float(np.median(run_lengths)),
             "next_matching_range": [int(min(run_lengths)), int(max(run_lengths))],

@@ -180,8 +180,8 @@ def score(s: PadSeries, exp: Experiment, *, seed: int, duration_s: float, wall_t
            "teach_duration_s": demo.steps / demo.rate_hz}
     # how far along the taught path the servo got: the taught y of the last step it matched
     last = min(out["steps_matched"], demo.steps) - 1
-    out["tracked_y_m"] = (float(poses(demo.taught_poses[[0, last]])[1, 0]
-                                - poses(demo.taught_poses[[0]])[0, 0]) if last >= 0 else 0.0)
+    ends = poses(demo.taught_poses[[0, max(last, 0)]])
+    out["tracked_y_m"] = float(ends[1, 0] - ends[0, 0]) if last >= 0 else 0.0
     out["time_to_complete_s"] = float(t[status.index("COMPLETE")] - t[0]) if complete else None
     out["time_ratio"] = (out["time_to_complete_s"] / out["teach_duration_s"]) if complete \
         else None

@@ -64,7 +64,6 @@ def _one_step_demo(source: Path, step: int, out: Path) -> tuple[Path, np.ndarray
 def regulation_run(experiment: str, demo_file: str, start_q: list[float], update: bool,
                    seed: int, duration_s: float, window_s: float) -> list[float]:
     """One run: the face's mean pose over the last ``window_s`` (y, z, roll)."""
-
     exp = load_experiment(resolve_config_path(experiment))
     sets = NO_PATH + [f"jacobian_servo.demonstration_file={demo_file}",
                       f"{SERVO}update_jacobian={'true' if update else 'false'}",
