@@ -25,25 +25,29 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <!-- tf2_msgs: optional (scene_publisher publishes /tf with it; without it the Foxglove
-       bridge writes the TFMessage bytes itself) -->
-  <!-- Python libraries (rosdep keys; install_requires in setup.py says the same for pip) -->
+  <exec_depend>tf2_msgs</exec_depend>
+  <!-- Python libraries: rosdep keys, each checked against rosdep/python.yaml of ros/rosdistro
+       (commit 8468e88, 2026-08-22); pinocchio and proxsuite are ROS packages of jazzy. -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-pybullet-pip</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>proxsuite</exec_depend>
-  <exec_depend>python3-pybullet</exec_depend>
-  <!-- mcap (the bag writer), daqp (a QP solver of the DDMPC) and foxglove-sdk (the live view's
-       WebSocket server) have no rosdep key we could verify: `pip install .` brings them
-       (setup.py install_requires). -->
+  <!-- No rosdep key exists in ros/rosdistro for these install_requires of setup.py:
+       mcap (the bag writer), daqp (a QP solver of the DDMPC), foxglove-sdk (the live view's
+       WebSocket server), dask[distributed] (sweeps on a cluster), optuna (the tuner's search).
+       `pip install .` brings them; `rosdep check` cannot. -->
 
   <test_depend>python3-pytest</test_depend>
-  <!-- rosbags, mcap-ros2-support (independent bag readers), osqp, cvxpy (independent QP
-       solvers), websockets (a Foxglove client), colcon-common-extensions: the pip extra
-       `test`; no verified rosdep keys. -->
+  <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>python3-websockets</test_depend>
+  <test_depend>python3-colcon-common-extensions</test_depend>
+  <test_depend>python3-cvxpy-pip</test_depend>
+  <!-- No rosdep key: mcap-ros2-support (an independent bag reader) and osqp (an independent
+       QP solver): the pip extra `test`. -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -9,8 +9,9 @@ HERE = Path(__file__).parent
 
 
 def share_data_files():
-    """Install config/ (recursively) to share/tactile_servo/config and the robot descriptions
-    (sim_bridge/urdf) to share/tactile_servo/urdf, where tactile_servo.paths finds them."""
+    """Install config/ (recursively) to share/tactile_servo/config, the robot descriptions
+    (sim_bridge/urdf) to share/tactile_servo/urdf, where tactile_servo.paths finds them, and
+    the launch files to share/tactile_servo/launch."""
     out = {}
     for path in sorted((HERE / "config").rglob("*")):
         if path.is_file():
@@ -18,6 +19,9 @@ def share_data_files():
             out.setdefault(str(dest), []).append(str(path.relative_to(HERE)))
     out[str(Path("share", PACKAGE, "urdf"))] = sorted(
         str(p.relative_to(HERE)) for p in (HERE / "sim_bridge" / "urdf").glob("*.urdf"))
+    # ros2 launch tactile_servo <name>.launch.xml
+    out[str(Path("share", PACKAGE, "launch"))] = sorted(
+        str(p.relative_to(HERE)) for p in (HERE / "launch").glob("*.launch.xml"))
     return list(out.items())
 
 

@@ -20,6 +20,17 @@ bottle_sim:
       # hold sim time at 0 until each of these published topics has a subscriber, or 'topic:N' N of
       # them (a graph that records from the first frame); allowed [-inf, inf]
       start_when_subscribed: []
+      # also hold it until each of these topics of other nodes ('topic' or 'topic:N') has a
+      # publisher and a subscriber, or N of them: the controller chain is up (what the runner waits
+      # for before it starts the simulator; a launch file starts all at once); allowed [-inf, inf]
+      start_when_connected: []
+      # also hold sim time at 0 until this node (the recorder) subscribes to every topic the graph
+      # advertises but those of not_recorded ('' = no such wait): a graph started all at once, by a
+      # launch file, records every topic from its first message; allowed a string
+      start_when_recorded_by: ""
+      # topics start_when_recorded_by does not wait for (the recorder's exclude); allowed [-inf,
+      # inf]
+      not_recorded: ["/rosout", "/parameter_events"]
       # give up waiting for those subscribers after this long [s]; allowed [0, inf] s
       start_timeout_s: 30.0
       # wall time to wait after they matched (the reader may match the writer later than the writer

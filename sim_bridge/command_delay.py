@@ -69,6 +69,11 @@ class DelayedCommands:
         self._queue.append((due, np.array(positions, dtype=float)))
         return due
 
+    def clear(self) -> None:
+        """Drop the commands still waiting (a reset of the world: they answered its past)."""
+        self._queue.clear()
+        self._last_due = -math.inf
+
     def due(self, t_s: float) -> list[np.ndarray]:
         """The commands that act from the step starting at ``t_s``, oldest first."""
         out = []

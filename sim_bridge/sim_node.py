@@ -6,12 +6,15 @@ A simulator node wraps one :class:`sim_bridge.world.SimWorld`. :class:`SimNode` 
   results do not depend on machine load; ``realtime`` paces by the wall clock and counts
   overruns; ``/clock`` is published after every frame;
 * the **start-up gate** (``clock.start_when_subscribed``): sim time stays at 0 until the listed
-  topics have subscribers (and, with the handshake, ``joint_commands`` a publisher);
+  topics have subscribers (and, with the handshake, ``joint_commands`` a publisher); with
+  ``clock.start_when_recorded_by``, also until the recorder reads every advertised topic;
 * the **lockstep handshake** (``clock.wait_for_command``): after each frame, wait for the joint
   command stamped at or after it, so the loop closes frame by frame at any machine speed;
 * **joint commands** (``joint_commands``, sensor_msgs/JointState by name, partial allowed):
   NaN/inf, unknown or repeated names, mismatched lengths and positions beyond the limits are
-  rejected naming the field; the last valid command holds.
+  rejected naming the field; the last valid command holds;
+* **reset** (``~/reset``, std_srvs/Trigger): the world back to its start (joints, objects,
+  pending commands) before the next frame, while sim time and the run go on.
 
 Real time is paced per physics step: each step runs when the wall clock reaches its start,
 commands are taken as they arrive (and act from the next physics step on, as on a real arm),
@@ -50,6 +53,7 @@ from tactile_servo.ros import topics
 from tactile_servo.ros.codecs import OK, WARN, from_time, status_array, to_time
 from tactile_servo.ros.node_status import subscription_matches
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
+from tactile_servo.ros.services import offer_trigger
 from tactile_servo.ros.qos import reliable
 from tactile_servo.ros.reject_log import RejectLog
 
@@ -73,6 +77,17 @@ class ClockConfig:
     start_when_subscribed: list[str] = param(
         [], "hold sim time at 0 until each of these published topics has a subscriber, or "
         "'topic:N' N of them (a graph that records from the first frame)")
+    start_when_connected: list[str] = param(
+        [], "also hold it until each of these topics of other nodes ('topic' or 'topic:N') has "
+        "a publisher and a subscriber, or N of them: the controller chain is up (what the "
+        "runner waits for before it starts the simulator; a launch file starts all at once)")
+    start_when_recorded_by: str = param(
+        "", "also hold sim time at 0 until this node (the recorder) subscribes to every topic "
+        "the graph advertises but those of not_recorded ('' = no such wait): a graph started "
+        "all at once, by a launch file, records every topic from its first message")
+    not_recorded: list[str] = param(
+        ["/rosout", "/parameter_events"], "topics start_when_recorded_by does not wait for "
+        "(the recorder's exclude)")
     start_timeout_s: float = param(30.0, "give up waiting for those subscribers after this long",
                                    unit="s", low=0.0)
     start_settle_s: float = param(
@@ -152,6 +167,8 @@ class SimNode(Node):
         self.last_frame_stamp = -math.inf
         self.command_timeouts = 0
         self.fault_events = 0
+        self.resets = 0  # ~/reset calls applied
+        self.reset_requested = False
         self.timing = LoopTiming()
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, reliable())
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
@@ -162,11 +179,29 @@ class SimNode(Node):
     def attach_world(self, world: SimWorld, initial_command: np.ndarray) -> None:
         """Take the world and start listening for joint commands."""
         self.world = world
+        self.initial_command = np.asarray(initial_command, dtype=float).copy()
         self.joint_input = JointCommandInput(
             JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper),
             initial_command)
         sub = self.subscribe(JointState, topics.JOINT_COMMANDS, self.on_joint_command)
         self.command_topic = sub.topic_name
+        offer_trigger(self, topics.RESET_SERVICE, self.request_reset,
+                      lambda _: self.publish_diagnostics())
+
+    def request_reset(self) -> str:
+        """``~/reset``: the world goes back to its start before the next frame (a frame is
+        never cut in two); sim time, the clock and the run go on."""
+        self.reset_requested = True
+        return f"the world goes back to its start before the frame after sim time " \
+               f"{self.world.time_s:.3f} s"
+
+    def _reset_world(self) -> None:
+        self.reset_requested = False
+        self.world.reset_to_start()
+        self.joint_input.positions = self.initial_command.copy()
+        self.resets += 1
+        self.get_logger().warning(f"world reset to its start at sim time "
+                                  f"{self.world.time_s:.3f} s ({self.resets} resets)")
 
     def subscribe(self, msg_type: type, topic: str, callback):
         """A reliable subscription; its matching a publisher is reported on /diagnostics at
@@ -199,6 +234,8 @@ class SimNode(Node):
     def step_and_publish(self, before_step=None, before_publish=None) -> None:
         """One frame: physics and scan (``before_step(t)`` before each physics step), then
         ``before_publish()``, then its messages."""
+        if self.reset_requested:
+            self._reset_world()
         result = self.world.step_frame(before_step)
         if before_publish is not None:
             before_publish()
@@ -230,7 +267,8 @@ class SimNode(Node):
         ``final``: the last one, after the loop has ended)."""
         values = {**self.timing.summary(), "sim_time_s": self.world.time_s, "final": final,
                   "clock_mode": self.params.clock.mode, "command_timeouts": self.command_timeouts,
-                  "fault_events": self.fault_events, **self.rejects.counts()}
+                  "fault_events": self.fault_events, "resets": self.resets,
+                  **self.rejects.counts()}
         values.update(subscription_matches(self))
         late = self.timing.missed_deadlines or self.timing.late_frames or self.command_timeouts
         name = self.get_name()
@@ -271,23 +309,39 @@ def wait_for_subscribers(node: SimNode, executor) -> None:
     (and, with ``clock.wait_for_command``, ``joint_commands`` has a writer)."""
     cfg = node.params.clock
     lockstep_ack = cfg.wait_for_command and cfg.mode == "lockstep"
-    if not cfg.start_when_subscribed and not lockstep_ack:
+    if not (cfg.start_when_subscribed or cfg.start_when_connected
+            or cfg.start_when_recorded_by) and not lockstep_ack:
         return
     publishers = node.gated_publishers()
-    wanted = []  # (publisher, fewest subscribers); an entry is "topic" or "topic:count"
-    for entry in cfg.start_when_subscribed:
-        topic, _, count = entry.partition(":")
-        if topic.lstrip("/") not in publishers or (count and not count.isdigit()):
-            raise ConfigError("clock.start_when_subscribed", cfg.start_when_subscribed,
-                              f"entries 'topic' or 'topic:count' for topics this node "
-                              f"publishes ({', '.join(sorted(publishers))})")
-        wanted.append((publishers[topic.lstrip("/")], int(count or 1)))
+    wanted = []  # (topic, fewest subscribers); an entry is "topic" or "topic:count"
+    for key in ("start_when_subscribed", "start_when_connected"):
+        for entry in getattr(cfg, key):
+            topic, _, count = entry.partition(":")
+            own = key == "start_when_subscribed"
+            if not topic or (count and not count.isdigit()) or (
+                    own and topic.lstrip("/") not in publishers):
+                raise ConfigError(f"clock.{key}", getattr(cfg, key), (
+                    f"entries 'topic' or 'topic:count' for topics this node publishes "
+                    f"({', '.join(sorted(publishers))})") if own else "entries 'topic' or "
+                    "'topic:count'")
+            wanted.append((node.resolve_topic_name(topic), int(count or 1)))
+    own = {node.resolve_topic_name(t): p for t, p in publishers.items()}
+
+    def readers(topic: str) -> int:  # of this node's own writer: matched ones (QoS agrees)
+        return own[topic].get_subscription_count() if topic in own else \
+            node.count_subscribers(topic)
+
     deadline = time.monotonic() + cfg.start_timeout_s
     while rclpy.ok():
-        unmatched = [f"{p.topic_name} ({p.get_subscription_count()}/{n} subscribers)"
-                     for p, n in wanted if p.get_subscription_count() < n]
+        unmatched = [f"{t} ({readers(t)}/{n} subscribers)" for t, n in wanted if readers(t) < n]
+        unmatched += [f"{t} (no publisher)" for t, _ in wanted
+                      if t not in own and node.count_publishers(t) == 0]
         if lockstep_ack and node.count_publishers(node.command_topic) == 0:
             unmatched.append(node.command_topic + " (no publisher)")
+        if cfg.start_when_recorded_by:
+            unmatched += [f"{t} (not recorded by {cfg.start_when_recorded_by})"
+                          for t in unrecorded_topics(node, cfg.start_when_recorded_by,
+                                                     cfg.not_recorded)]
         if not unmatched:
             break
         if time.monotonic() > deadline:
@@ -297,6 +351,20 @@ def wait_for_subscribers(node: SimNode, executor) -> None:
     settle_until = time.monotonic() + cfg.start_settle_s
     while rclpy.ok() and time.monotonic() < settle_until:
         executor.spin_once(timeout_sec=0.01)
+
+
+def unrecorded_topics(node: SimNode, recorder: str, not_recorded: list[str]) -> list[str]:
+    """Topics with a publisher other than ``recorder`` that ``recorder`` has no subscription
+    to (an absent recorder records nothing: it is waited for too)."""
+    out = []
+    for topic, _ in node.get_topic_names_and_types():
+        if topic in not_recorded:
+            continue
+        writers = [i for i in node.get_publishers_info_by_topic(topic) if i.node_name != recorder]
+        readers = {i.node_name for i in node.get_subscriptions_info_by_topic(topic)}
+        if writers and recorder not in readers:
+            out.append(topic)
+    return out
 
 
 def run_sim_node(node: SimNode, executor) -> None:

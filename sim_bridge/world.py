@@ -49,5 +49,11 @@ class SimWorld(ABC):
         long after, :mod:`sim_bridge.command_delay`)."""
 
     @abstractmethod
+    def reset_to_start(self) -> None:
+        """Joints, objects and pending commands back to their start state; the clock, the
+        sensor's own state (drift, filters) and the fault schedule go on (a reset while a run
+        goes on, as a user resets a simulator)."""
+
+    @abstractmethod
     def close(self) -> None:
         """Release the physics engine."""

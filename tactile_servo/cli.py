@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from types import ModuleType
+
+import yaml
 
 from tactile_servo import run
 from tactile_servo.analysis import ddmpc_dataset, report
@@ -19,11 +22,22 @@ from tactile_servo.bench import realtime as bench_realtime
 from tactile_servo.bench import skin as bench_skin
 from tactile_servo.bench import skin_noise as bench_skin_noise
 from tactile_servo.bench import sweep as bench_sweep
+from tactile_servo.core.config import ConfigError
+from tactile_servo.core.errors import InputError
+from tactile_servo.run.processes import NodeExitedError
+from tactile_servo.spec.experiment import one_line
+from tactile_servo.spec.run_description import DescriptionError
 from tactile_servo.studies import compare, regulation, sweep, tune
-from tactile_servo.tools import (add_tf, demo, fit_jacobian, params, probe_jacobian, replay,
-                                 skin_calibration)
+from tactile_servo.tools import (add_tf, demo, fit_jacobian, launch_files, params,
+                                 probe_jacobian, replay, skin_calibration)
 
-__all__ = ["COMMANDS", "build_parser", "main"]
+__all__ = ["COMMANDS", "USER_ERRORS", "build_parser", "main"]
+
+# what a user's input can get wrong (a file, a parameter, a bag, a node that refused its
+# parameters): reported in one line with exit code 2; anything else is a bug and keeps its
+# traceback
+USER_ERRORS = (ConfigError, InputError, DescriptionError, NodeExitedError, OSError,
+               yaml.YAMLError)
 
 Table = dict[str, tuple["ModuleType | Table", str]]
 
@@ -49,6 +63,8 @@ COMMANDS: Table = {
                                    "over a whole teach run"),
     "demo": (demo, "run the bottle world and plot a frame and the contact"),
     "params": (params, "print a node's documented default parameter file"),
+    "launch-file": (launch_files, "an experiment as a ROS 2 XML launch file (the package's "
+                                  "launch/ folder: --all)"),
     "skin": (skin_calibration, "skin layout tools (calibrate)"),
     "bench": ({
         "skin": (bench_skin, "skin frames per second in lockstep (no ROS)"),
@@ -80,13 +96,25 @@ def _add(subparsers, table: Table) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tactile-servo", description=__doc__.splitlines()[0])
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an input error instead of its one line")
     _add(parser.add_subparsers(dest="command", required=True, metavar="COMMAND"), COMMANDS)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    return int(args.func(args) or 0)
+    warnings.filterwarnings("ignore", module="tqdm")  # a bar's rounding is not the user's news
+    try:
+        return int(args.func(args) or 0)
+    except USER_ERRORS as exc:
+        if args.debug:
+            raise
+        command = args.command
+        if isinstance(COMMANDS[command][0], dict):
+            command += " " + getattr(args, command)
+        print(f"tactile-servo {command}: error: {one_line(exc)}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

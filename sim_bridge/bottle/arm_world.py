@@ -146,17 +146,30 @@ class BottleWorld:
             i = int(bad[0])
             raise ConfigError(f"arm.initial_positions_rad[{i}]", float(q0[i]),
                               f"[{self.lower[i]:g}, {self.upper[i]:g}] rad ({JOINT_NAMES[i]})")
-        for j, q in zip(self.joint_ids, q0):
-            p.resetJointState(self.arm, j, q, 0.0)
-        self.q_cmd: np.ndarray | None = None  # the motors' target
-        self.set_joint_command(q0)
-
+        self._reset_arm()
         self.foam_bounds_m = self._foam_bounds()
         self.bottle = self._make_bottle(config.bottle)
         self._schedule = sorted(zip(config.disturbance.times_s, config.disturbance.impulses_n_s))
         self._next_push = 0
         self._pending_impulse: np.ndarray | None = None
         self._lifted: tuple[float, float, float] | None = None  # (c, lateral, height) of a lift
+
+    def _reset_arm(self) -> None:
+        q0 = np.array(self.config.arm.initial_positions_rad, dtype=float)
+        for j, q in zip(self.joint_ids, q0):
+            self.sim.resetJointState(self.arm, j, q, 0.0)
+        self.q_cmd: np.ndarray | None = None  # the motors' target
+        self.set_joint_command(q0)
+
+    def reset_to_start(self) -> None:
+        """The arm at its initial joints, the bottle at its initial position at rest; the
+        clock and the push schedule go on."""
+        self._reset_arm()
+        centre, orn = self._bottle_start_pose(self.config.bottle)
+        self.sim.resetBasePositionAndOrientation(self.bottle, centre, orn)
+        self.sim.resetBaseVelocity(self.bottle, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        self._pending_impulse = None
+        self._lifted = None
 
     # -- construction -----------------------------------------------------------------------------
     def _foam_bounds(self) -> tuple[float, float, float, float]:
@@ -178,18 +191,25 @@ class BottleWorld:
                                        height=cfg.length_m)
         visual = p.createVisualShape(pybullet.GEOM_CYLINDER, radius=cfg.radius_m,
                                      length=cfg.length_m, rgbaColor=[0.2, 0.5, 0.9, 0.8])
-        pos_skin, orn_skin = self.skin_pose()
-        rot = np.array(p.getMatrixFromQuaternion(orn_skin)).reshape(3, 3)
-        centre = np.asarray(pos_skin) + rot @ np.array([cfg.initial_position_m, 0.0,
-                                                         cfg.radius_m])
-        _, orn = p.multiplyTransforms([0, 0, 0], orn_skin, [0, 0, 0], across)
+        centre, orn = self._bottle_start_pose(cfg)
         body = p.createMultiBody(baseMass=cfg.mass_kg, baseCollisionShapeIndex=shape,
-                                 baseVisualShapeIndex=visual, basePosition=centre.tolist(),
+                                 baseVisualShapeIndex=visual, basePosition=centre,
                                  baseOrientation=orn)
         p.changeDynamics(body, -1, lateralFriction=cfg.lateral_friction,
                          rollingFriction=cfg.rolling_friction, spinningFriction=0.0,
                          restitution=0.0)
         return body
+
+    def _bottle_start_pose(self, cfg: BottleConfig) -> tuple[list[float], tuple]:
+        """World pose of the bottle lying across the skin at its initial position."""
+        p = self.sim
+        across = p.getQuaternionFromEuler([math.pi / 2, 0, 0])
+        pos_skin, orn_skin = self.skin_pose()
+        rot = np.array(p.getMatrixFromQuaternion(orn_skin)).reshape(3, 3)
+        centre = np.asarray(pos_skin) + rot @ np.array([cfg.initial_position_m, 0.0,
+                                                         cfg.radius_m])
+        _, orn = p.multiplyTransforms([0, 0, 0], orn_skin, [0, 0, 0], across)
+        return centre.tolist(), orn
 
     # -- state ------------------------------------------------------------------------------------
     def skin_pose(self):

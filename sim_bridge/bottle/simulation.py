@@ -170,5 +170,10 @@ class BottleSimulation(SimWorld):
         else:
             self.delayed.push(stamp_s, positions)
 
+    def reset_to_start(self) -> None:
+        self.world.reset_to_start()
+        self.delayed.clear()
+        self._last_state = self.skin.contact_forces(self.world.contact_patches())
+
     def close(self):
         self.world.close()

@@ -78,5 +78,8 @@ class PadSimulation(SimWorld):
     def set_joint_command(self, positions: np.ndarray, stamp_s: float | None = None) -> None:
         self.world.set_joint_command(positions)  # no command delay in the pad world yet
 
+    def reset_to_start(self) -> None:
+        self.world.reset_to_start()
+
     def close(self) -> None:
         self.world.close()

@@ -84,11 +84,16 @@ class PadWorld:
         if q0.shape != (3,) or np.any(q0 < self.lower) or np.any(q0 > self.upper):
             raise ConfigError("initial_pose", config.initial_pose,
                               f"(y, z, roll) within {self.lower.tolist()} .. {self.upper.tolist()}")
+        self.reset_to_start()
+        self.body = self._make_object(self.object)
+
+    def reset_to_start(self) -> None:
+        """The stages at their initial pose, at rest (the object never moves)."""
+        q0 = np.asarray(self.config.initial_pose, dtype=float)
         for j, q in zip(self.joint_ids, q0):
-            p.resetJointState(self.robot, j, float(q), 0.0)
+            self.sim.resetJointState(self.robot, j, float(q), 0.0)
         self.q_cmd: np.ndarray | None = None
         self.set_joint_command(q0)
-        self.body = self._make_object(self.object)
 
     def _make_object(self, obj: ObjectConfig) -> int:
         p = self.sim

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from typing import Any, Iterator
 
 __all__ = ["ConfigError", "param", "validate", "flatten", "from_flat", "ParamInfo", "to_ros_yaml",
-           "live_names", "check_live_change"]
+           "live_names", "check_live_change", "flatten_params", "nest_params"]
 
 
 class ConfigError(ValueError):
@@ -240,3 +240,27 @@ def to_ros_yaml(cfg_or_cls: Any, node_name: str, header: str = "") -> str:
         out += [f"{indent}# {line}" for line in textwrap.wrap(comment, 98 - len(indent))]
         out.append(f"{indent}{leaf}: {_yaml_literal(info.value)}")
     return "\n".join(out) + "\n"
+
+
+def flatten_params(tree: dict, prefix: str = "") -> dict[str, Any]:
+    """Nested parameter dicts -> dotted names (what ROS does with a params file)."""
+    out = {}
+    for key, value in (tree or {}).items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten_params(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def nest_params(dotted: dict[str, Any]) -> dict:
+    """Dotted names -> nested dicts (the inverse of :func:`flatten_params`; tuples as lists)."""
+    tree: dict = {}
+    for name, value in dotted.items():
+        *parents, leaf = name.split(".")
+        branch = tree
+        for key in parents:
+            branch = branch.setdefault(key, {})
+        branch[leaf] = list(value) if isinstance(value, tuple) else value
+    return tree

@@ -17,7 +17,9 @@ Sees only the pad's pressure images and its own commands. Subscribes ``pad/image
 A malformed image (encoding, size) is rejected naming the field and the pad is stopped (zero
 velocity); a non-finite one stops it through the servo (status BAD_INPUT). The PI law's gains,
 integral time and velocity limits can be set while running (``set_parameters``, validated as
-at start-up; they act from the next image on).
+at start-up; they act from the next image on). Services: ``~/pause`` (std_srvs/SetBool: the pad
+stops, status PAUSED), ``~/reset`` (std_srvs/Trigger: step 0 and the initial Jacobian) and
+``~/rearm`` (std_srvs/Trigger: after a failed step, try it again with the estimate as it is).
 """
 from __future__ import annotations
 
@@ -38,13 +40,14 @@ from tactile_servo.ros.node_status import NodeStatus
 from tactile_servo.ros.params import (accept_live_parameters, declare_config,
                                       reject_unknown_parameters, subscribe)
 from tactile_servo.ros.qos import reliable
+from tactile_servo.ros.services import offer_pause, offer_trigger
 from tactile_servo.spec.pad_nodes import JacobianServoParams, jacobian_servo
 
 __all__ = ["JacobianServoNode", "JacobianServoParams", "main"]
 
 LEVELS = {ServoStatus.FOLLOWING: OK, ServoStatus.COMPLETE: OK, ServoStatus.NO_CONTACT: WARN,
           ServoStatus.FAILED: ERROR, ServoStatus.BAD_INPUT: ERROR,
-          ServoStatus.BAD_JACOBIAN: ERROR}
+          ServoStatus.BAD_JACOBIAN: ERROR, ServoStatus.PAUSED: WARN}
 PAD_STOPPED = "pad stopped"  # a malformed image: zero velocity
 
 
@@ -61,7 +64,11 @@ class JacobianServoNode(Node):
                                                 reliable())
         self.status = NodeStatus(self, values=lambda: {
             "step": self.servo.sequencer.index, "steps_total": demo.steps,
-            "jacobian_resets": self.servo.estimator.resets})
+            "jacobian_resets": self.servo.estimator.resets, "paused": self.servo.paused,
+            "halted": self.servo.sequencer.failed_step is not None})
+        offer_pause(self, self.servo.pause, self._user_changed)
+        offer_trigger(self, topics.RESET_SERVICE, self._reset, self._user_changed)
+        offer_trigger(self, topics.REARM_SERVICE, self.servo.rearm, self._user_changed)
         subscribe(self, Image, topics.PAD_IMAGE, self.on_image, reliable(),
                   on_matched=self.status.matched)
         accept_live_parameters(self, JacobianServoParams, lambda: self.params, self._retune)
@@ -70,6 +77,13 @@ class JacobianServoNode(Node):
             f"{self.shape[0]}x{self.shape[1]} at {demo.rate_hz:g} Hz ({demo.source}); "
             f"Jacobian {self.params.jacobian_file}; update "
             f"{'on' if self.params.servo.update_jacobian else 'off (fixed Jacobian)'}")
+
+    def _reset(self) -> str:
+        self.servo.reset()
+        return "reset: step 0, the initial Jacobian"
+
+    def _user_changed(self, message: str) -> None:
+        self.status.set(WARN if self.servo.paused else OK, message)
 
     def _retune(self, params: JacobianServoParams) -> None:
         self.servo.retune(params.servo)

@@ -8,7 +8,10 @@ naming the field, at most once per second per field) and the last command is pub
 so the lockstep simulator always gets its answer and the IK never sees NaN. Subclasses build the
 servo and may publish more from each answer. Live parameters (gains, reference, limits) can be
 changed with ``set_parameters``: validated as at start-up, they take effect at the next control
-instant (callbacks run between feature messages).
+instant (callbacks run between feature messages). Services (:mod:`tactile_servo.ros.services`):
+``~/pause`` (std_srvs/SetBool: the last command is held, published for every feature message;
+resumed, the servo starts from it as after an input gap) and ``~/reset`` (std_srvs/Trigger: the
+servo back to its start, tilt at rest: the IK's velocity limits bound the arm's move there).
 """
 from __future__ import annotations
 
@@ -23,6 +26,7 @@ from tactile_servo.ros.node_status import NodeStatus
 from tactile_servo.ros.params import (accept_live_parameters, declare_config,
                                       reject_unknown_parameters, subscribe)
 from tactile_servo.ros.qos import reliable
+from tactile_servo.ros.services import offer_pause, offer_trigger
 from tactile_servo.spec.bottle_nodes import tilt_controller
 
 __all__ = ["TiltControllerNode"]
@@ -47,8 +51,13 @@ class TiltControllerNode(Node):
         self.controller = tilt_controller(self.params, servo)
         accept_live_parameters(self, type(self.params), lambda: self.params, self._retune)
         self.status = NodeStatus(self, values=self.controller.counters)
+        offer_pause(self, self.controller.pause, self._user_changed)
+        offer_trigger(self, topics.RESET_SERVICE, self.controller.reset, self._user_changed)
         subscribe(self, Odometry, topics.FEATURES, self.on_features, reliable(),
                   on_matched=self.status.matched)
+
+    def _user_changed(self, message: str) -> None:
+        self.status.set(WARN if self.controller.paused else OK, message)
 
     def _retune(self, params) -> None:
         self.retune(params)
@@ -67,7 +76,7 @@ class TiltControllerNode(Node):
         answer = self.controller.answer(read_features_message(msg))
         if answer.rejected is not None:
             self.status.rejects.reject(topics.FEATURES, answer.rejected)
-        else:
+        elif not answer.paused:
             self.on_answer(msg, answer)
         degraded, message = answer.state()
         self.status.set(WARN if degraded else OK, message)

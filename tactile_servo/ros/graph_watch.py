@@ -94,9 +94,9 @@ class GraphWatch:
             self.final_loop_seen |= values.get("final") == "true"
             t = max(float(values.get("sim_time_s", self.sim_time)), self.sim_time)
             if self.bar is not None:
-                step = round(min(t, self.bar.total) - self.bar.n, 3)  # never past the end
-                if step > 0:
-                    self.bar.update(step)
+                # set, not summed: a sum of rounded steps can pass the total by a hair
+                self.bar.n = round(min(t, self.bar.total), 3)
+                self.bar.refresh()
             self.sim_time = t
 
     def close_progress(self) -> None:

@@ -1,8 +1,12 @@
 """Declare a config dataclass as ROS parameters (with descriptors) and read it back validated."""
 from __future__ import annotations
 
+import sys
 import typing
+from pathlib import Path
 from typing import Any, Callable
+
+import yaml
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
@@ -14,7 +18,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions, QoSPolicyKind
 
-from tactile_servo.core.config import ConfigError, ParamInfo, flatten, from_flat
+from tactile_servo.core.config import ConfigError, ParamInfo, flatten, flatten_params, from_flat
 
 __all__ = ["declare_config", "reject_unknown_parameters", "accept_live_parameters", "subscribe",
            "ConfigError"]
@@ -97,19 +101,54 @@ def _type_text(info: ParamInfo) -> str:
     return f"a {info.type.__name__} {info.allowed()}"
 
 
+def _wildcard_only_keys(node: Node, argv: list[str]) -> set[str]:
+    """Parameter names that the process's params files give only in wildcard sections (a
+    section name with ``*``), not in one naming this node, nor as ``-p``."""
+    files, given = [], set()
+    args = iter(argv[argv.index("--ros-args") + 1:] if "--ros-args" in argv else [])
+    for arg in args:
+        if arg == "--params-file":
+            files.append(next(args, ""))
+        elif arg in ("-p", "--param"):
+            given.add(next(args, "").partition(":=")[0])
+    shared, own = set(), set()
+    names = {node.get_name(), node.get_fully_qualified_name(),
+             node.get_fully_qualified_name().lstrip("/")}
+    for path in files:
+        try:
+            doc = yaml.safe_load(Path(path).read_text()) or {}
+        except (OSError, yaml.YAMLError):
+            continue  # rcl has read it already, or refused it
+        for section, body in doc.items():
+            keys = flatten_params(((body or {}).get("ros__parameters")) or {}) \
+                if isinstance(body, dict) else {}
+            if "*" in str(section):
+                shared.update(keys)
+            elif str(section) in names:
+                own.update(keys)
+    return shared - own - given
+
+
 QOS_OVERRIDES = "qos_overrides."  # rclpy's QoS override parameters (declared per subscription)
 _OVERRIDABLE = QoSOverridingOptions([QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH,
                                      QoSPolicyKind.RELIABILITY, QoSPolicyKind.DURABILITY])
 
 
-def reject_unknown_parameters(node: Node, qos_declared: bool = False) -> None:
+def reject_unknown_parameters(node: Node, qos_declared: bool = False,
+                              argv: list[str] | None = None) -> None:
     """Raise ConfigError for a parameter given on the command line or in a params file that the
-    node never declared (ROS would silently ignore the typo). ``qos_declared``: the node has
-    made its subscriptions, so ``qos_overrides.*`` are checked too (before, they are not yet
-    declared)."""
+    node never declared (ROS would silently ignore the typo). A key that only a wildcard section
+    (``/**:``) gives is meant for whichever nodes declare it: ignored here, with a warning.
+    ``qos_declared``: the node has made its subscriptions, so ``qos_overrides.*`` are checked
+    too (before, they are not yet declared). ``argv``: the process's (``sys.argv``)."""
     declared = set(node._parameters)  # noqa: SLF001
     unknown = sorted(n for n in set(node._parameter_overrides) - declared  # noqa: SLF001
                      if qos_declared or not n.startswith(QOS_OVERRIDES))
+    shared = _wildcard_only_keys(node, sys.argv if argv is None else argv)
+    for name in [n for n in unknown if n in shared]:
+        unknown.remove(name)
+        node.get_logger().warning(f"parameter '{name}' of a '/**' section: not a parameter of "
+                                  f"this node, ignored")
     if unknown:
         raise ConfigError(unknown[0], _override(node, unknown[0]),
                           f"a parameter of node '{node.get_name()}' (unknown parameter; "

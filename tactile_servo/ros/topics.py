@@ -13,7 +13,8 @@ __all__ = ["absolute", "SKIN_FRAME", "SKIN_LAYOUT", "JOINT_STATES", "JOINT_COMMA
            "PAD_CONTACT", "PAD_TWIST", "JACOBIAN_STATUS", "ROBOT_DESCRIPTION", "TF",
            "PRESSURE_CLOUD", "SCENE_MARKERS", "SCENE_OBJECT", "CLOCK", "DIAGNOSTICS",
            "DESCRIPTION", "ROSOUT", "PARAMETER_EVENTS", "LOOP_SUFFIX", "FAULTS_SUFFIX",
-           "STATE_SUFFIX", "RUNNER_FAULTS", "RUNNER"]
+           "STATE_SUFFIX", "RUNNER_FAULTS", "RUNNER", "PAUSE_SERVICE", "RESET_SERVICE",
+           "REARM_SERVICE"]
 
 # paper 000: the bottle on the forearm
 SKIN_FRAME = "skin/frame"  # the pressure frame (simulator -> features)
@@ -50,6 +51,11 @@ DIAGNOSTICS = "/diagnostics"
 DESCRIPTION = "/experiment/description"  # the run's description, latched (the runner)
 ROSOUT = "/rosout"
 PARAMETER_EVENTS = "/parameter_events"
+
+# services, private to their node (/<node>/pause, ...): std_srvs
+PAUSE_SERVICE = "~/pause"  # SetBool: true pauses a servo (its safe command held), false resumes
+RESET_SERVICE = "~/reset"  # Trigger: a servo or a simulated world back to its start
+REARM_SERVICE = "~/rearm"  # Trigger: a servo that halted (a failed step) servos again
 
 # the names of the statuses on /diagnostics: "<node>: <suffix>"
 LOOP_SUFFIX = ": loop"  # a simulator's loop timing

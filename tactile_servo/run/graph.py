@@ -102,7 +102,7 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
                 for node in others:
                     procs[node] = NodeProcess(node, exp.files, overrides[node],
                                               log_path=out / "logs" / f"{node}.log")
-                if not wait_until(lambda: watch.spin() or all(
+                if not wait_until(lambda: _all_running(procs) or watch.spin() or all(
                         watch.connected(t, *need) for t, need in edges.items()), 60.0,
                         poll_s=0.0):
                     _fail(procs, f"controller graph did not connect: {watch.describe(edges)}")
@@ -115,11 +115,12 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
             while procs[sim].poll() is None:
                 watch.spin(0.05 if faults.idle else 0.002)
                 faults.inject()
-                dead = [n for n, p in procs.items()
-                        if p.poll() is not None and n != sim and n not in faults.down]
-                if dead:
-                    _fail(procs, f"node(s) {dead} exited during the run")
+                for name, proc in procs.items():
+                    if name != sim and name not in faults.down:
+                        proc.check_running(name)
             sim_code = procs[sim].wait()
+            if sim_code != 0:
+                procs[sim].check_running(sim)
             if run.recorder and run.recorder not in faults.down:
                 # the simulator's final loop status goes out as it stops: stop the recorder only
                 # once this runner has it too (the recorder's copy arrives alike; it drains on
@@ -157,6 +158,7 @@ def wait_for_recorder(watch, exp: Experiment, procs: dict, bag: Path) -> None:
     missing: list[str] = []
 
     def recorded() -> bool:
+        _all_running(procs)
         watch.spin()
         missing[:] = watch.unrecorded(exp.run.recorder, params.topics, params.exclude)
         return not missing
@@ -206,6 +208,14 @@ class ProcessFaults:
         self.watch.report_fault(f"{node} {what} at sim time {event['sim_time_s']:.3f} s", event)
         print(f"fault injected: {node} {what} at sim time {event['sim_time_s']:.3f} s",
               file=sys.stderr)
+
+
+def _all_running(procs: dict[str, NodeProcess]) -> bool:
+    """NodeExitedError for a node that ended while the graph starts (its parameters refused,
+    mostly): the run ends at once with the node's own reason. False: every node runs."""
+    for name, proc in procs.items():
+        proc.check_running(name)
+    return False
 
 
 def _fail(procs: dict[str, NodeProcess], message: str):

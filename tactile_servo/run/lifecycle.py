@@ -31,7 +31,11 @@ class RunPlan:
     @classmethod
     def of(cls, path: str | Path, seed: int | None = None,
            duration_s: float | None = None) -> "RunPlan":
-        exp = load_experiment(resolve_config_path(path))
+        exp = load_experiment(resolve_config_path(path), given=path)
+        for name in exp.ignored_shared:
+            print(f"warning: {exp.path}: '/**' sets {name.partition('.')[2]!r}, which node "
+                  f"'{name.partition('.')[0]}' does not declare: ignored for it",
+                  file=sys.stderr)
         return cls(exp, exp.run.seed if seed is None else int(seed),
                    exp.run.duration_s if duration_s is None else float(duration_s))
 

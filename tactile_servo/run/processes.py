@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Sequence
 
 __all__ = ["isolate_ros_environment", "reserve_domain_id", "find_node_executable",
-           "NodeProcess"]
+           "NodeProcess", "NodeExitedError"]
 
 PACKAGE = "tactile_servo"
 _LOCKS: dict[int, int] = {}
@@ -81,6 +81,16 @@ def find_node_executable(name: str) -> str:
         return found
     raise FileNotFoundError(f"node executable '{name}' of {PACKAGE} is not installed "
                             f"(pip install . or colcon build)")
+
+
+class NodeExitedError(RuntimeError):
+    """A node process ended while the runner needed it; ``reason`` is the last line it wrote
+    (a node that refuses its parameters says which and why in that line)."""
+
+    def __init__(self, node: str, code: int, reason: str, log: Path | None):
+        self.node, self.code, self.reason = node, code, reason
+        where = f" (log: {log})" if log else ""
+        super().__init__(f"node {node} exited with code {code}: {reason or 'no output'}{where}")
 
 
 class NodeProcess:
@@ -146,6 +156,19 @@ class NodeProcess:
 
     def output(self) -> str:
         return self.log_path.read_text(errors="replace") if self.log_path else ""
+
+    def last_line(self) -> str:
+        """The last line the process wrote (its reason, when it stopped by itself)."""
+        if self._log:
+            self._log.flush()
+        lines = [ln.strip() for ln in self.output().splitlines() if ln.strip()]
+        return lines[-1] if lines else ""
+
+    def check_running(self, name: str) -> None:
+        """NodeExitedError quoting the node's own last line, if it has ended."""
+        code = self.proc.poll()
+        if code is not None:
+            raise NodeExitedError(name, code, self.last_line(), self.log_path)
 
     def __enter__(self) -> "NodeProcess":
         return self

@@ -11,19 +11,23 @@ No ROS import.
 """
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from tactile_servo.core.config import ConfigError, flatten, from_flat, param
+from tactile_servo.core.config import (ConfigError, flatten, flatten_params, from_flat,
+                                       nest_params, param)
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.ros import topics
+from tactile_servo.spec.declared import check_declared, is_wildcard_section
 
 __all__ = ["ExperimentConfig", "ProcessFault", "AnalysisConfig",
            "DatasetCutConfig", "DemonstrationCutConfig", "Experiment", "load_experiment",
-           "experiment_from_document", "flatten_params", "nest_params", "parse_sets"]
+           "experiment_from_document", "flatten_params", "nest_params", "parse_sets",
+           "one_line"]
 
 
 @dataclass
@@ -149,30 +153,6 @@ class ExperimentConfig:
             raise ConfigError("collect_param", self.collect_param, "set together with collect")
 
 
-def flatten_params(tree: dict, prefix: str = "") -> dict[str, Any]:
-    """Nested parameter dicts -> dotted names (what ROS does with a params file)."""
-    out = {}
-    for key, value in (tree or {}).items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(flatten_params(value, name + "."))
-        else:
-            out[name] = value
-    return out
-
-
-def nest_params(dotted: dict[str, Any]) -> dict:
-    """Dotted names -> nested dicts (the inverse of :func:`flatten_params`; tuples as lists)."""
-    tree: dict = {}
-    for name, value in dotted.items():
-        *parents, leaf = name.split(".")
-        branch = tree
-        for key in parents:
-            branch = branch.setdefault(key, {})
-        branch[leaf] = list(value) if isinstance(value, tuple) else value
-    return tree
-
-
 @dataclass
 class Experiment:
     path: Path
@@ -180,11 +160,16 @@ class Experiment:
     params: dict[str, dict[str, Any]] = field(default_factory=dict)  # node -> dotted -> value
     files: list[Path] = field(default_factory=list)  # params files, base first (``extends``)
     section: dict[str, Any] = field(default_factory=dict)  # the experiment section, dotted
+    shared: dict[str, Any] = field(default_factory=dict)  # the ``/**`` sections, dotted
+    # node.param of the shared sections that a node does not declare: ignored for it
+    ignored_shared: list[str] = field(default_factory=list)
 
     def document(self) -> dict:
         """The experiment as one self-contained file (``extends`` resolved, base values under
         this file's): what a bag carries, so that it is analysed without the files."""
         doc = {"experiment": {"ros__parameters": nest_params(self.section)}}
+        if self.shared:
+            doc["/**"] = {"ros__parameters": nest_params(self.shared)}
         for node, values in self.params.items():
             doc[node] = {"ros__parameters": nest_params(values)}
         return doc
@@ -226,7 +211,8 @@ class Experiment:
 
 
 def parse_sets(sets: list[str], exp: Experiment) -> dict[str, dict]:
-    """``node.param=value`` (value in YAML) -> {node: {param: value}}, for nodes of ``exp``."""
+    """``node.param=value`` (value in YAML) -> {node: {param: value}}, for nodes of ``exp`` and
+    parameters they declare (ConfigError otherwise, before anything starts)."""
     out: dict[str, dict] = {}
     for item in sets:
         key, sep, value = item.partition("=")
@@ -234,8 +220,17 @@ def parse_sets(sets: list[str], exp: Experiment) -> dict[str, dict]:
         if not sep or not dot or node not in exp.nodes:
             raise ConfigError(f"--set {item}", item, f"node.param=value with node one of "
                                                      f"{exp.nodes}")
-        out.setdefault(node, {})[name] = yaml.safe_load(value)
+        check_declared(node, {name: value}, "--set ")
+        try:
+            out.setdefault(node, {})[name] = yaml.safe_load(value)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"--set {item}", value, f"a YAML value ({one_line(exc)})") from exc
     return out
+
+
+def one_line(exc: Exception) -> str:
+    """An exception's text on one line (YAML's errors span several)."""
+    return " ".join(str(exc).split())
 
 
 def _read_file(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict, list[Path]]:
@@ -244,7 +239,11 @@ def _read_file(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict, lis
     if path in seen:
         raise ConfigError(f"{path}: experiment.extends", str(path), "a file that does not "
                                                                     "extend itself")
-    section, params = _sections(yaml.safe_load(path.read_text()), path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}", None, f"a YAML experiment file ({one_line(exc)})") from exc
+    section, params = _sections(doc, path)
     base = section.pop("extends", "")
     if not base:
         return section, params, [path]
@@ -259,13 +258,17 @@ def _read_file(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict, lis
 
 
 def _sections(doc: Any, path: Path) -> tuple[dict, dict]:
-    """(experiment section, node params), dotted, of one parsed file."""
+    """(experiment section, node params), dotted, of one parsed file; a wildcard section
+    (``/**``) is kept under its own name."""
     if not isinstance(doc, dict) or "experiment" not in doc:
         raise ConfigError(f"{path}: experiment", None, "an 'experiment:' section")
-    section = flatten_params((doc["experiment"] or {}).get("ros__parameters", {}))
-    params = {node: flatten_params((sec or {}).get("ros__parameters", {}))
-              for node, sec in doc.items() if node != "experiment"}
-    return section, params
+    sections = {}
+    for name, sec in doc.items():
+        if sec is not None and not isinstance(sec, dict) or not isinstance(
+                (sec or {}).get("ros__parameters") or {}, dict):
+            raise ConfigError(f"{path}: {name}", None, f"a '{name}: ros__parameters:' mapping")
+        sections[name] = flatten_params((sec or {}).get("ros__parameters") or {})
+    return sections.pop("experiment"), sections
 
 
 def experiment_from_document(doc: dict, path: str | Path) -> Experiment:
@@ -275,19 +278,34 @@ def experiment_from_document(doc: dict, path: str | Path) -> Experiment:
     if section.get("extends"):
         raise ConfigError(f"{path}: experiment.extends", section["extends"],
                           "nothing: a self-contained experiment document")
-    return _experiment(Path(path), section, params, [])
+    # a recorded document is read as it was run: parameters since renamed are not refused
+    return _experiment(Path(path), section, params, [], check=False)
 
 
-def load_experiment(path: str | Path) -> Experiment:
+def load_experiment(path: str | Path, given: str | Path | None = None) -> Experiment:
     """An experiment file. ``experiment.extends: experiments/OTHER.yaml`` makes it a variant:
     the other file's sections underneath, this file's values over them (the nodes get both as
-    ``--params-file``, in that order, which ROS merges the same way)."""
+    ``--params-file``, in that order, which ROS merges the same way). ``given``: the path as
+    the user typed it (error messages)."""
     path = Path(path)
+    if not path.is_file():
+        where = f" (looked for {path})" if given is not None and str(given) != str(path) else ""
+        raise FileNotFoundError(f"experiment file '{given or path}' not found{where}"
+                                f"{_near_experiments(path)}")
     section, params, files = _read_file(path)
     return _experiment(path, section, params, files)
 
 
-def _experiment(path: Path, section: dict, params: dict, files: list[Path]) -> Experiment:
+def _near_experiments(path: Path) -> str:
+    """A hint for a missing experiment file: the closest names in its folder."""
+    folder = path.parent if path.parent.is_dir() else resolve_config_path("experiments")
+    names = sorted(p.name for p in folder.glob("*.yaml")) if folder.is_dir() else []
+    near = difflib.get_close_matches(path.name, names, n=3, cutoff=0.5)
+    return f"; did you mean {', '.join(str(folder / n) for n in near)}?" if near else ""
+
+
+def _experiment(path: Path, section: dict, params: dict, files: list[Path],
+                check: bool = True) -> Experiment:
     known = {i.name for i in flatten(ExperimentConfig)}
     unknown = sorted(set(section) - known)
     if unknown:  # a typo would silently keep a default
@@ -297,8 +315,31 @@ def _experiment(path: Path, section: dict, params: dict, files: list[Path]) -> E
         run = from_flat(ExperimentConfig, section)
     except ConfigError as exc:
         raise ConfigError(f"{path}: experiment.{exc.name}", exc.value, exc.allowed) from exc
+    shared = {k: v for name, sec in params.items() if is_wildcard_section(name)
+              for k, v in sec.items()}
+    params = {n: v for n, v in params.items() if not is_wildcard_section(n)}
     unknown_nodes = [n for n in params if n not in run.nodes]
     if unknown_nodes:
         raise ConfigError(f"{path}: {unknown_nodes[0]}", None,
                           f"a node listed in experiment.nodes {run.nodes}")
-    return Experiment(path, run, params, files, section)
+    ignored: list[str] = []
+    if check:
+        for node, values in params.items():
+            check_declared(node, values, f"{path}: ")
+    if shared:  # a wildcard section reaches every node that declares its key (ROS's rule)
+        for node in run.nodes:
+            mine = params.setdefault(node, {})
+            for key, value in shared.items():
+                if _declares(node, key):
+                    mine.setdefault(key, value)  # the node's own section wins
+                else:
+                    ignored.append(f"{node}.{key}")
+    return Experiment(path, run, params, files, section, shared, ignored)
+
+
+def _declares(node: str, name: str) -> bool:
+    try:
+        check_declared(node, {name: None}, "")
+    except ConfigError:
+        return False
+    return True

@@ -129,3 +129,27 @@ def test_contacts_come_from_the_simulator_only():
     r = sim.step_frame()
     assert r.frame.forces_n.max() == 0.0 and r.truth.gap_m > 1.0
     sim.close()
+
+
+def test_a_reset_puts_the_arm_and_the_bottle_back_while_the_clock_goes_on():
+    """``reset_to_start`` (the simulator's ``~/reset``): after a push and a tilt, the bottle lies
+    at its start at rest and the arm is at its initial joints; sim time continues; the same
+    frames follow as from a fresh world (the bottle settles alike)."""
+    sim = make_sim(times_s=[0.05], impulses_n_s=[0.05])
+    try:
+        q_tilted = np.array(sim.config.world.arm.initial_positions_rad) + [0, 0, 0, 0.1, 0, 0, 0]
+        sim.set_joint_command(q_tilted)
+        for _ in range(100):
+            frame = sim.step_frame()
+        moved = frame.truth.position_m
+        t = sim.time_s
+        sim.reset_to_start()
+        q, qd = sim.world.joint_state()
+        after = sim.step_frame()
+    finally:
+        sim.close()
+    assert abs(moved - 0.13) > 0.01
+    assert q == pytest.approx(sim.config.world.arm.initial_positions_rad, abs=1e-12)
+    assert not qd.any()
+    assert after.truth.position_m == pytest.approx(0.13, abs=1e-3)
+    assert sim.time_s == pytest.approx(t + sim.frame_period_s)

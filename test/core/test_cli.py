@@ -83,3 +83,35 @@ def test_the_layouts_are_the_graph_drivers_own_in_every_command():
             assert parser.parse_args(words + ["--layout", layout]).layout == layout
         with pytest.raises(SystemExit):
             parser.parse_args(words + ["--layout", "cluster"])
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["experiment", "experiments/nope.yaml", "--out", "{tmp}"],
+     r"experiment file 'experiments/nope\.yaml' not found .*did you mean"),
+    (["experiment", "experiments/bottle_pid.yaml", "--out", "{tmp}", "--set", "garbage"],
+     r"'--set garbage'.*node\.param=value"),
+    (["experiment", "experiments/bottle_pid.yaml", "--out", "{tmp}", "--driver", "in-process",
+      "--set", "pid_controller.pid.kpp=1"],
+     r"'--set pid_controller\.pid\.kpp'.*unknown; did you mean pid\.kp"),
+    (["experiment", "experiments/bottle_pid.yaml", "--out", "{tmp}", "--set",
+      "pid_controller.pid.kp=[1"], r"'--set pid_controller\.pid\.kp=\[1'.*a YAML value"),
+    (["experiment", "{tmp}/typo.yaml", "--out", "{tmp}", "--driver", "in-process"],
+     r"typo\.yaml: pid_controller\.pid\.kdd'.*did you mean pid\.kd"),
+    (["experiment", "{tmp}/broken.yaml", "--out", "{tmp}"], r"broken\.yaml'.*a YAML experiment"),
+    (["analyze", "{tmp}/no_bag", "--out", "{tmp}/report"], r"no_bag"),
+    (["launch-file", "experiments/bottle_pdi.yaml"], r"bottle_pdi\.yaml' not found"),
+])
+def test_an_input_mistake_is_one_line_with_exit_code_2_and_debug_shows_the_traceback(
+        tmp_path, capsys, argv, says):
+    base = Path(__file__).resolve().parents[2] / "config" / "experiments" / "bottle_pid.yaml"
+    (tmp_path / "typo.yaml").write_text(base.read_text().replace("kd:", "kdd:").replace(
+        "extends: experiments/", f"extends: {base.parent}/"))
+    (tmp_path / "broken.yaml").write_text("experiment: [unclosed\n")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"tactile-servo {argv[0]}: error: "), err
+    assert re.search(says, err), err
+    assert "Traceback" not in err
+    with pytest.raises(Exception):  # --debug: the exception itself, for a bug report
+        main(["--debug", *argv])

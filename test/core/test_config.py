@@ -1,4 +1,6 @@
 """Typed config dataclasses: ranges, cross-field checks, dotted names in errors."""
+from pathlib import Path
+
 import pytest
 
 from sim_bridge.bottle.arm_world import WorldConfig
@@ -107,3 +109,34 @@ def test_the_shipped_parameter_files_are_what_the_dataclasses_generate(node):
 
     expected = parameter_file(node)
     assert resolve_config_path(f"{node}.yaml").read_text() == expected
+
+
+def test_an_experiments_shared_section_reaches_the_nodes_that_declare_its_keys(tmp_path):
+    """``/**`` in an experiment file: as ROS applies it, each key goes to the nodes that declare
+    it (their own section wins); a key no node declares is listed as ignored, not refused; an
+    unknown key in a node's own section is refused."""
+    import yaml
+
+    from tactile_servo.spec.experiment import load_experiment
+
+    base = Path(__file__).resolve().parents[2] / "config" / "experiments"
+    doc = yaml.safe_load((base / "bottle_pid.yaml").read_text())
+    doc["experiment"]["ros__parameters"]["extends"] = str(base / "base" / "bottle_250hz.yaml")
+    doc["/**"] = {"ros__parameters": {"use_sim_time": False, "robot_name": "trx",
+                                      "pid": {"kp": 9.0}, "input": {"max_gap_s": 0.25}}}
+    path = tmp_path / "shared.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    exp = load_experiment(path)
+    pid = exp.node_params("pid_controller")
+    assert pid["input.max_gap_s"] == 0.25  # from /**
+    assert pid["pid.kp"] == doc["pid_controller"]["ros__parameters"]["pid"]["kp"]  # its own
+    assert all(exp.node_params(n)["use_sim_time"] is False for n in exp.nodes)
+    assert "pid.kp" not in exp.node_params("forearm_ik")
+    assert sorted(exp.ignored_shared) == sorted(
+        [f"{n}.robot_name" for n in exp.nodes] + [f"{n}.{k}" for n in exp.nodes
+                                                  if n != "pid_controller"
+                                                  for k in ("pid.kp", "input.max_gap_s")])
+    doc["forearm_ik"] = {"ros__parameters": {"robot_name": "trx"}}
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError, match=r"forearm_ik\.robot_name.*unknown"):
+        load_experiment(path)

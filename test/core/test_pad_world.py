@@ -130,3 +130,15 @@ def test_a_bad_object_is_refused_naming_the_field(change, field):
     with pytest.raises(ConfigError) as err:
         from_flat(ObjectConfig, change)
     assert err.value.name == field
+
+
+def test_a_reset_puts_the_stages_back_at_their_initial_pose(world):
+    q0 = np.asarray(world.config.initial_pose, dtype=float)
+    settle(world, q0 + [0.01, -0.002, 0.05])
+    moved, _ = world.joint_state()
+    t = world.time_s
+    world.reset_to_start()
+    q, qd = world.joint_state()
+    assert np.abs(moved - q0).max() > 1e-3
+    assert q == pytest.approx(q0, abs=1e-12) and not qd.any()
+    assert np.array_equal(world.q_cmd, q0) and world.time_s == t

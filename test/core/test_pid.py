@@ -61,3 +61,30 @@ def test_without_contact_the_command_returns_to_rest():
     for _ in range(int(0.1 / DT) + 2):
         alpha = pid.step(False, math.nan, 0.0, DT)
     assert alpha == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_paused_controller_holds_its_command_and_resumes_from_it_as_after_a_gap():
+    """``TiltController.pause``: paused, every record is answered with the held command (rate 0)
+    and the servo sees none; resumed, the servo starts again from that command with a fresh
+    gate (as after an input gap); ``reset`` brings the servo back to rest."""
+    from tactile_servo.core.bottle.features import TactileFeatures
+    from tactile_servo.spec.bottle_nodes import PidControllerParams, pid_servo, tilt_controller
+
+    params = PidControllerParams()
+    params.pid.ki = 2.0
+    controller = tilt_controller(params, pid_servo(params))
+
+    def record(k, c):
+        return TactileFeatures(0.004 * k, True, c, 0.0, 0.0, 1.0, 1e-4, 4)
+
+    moving = [controller.answer(record(k, 0.13 + 0.01 * k)).alpha for k in range(1, 4)]
+    assert controller.pause(True).startswith("paused")
+    held = [controller.answer(record(k, 0.10)) for k in range(4, 8)]
+    assert [a.alpha for a in held] == [moving[-1]] * 4 and all(a.paused for a in held)
+    assert held[0].state() == (True, "paused: last command held")
+    assert controller.counters()["paused"] is True
+    assert controller.pause(False).startswith("resumed")
+    first = controller.answer(record(100, 0.16))  # long after the last admitted stamp
+    assert not first.sample.after_gap and first.sample.dt_s == pytest.approx(1 / 300)
+    controller.reset()
+    assert controller.servo.alpha == params.pid.alpha_rest_rad

@@ -397,3 +397,34 @@ def test_new_pi_gains_and_limits_act_at_the_next_image_and_structural_changes_ar
         cfg.estimator, rho=0.5))
     with pytest.raises(ConfigError, match="estimator.rho.*structural"):
         servo.retune(forgetful)
+
+
+def test_a_paused_servo_stops_the_pad_and_a_halted_one_is_re_armed_at_its_failed_step():
+    """What the node's ``~/pause`` and ``~/rearm`` call: paused, every image is answered with
+    zero velocity (PAUSED) and nothing is learnt; a step that timed out halts the servo (FAILED,
+    zero velocity, for every image after) until re-armed, when that step is tried again with
+    its time-out counted anew; re-arming a servo that has not halted is refused."""
+    from tactile_servo.core.pad.jacobian_servo import ServoStatus
+
+    demo, _ = demo_along_y(steps=40)
+    cfg = JacobianServoConfig(contact_min=0.0)
+    cfg.sequencer.step_timeout_s = 0.05
+    servo = JacobianServo(numeric_jacobian(), demo, cfg)
+    assert servo.update(0.0, demo.images[0]).status == ServoStatus.FOLLOWING  # step 0 matched
+    with pytest.raises(ValueError, match="not halted"):
+        servo.rearm()
+    assert servo.pause(True).startswith("paused")
+    J = servo.estimator.J.copy()
+    paused = [servo.update(0.01 * k, demo.images[30]) for k in range(1, 20)]  # 0.19 s
+    assert {o.status for o in paused} == {ServoStatus.PAUSED}
+    assert all(not o.velocity.any() for o in paused)
+    assert np.array_equal(servo.estimator.J, J)  # nothing learnt while paused
+    assert servo.pause(True) == "already paused"
+    assert servo.pause(False) == "resumed at step 1"
+    assert servo.update(0.2, demo.images[1]).status == ServoStatus.FOLLOWING  # no time-out
+    far = [servo.update(0.2 + 0.01 * k, demo.images[35]) for k in range(1, 10)]
+    assert far[-1].status == ServoStatus.FAILED and not far[-1].velocity.any()
+    failed = servo.sequencer.index
+    assert servo.rearm() == f"re-armed at step {failed}"
+    assert servo.update(0.4, demo.images[failed]).status == ServoStatus.FOLLOWING
+    assert servo.sequencer.index == failed + 1

@@ -442,3 +442,38 @@ def test_a_bag_without_its_description_says_so_and_is_analysed_with_one_given(tm
     counts = live.pop("message_counts")
     counts.pop(DESCRIPTION)
     assert metrics.pop("message_counts") == counts and metrics == live
+
+
+def test_the_nodes_of_a_launch_file_started_as_listed_give_the_runners_metrics(tmp_path):
+    """What ``ros2 launch tactile_servo bottle_pid.launch.xml`` does, without the runner: every
+    node at once, each with the file's params files and parameters; the simulator's start-up
+    gate orders them. The bag (scored with the experiment file, as ``analyze --experiment``
+    does: no runner published a description) gives the runner's metrics to the last digit."""
+    from pathlib import Path
+
+    from tactile_servo.analysis.report import analyze_bag
+    from tactile_servo.run.processes import NodeProcess, isolate_ros_environment
+    from tactile_servo.spec.experiment import load_experiment
+    from tactile_servo.spec.run_description import RunDescription
+    from tactile_servo.tools.launch_files import read_launch
+
+    launch = Path(__file__).resolve().parents[2] / "launch" / "bottle_pid.launch.xml"
+    bag = tmp_path / "launched" / "bag"
+    nodes = read_launch(launch, {"seed": "2", "duration": "3.0", "bag": str(bag)})
+    isolate_ros_environment()
+    (tmp_path / "logs").mkdir()
+    procs = {n.name: NodeProcess(n.executable, n.params_files, n.params,
+                                 log_path=tmp_path / "logs" / f"{n.name}.log") for n in nodes}
+    try:
+        assert procs["bottle_sim"].wait(timeout=180) == 0, procs["bottle_sim"].output()
+    finally:
+        codes = {name: p.stop() for name, p in reversed(list(procs.items()))}
+    assert all(c == 0 for c in codes.values()), codes
+    exp = load_experiment("config/experiments/bottle_pid.yaml")
+    description = RunDescription.of(exp, seed=2, duration_s=3.0, realtime=False,
+                                    layout="launch", overrides={n.name: n.params for n in nodes})
+    launched = analyze_bag(bag, tmp_path / "launched", description)
+    runner = run("config/experiments/bottle_pid.yaml", tmp_path / "runner", seed=2,
+                 duration_s=3.0)
+    assert launched["message_counts"]["/skin/frame"] == 750
+    _same(launched, runner, *TOLERANCE["bottle_pid"])

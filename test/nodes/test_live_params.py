@@ -95,3 +95,34 @@ def test_a_bad_qos_override_is_refused_naming_it(tmp_path, name, value, says):
     proc = NodeProcess("tactile_features", overrides={name: value}, log_path=tmp_path / "f.log")
     assert proc.wait(timeout=30) == 2
     assert says in proc.output() and "skin/fra" in proc.output(), proc.output()
+
+
+def test_a_shared_section_key_a_node_does_not_declare_is_ignored_with_a_warning(tmp_path):
+    """``/**`` reaches every node: a key this node does not declare (``robot_name``) is left to
+    the nodes that do, with a warning, and the keys it declares apply (``use_sim_time``, the
+    PID's gain); the same unknown key in the node's own section is refused, naming it."""
+    import yaml
+    from rclpy.parameter_client import AsyncParameterClient
+
+    shared = tmp_path / "shared.yaml"
+    shared.write_text(yaml.safe_dump({
+        "/**": {"ros__parameters": {"use_sim_time": True, "robot_name": "trx",
+                                    "pid": {"kp": 7.5}}},
+        "pid_controller": {"ros__parameters": {"pid": {"ki": 0.5}}}}))
+    with SkinListener() as listener:
+        with NodeProcess("pid_controller", [shared], log_path=tmp_path / "p.log") as proc:
+            client = AsyncParameterClient(listener.node, "pid_controller")
+            assert wait_until(lambda: listener.spin_once(0.01) or client.services_are_ready(),
+                              20.0, poll_s=0.0), proc.output()
+            future = client.get_parameters(["use_sim_time", "pid.kp", "pid.ki"])
+            assert wait_until(lambda: listener.spin_once(0.01) or future.done(), 10.0, poll_s=0.0)
+            values = [v.bool_value if i == 0 else v.double_value
+                      for i, v in enumerate(future.result().values)]
+            assert proc.poll() is None
+    assert values == [True, 7.5, 0.5]
+    assert "'robot_name' of a '/**' section: not a parameter of this node" in proc.output()
+    own = tmp_path / "own.yaml"
+    own.write_text(yaml.safe_dump({"pid_controller": {"ros__parameters": {"robot_name": "trx"}}}))
+    refused = NodeProcess("pid_controller", [own], log_path=tmp_path / "own.log")
+    assert refused.wait(timeout=30) == 2
+    assert "'robot_name'" in refused.output() and "unknown parameter" in refused.output()

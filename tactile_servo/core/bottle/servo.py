@@ -21,11 +21,12 @@ from tactile_servo.core.errors import InputError, Rejection
 
 __all__ = ["FeatureInputConfig", "FeatureSample", "FeatureGate", "ServoOutput", "TiltServo",
            "update_servo", "TiltController", "TiltAnswer", "FIRST_SAMPLE_PERIOD_S",
-           "LAST_COMMAND_REPEATED"]
+           "LAST_COMMAND_REPEATED", "PAUSED_MESSAGE"]
 
 # dt of the very first sample, before a second stamp exists: the skin's nominal scan period
 FIRST_SAMPLE_PERIOD_S = 1.0 / 300.0
 LAST_COMMAND_REPEATED = "last command repeated"  # the answer to a rejected feature sample
+PAUSED_MESSAGE = "paused: last command held"
 
 
 @dataclass
@@ -134,9 +135,12 @@ class TiltAnswer:
     output: ServoOutput | None = None
     status: dict[str, str] | None = None  # the servo's own status here (TiltServo.status_values)
     rejected: Rejection | None = None
+    paused: bool = False  # the controller is paused: the last command, held
 
     def state(self) -> tuple[bool, str]:
         """(degraded, message): the controller node's state after this answer."""
+        if self.paused:
+            return True, PAUSED_MESSAGE
         if self.rejected is not None:
             return True, f"rejected input ({self.rejected.field}): {LAST_COMMAND_REPEATED}"
         if self.sample.after_gap:
@@ -159,9 +163,33 @@ class TiltController:
         self.servo = servo
         self.gate = gate
         self.fallbacks = 0
+        self.paused = False
+        self.resets = 0
+
+    def pause(self, paused: bool) -> str:
+        """Pause (the last command is held, the servo sees no sample) or resume: on resume the
+        servo starts again from the held command, as after an input gap (the gate forgets the
+        last stamp, the servo its history). Returns what happened."""
+        if paused == self.paused:
+            return "already paused" if paused else "not paused"
+        self.paused = paused
+        if not paused:
+            self.gate.reset()
+            self.servo.interrupt()
+        return "paused: last command held" if paused else "resumed from the held command"
+
+    def reset(self) -> str:
+        """The servo back to its start (tilt at rest, history, plans), the gate too; a pause
+        stays as it is."""
+        self.servo.reset()
+        self.gate.reset()
+        self.resets += 1
+        return f"reset: tilt {self.servo.alpha:g} rad, history cleared"
 
     def answer(self, features: TactileFeatures) -> TiltAnswer:
         previous = self.servo.alpha
+        if self.paused:
+            return TiltAnswer(previous, 0.0, paused=True)
         try:
             sample = self.gate.admit(features)
         except InputError as exc:
@@ -174,4 +202,5 @@ class TiltController:
     def counters(self) -> dict[str, float]:
         """What the node reports on /diagnostics besides its message counts."""
         return {"input_gaps": self.gate.gaps, "fallbacks": self.fallbacks,
-                "alpha_rad": float(self.servo.alpha)}
+                "alpha_rad": float(self.servo.alpha), "paused": self.paused,
+                "resets": self.resets}

@@ -215,6 +215,15 @@ class StepSequencer:
                 self.failed_step = self.index
         return self.failed_step is not None
 
+    def rearm(self) -> bool:
+        """After a failed step: try it again, its time-out counted from the next image; False if
+        no step had failed."""
+        if self.failed_step is None:
+            return False
+        self.failed_step = None
+        self.step_started_s = None
+        return True
+
 
 @dataclass
 class PiConfig:
@@ -285,6 +294,7 @@ class ServoStatus(enum.Enum):
     NO_CONTACT = "NO_CONTACT"  # backing off
     BAD_INPUT = "BAD_INPUT"  # a non-finite image: the pad stops
     BAD_JACOBIAN = "BAD_JACOBIAN"  # the estimate cannot be inverted: the pad stops
+    PAUSED = "PAUSED"  # paused by the user: the pad stops
 
 
 @dataclass(frozen=True)
@@ -342,6 +352,7 @@ class JacobianServo:
         self._taught_slope = taught_y_slope(demonstration, config.taught_slope_m) \
             if config.taught_y_column else None
         self._use_pi(config.pi)
+        self.paused = False  # a reset leaves a pause as it is
         self.reset()
 
     def _use_pi(self, pi: PiConfig) -> None:
@@ -367,6 +378,27 @@ class JacobianServo:
         self._stage = np.zeros(len(DOF))  # the travel through the stage's modelled lag
         self._start_s: float | None = None  # the first image's stamp (the excitation's phase)
 
+    def pause(self, paused: bool) -> str:
+        """Pause (the pad stops, images are not used) or resume: on resume nothing learnt
+        across the pause (no image change, no integral) and the current step's time-out counts
+        from the next image. Returns what happened."""
+        if paused == self.paused:
+            return "already paused" if paused else "not paused"
+        self.paused = paused
+        self._last = None
+        self._integral[:] = 0.0
+        self.sequencer.step_started_s = None
+        return "paused: pad stopped" if paused else f"resumed at step {self.sequencer.index}"
+
+    def rearm(self) -> str:
+        """After a failed step (the servo halted): servo again, the failed step retried with
+        the estimate as it is; ValueError if it had not halted."""
+        if not self.sequencer.rearm():
+            raise ValueError(f"not halted (step {self.sequencer.index}): nothing to re-arm")
+        self._last = None
+        self._integral[:] = 0.0
+        return f"re-armed at step {self.sequencer.index}"
+
     def _stop(self, status: ServoStatus, ncc: float, message: str,
               update: JacobianUpdate | None = None) -> PadServoOutput:
         self.velocity = np.zeros(len(DOF))
@@ -375,6 +407,8 @@ class JacobianServo:
 
     def update(self, stamp_s: float, image: np.ndarray) -> PadServoOutput:
         cfg = self.config
+        if self.paused:
+            return self._stop(ServoStatus.PAUSED, math.nan, "paused: pad stopped")
         p = np.asarray(image, dtype=float).ravel()
         if p.size != self.estimator.shape[0] or not np.all(np.isfinite(p)):
             self._last = None  # no image change to learn from across a bad frame

@@ -1,0 +1,82 @@
+"""The services a user calls on running nodes (std_srvs, through a real rclpy client): pause,
+resume and reset a servo, reset a simulated world while the run goes on."""
+import pytest
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+from test_nodes import Harness, features
+
+from tactile_servo.ros.skin_listener import SkinListener
+from tactile_servo.run.processes import NodeProcess, wait_until
+
+pytestmark = pytest.mark.nodes
+
+
+def call(listener, srv_type, name, request):
+    client = listener.node.create_client(srv_type, name)
+    assert wait_until(lambda: listener.spin_once(0.01) or client.service_is_ready(), 20.0,
+                      poll_s=0.0), f"no service {name}"
+    future = client.call_async(request)
+    assert wait_until(lambda: listener.spin_once(0.01) or future.done(), 10.0, poll_s=0.0)
+    return future.result()
+
+
+def test_a_paused_pid_holds_its_command_resumes_from_it_and_a_reset_brings_it_to_rest(
+        tmp_path):
+    with SkinListener() as listener:
+        h = Harness(listener, "tactile/features", Odometry, "controller/forearm_tilt", JointState)
+        with NodeProcess("pid_controller", log_path=tmp_path / "p.log"):
+            h.wait_connected("pid_controller")
+            moving = [h.send(features(0.004 * k, 0.13 + 0.01 * k, 0.0)).position[0]
+                      for k in range(1, 4)]
+            paused = call(listener, SetBool, "/pid_controller/pause", SetBool.Request(data=True))
+            assert paused.success and "paused" in paused.message
+            # the state on /diagnostics says so (published at once on the change)
+            assert wait_until(lambda: listener.spin_once(0.01) or listener.statuses.get(
+                "pid_controller: state", {}).get("paused") == "true", 10.0, poll_s=0.0)
+            held = [h.send(features(0.004 * k, 0.10, 0.0)) for k in range(4, 7)]
+            again = call(listener, SetBool, "/pid_controller/pause", SetBool.Request(data=True))
+            resumed = call(listener, SetBool, "/pid_controller/pause",
+                           SetBool.Request(data=False))
+            after = [h.send(features(0.028 + 0.004 * k, 0.16 + 0.01 * k, 0.0)).position[0]
+                     for k in range(2)][-1]
+            reset = call(listener, Trigger, "/pid_controller/reset", Trigger.Request())
+            rest = h.send(features(0.04, 0.13, 0.0)).position[0]
+    assert moving[0] != moving[-1]  # servoing: the command changes
+    # paused: every feature answered (the lockstep simulator waits for it) with the held command
+    assert [m.position[0] for m in held] == [moving[-1]] * 3
+    assert [m.velocity[0] for m in held] == [0.0] * 3
+    assert again.success and again.message == "already paused"
+    assert resumed.success and "resumed" in resumed.message
+    assert after != moving[-1]  # servoing again, from the held command
+    assert reset.success and "reset" in reset.message
+    assert abs(rest) < abs(after)  # at the reference, from rest: back near level
+
+
+def test_a_simulator_reset_puts_the_world_back_while_sim_time_goes_on(tmp_path):
+    """The bottle world in real time with a push at 0.3 s: after ``/bottle_sim/reset`` the
+    bottle is back at its start and the arm at its initial joints, and sim time keeps counting
+    (the truth and joint states say so; the loop status counts the reset)."""
+    with SkinListener() as listener:
+        with NodeProcess("bottle_sim", overrides={
+                "clock.mode": "realtime", "clock.duration_s": 0.0,
+                "sim.world.disturbance.times_s": [0.3],
+                "sim.world.disturbance.impulses_n_s": [0.05]},
+                log_path=tmp_path / "s.log") as proc:
+            assert wait_until(lambda: listener.spin_once(0.01) or (
+                listener.truth and listener.truth[-1][0] > 1.0), 60.0, poll_s=0.0), proc.output()
+            before = listener.truth[-1]
+            answer = call(listener, Trigger, "/bottle_sim/reset", Trigger.Request())
+            asked_at = listener.truth[-1][0]
+            assert wait_until(lambda: listener.spin_once(0.01) or listener.statuses.get(
+                "bottle_sim: loop", {}).get("resets") == "1", 10.0, poll_s=0.0)
+            n = len(listener.truth)
+            assert wait_until(lambda: listener.spin_once(0.01) or len(listener.truth) > n + 2,
+                              10.0, poll_s=0.0)
+            after = listener.truth[n + 1]
+            joints = listener.joints[-1][1]
+    assert answer.success and "back to its start" in answer.message
+    assert abs(before[1] - 0.13) > 0.005  # pushed away from its start (c = 0.13 m)
+    assert after[0] > asked_at  # sim time went on
+    assert abs(after[1] - 0.13) < 0.002  # back at its start
+    assert joints[3] == pytest.approx(0.7, abs=0.02)  # the elbow at its initial position
