@@ -36,13 +36,14 @@
   <exec_depend>python3-pybullet-pip</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>proxsuite</exec_depend>
+  <!-- the TFMessage serialiser of /tf and /tf_static (tf2_msgs may be absent) -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- No rosdep key exists in ros/rosdistro for these install_requires of setup.py:
        mcap (the bag writer), daqp (a QP solver of the DDMPC), foxglove-sdk (the live view's
        WebSocket server), dask[distributed] (sweeps on a cluster), optuna (the tuner's search).
        `pip install .` brings them; `rosdep check` cannot. -->
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-rosbags-pip</test_depend>
   <test_depend>python3-websockets</test_depend>
   <test_depend>python3-colcon-common-extensions</test_depend>
   <test_depend>python3-cvxpy-pip</test_depend>

@@ -48,3 +48,11 @@ forearm_ik:
       period_s: 4.0
       # t_0: when the motion starts (sim time) [s]; allowed [0, 1e+06] s
       start_s: 2.0
+    forward_command:
+      # also publish every joint command as std_msgs/Float64MultiArray on this topic (a
+      # forward_command_controller's, e.g. forward_position_controller/commands); '' = off; allowed
+      # a string
+      topic: ""
+      # the order of data[] (the controller's joints parameter): joints of this robot, each once; []
+      # = the robot's own order; allowed [-inf, inf]
+      joints: []

@@ -16,3 +16,11 @@ pad_ik:
     max_step_s: 0.05
     # robot URDF ('' = the simulated pad robot's, from the package share); allowed a string
     urdf_file: ""
+    forward_command:
+      # also publish every joint command as std_msgs/Float64MultiArray on this topic (a
+      # forward_command_controller's, e.g. forward_position_controller/commands); '' = off; allowed
+      # a string
+      topic: ""
+      # the order of data[] (the controller's joints parameter): joints of this robot, each once; []
+      # = the robot's own order; allowed [-inf, inf]
+      joints: []

@@ -40,7 +40,7 @@
     <param from="$(find-pkg-share tactile_servo)/config/experiments/bottle_ddmpc.yaml" />
     <param from="$(find-pkg-share tactile_servo)/config/experiments/live/bottle_ddmpc_live.yaml" />
   </node>
-  <node pkg="tactile_servo" exec="foxglove_bridge" name="foxglove_bridge" output="screen">
+  <node pkg="tactile_servo" exec="tactile_foxglove_bridge" name="tactile_foxglove_bridge" output="screen">
     <param from="$(find-pkg-share tactile_servo)/config/experiments/base/bottle_250hz.yaml" />
     <param from="$(find-pkg-share tactile_servo)/config/experiments/bottle_ddmpc.yaml" />
     <param from="$(find-pkg-share tactile_servo)/config/experiments/live/bottle_ddmpc_live.yaml" />

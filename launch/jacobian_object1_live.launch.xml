@@ -28,7 +28,7 @@
     <param from="$(find-pkg-share tactile_servo)/config/experiments/jacobian_object1.yaml" />
     <param from="$(find-pkg-share tactile_servo)/config/experiments/live/jacobian_object1_live.yaml" />
   </node>
-  <node pkg="tactile_servo" exec="foxglove_bridge" name="foxglove_bridge" output="screen">
+  <node pkg="tactile_servo" exec="tactile_foxglove_bridge" name="tactile_foxglove_bridge" output="screen">
     <param from="$(find-pkg-share tactile_servo)/config/experiments/jacobian_object1.yaml" />
     <param from="$(find-pkg-share tactile_servo)/config/experiments/live/jacobian_object1_live.yaml" />
   </node>

@@ -111,8 +111,8 @@ def series_from_bag(bag: str | Path, info: BagInfo | None = None) -> BottleSerie
     """The run's series from its bag, in one pass (``info``: a :class:`BagInfo` to fill on the
     way)."""
     # the ROS message packages (the ros extra): scoring in process needs none of them
-    from tactile_servo.ros.codecs import (from_time, read_features_message, read_truth_message,
-                                          status_values)
+    from tactile_servo.ros.codecs import (from_time, read_ddmpc_status, read_features_message,
+                                          read_truth_message, status_values)
 
     info = BagInfo() if info is None else info
     rec = SeriesRecorder()
@@ -136,8 +136,7 @@ def series_from_bag(bag: str | Path, info: BagInfo | None = None) -> BottleSerie
                     v = status_values(status)
                     rec.fault_events.append((float(v["time_s"]), v["kind"], v["edge"]))
         else:
-            rec.ddmpc_status.append({**status_values(msg.status[0]),
-                                     "t": from_time(msg.header.stamp)})
+            rec.ddmpc_status.append(read_ddmpc_status(msg))
     rec.fault_events += [(e["sim_time_s"], f"{e['node']} {e['event']}", "event")
                          for e in info.process_faults]
     return rec.series()
@@ -170,7 +169,7 @@ def ddmpc_solver_stats(rows: list[dict]) -> dict:
     ratio = np.array([float(r["slack_ratio"]) for r in rows])
     fallbacks: dict[str, int] = {}
     for r in rows:
-        if r["ok"] != "true":
+        if not r["ok"]:
             fallbacks[r["status"]] = fallbacks.get(r["status"], 0) + 1
     ok = np.isfinite(ratio)
     over = sum(r["status"].endswith("OVER_TIME_BUDGET") for r in rows)

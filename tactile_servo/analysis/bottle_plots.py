@@ -96,7 +96,7 @@ def plot_ddmpc_status(rows: list[dict], path: Path, title: str) -> None:
     axes[1].set_ylabel("iterations")
     statuses = sorted({r["status"] for r in rows})
     level = {name: i for i, name in enumerate(statuses)}
-    ok = np.array([r["ok"] == "true" for r in rows])
+    ok = np.array([bool(r["ok"]) for r in rows])
     y = np.array([level[r["status"]] for r in rows])
     axes[2].plot(t[ok], y[ok], "C0|", ms=6, label="solution")
     axes[2].plot(t[~ok], y[~ok], "C3|", ms=8, label="fallback")

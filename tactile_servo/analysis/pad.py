@@ -106,13 +106,16 @@ def series_from_bag(bag: str | Path, info: BagInfo | None = None) -> PadSeries:
     """The run's series from its bag, in one pass (``info``: a :class:`BagInfo` to fill on the
     way)."""
     # the ROS message packages (the ros extra): scoring in process needs none of them
-    from tactile_servo.ros.codecs import from_time, image_to_array, status_values
+    from tactile_servo.ros.codecs import from_time, image_to_array, read_jacobian_status
 
     info = BagInfo() if info is None else info
     rec = PadSeriesRecorder()
     rec.counts = info.counts
     wanted = {IMAGE_TOPIC, JOINTS_TOPIC, CONTACT_TOPIC, TWIST_TOPIC, STATUS_TOPIC}
     for topic, msg in decoded_messages(bag, wanted, info):
+        if topic == STATUS_TOPIC:  # a numeric record: its stamp is its element 0
+            rec.status.append(read_jacobian_status(msg))
+            continue
         t = from_time(msg.header.stamp)
         if topic == IMAGE_TOPIC:
             rec.images.append((t, image_to_array(msg).copy()))
@@ -123,8 +126,6 @@ def series_from_bag(bag: str | Path, info: BagInfo | None = None) -> PadSeries:
         elif topic == TWIST_TOPIC:
             tw = msg.twist
             rec.twist.append((t, [tw.linear.y, tw.linear.z, tw.angular.x]))
-        else:
-            rec.status.append({**status_values(msg.status[0]), "t": t})
     return rec.series()
 
 

@@ -12,13 +12,38 @@ from typing import Sequence
 
 import numpy as np
 
+from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.errors import InputError, Rejection
 
 __all__ = ["CommandError", "JointLimits", "merge_joint_command", "CommandAnswer",
-           "JointCommandInput", "LAST_VALID_HELD", "LAST_VALID_REPEATED"]
+           "JointCommandInput", "LAST_VALID_HELD", "LAST_VALID_REPEATED",
+           "ForwardCommandConfig", "joint_order"]
 
 LAST_VALID_HELD = "last valid command held"  # a simulator: the world keeps acting on it
 LAST_VALID_REPEATED = "last valid command repeated"  # an IK: it is published again
+
+
+@dataclass
+class ForwardCommandConfig:
+    """A second output of an IK for a ros2_control ``forward_command_controller``: the same
+    positions as std_msgs/Float64MultiArray, in the controller's joint order."""
+
+    topic: str = param("", "also publish every joint command as std_msgs/Float64MultiArray on "
+                       "this topic (a forward_command_controller's, e.g. "
+                       "forward_position_controller/commands); '' = off")
+    joints: list[str] = param([], "the order of data[] (the controller's joints parameter): "
+                              "joints of this robot, each once; [] = the robot's own order")
+
+
+def joint_order(robot: Sequence[str], wanted: Sequence[str]) -> np.ndarray:
+    """Indices into ``robot``'s joints for the order ``wanted`` ([] = ``robot``'s own);
+    ConfigError names ``joints`` if one is not the robot's or comes twice."""
+    if not wanted:
+        return np.arange(len(robot))
+    unknown = [n for n in wanted if n not in robot]
+    if unknown or len(set(wanted)) != len(wanted):
+        raise ConfigError("joints", list(wanted), f"joints of {list(robot)}, each at most once")
+    return np.array([list(robot).index(n) for n in wanted])
 
 
 class CommandError(InputError):

@@ -1,7 +1,8 @@
 """Every link's transform from its parent's, for a joint state: what ``/tf`` carries (no ROS).
 
 Forward kinematics with pinocchio on the installed URDF, as robot_state_publisher does it: for
-each URDF joint (fixed ones too) the pose of its child link in its parent link's frame,
+each URDF joint the pose of its child link in its parent link's frame (a fixed joint's never
+changes: ``/tf_static``, :meth:`RobotFrames.static_transforms`; the others' ``/tf``),
 
     ^parent T_child(q) = (^base T_parent(q))^-1  ^base T_child(q),
 
@@ -34,8 +35,10 @@ class RobotFrames:
         self.model = pin.buildModelFromUrdf(str(urdf_path))
         self.data = self.model.createData()
         root = ET.fromstring(self.urdf_text)
+        joints = list(root.iter("joint"))
         self.edges = [(j.find("parent").get("link"), j.find("child").get("link"))
-                      for j in root.iter("joint")]
+                      for j in joints]
+        self.fixed = [j.get("type") == "fixed" for j in joints]
         self.root_link = root.find("link").get("name")
         self._frame = {}
         for parent, child in self.edges:
@@ -58,13 +61,26 @@ class RobotFrames:
         pin.framesForwardKinematics(self.model, self.data, self.configuration(names, positions))
         return {link: self.data.oMf[f].copy() for link, f in self._frame.items()}
 
-    def transforms(self, names: list[str], positions: list[float]) -> list[LinkTransform]:
-        """One transform per URDF joint, parent link to child link."""
+    def transforms(self, names: list[str], positions: list[float],
+                   fixed: bool | None = None) -> list[LinkTransform]:
+        """One transform per URDF joint, parent link to child link; ``fixed``: only the fixed
+        joints' (True) or only the others' (False)."""
         poses = self.link_poses(names, positions)
         out = []
-        for parent, child in self.edges:
+        for (parent, child), is_fixed in zip(self.edges, self.fixed):
+            if fixed is not None and is_fixed != fixed:
+                continue
             rel = poses[parent].actInv(poses[child])
             quat = pin.Quaternion(rel.rotation)
             out.append(LinkTransform(parent, child, np.array(rel.translation),
                                      np.array([quat.x, quat.y, quat.z, quat.w])))
         return out
+
+    def moving_transforms(self, names: list[str], positions: list[float]
+                          ) -> list[LinkTransform]:
+        """``/tf``: the transforms of the joints that move."""
+        return self.transforms(names, positions, fixed=False)
+
+    def static_transforms(self) -> list[LinkTransform]:
+        """``/tf_static``: the fixed joints' transforms (no joint position changes them)."""
+        return self.transforms([], [], fixed=True)

@@ -6,10 +6,11 @@ Publishes, once per feature message (holding the input between control instants,
 
 * ``controller/forearm_tilt`` (sensor_msgs/JointState, joint ``forearm_tilt``), stamped with the
   feature's stamp, always finite and within the input limits;
-* ``controller/ddmpc_status`` (diagnostic_msgs/DiagnosticArray, one status per control instant):
-  step status (core.bottle.ddmpc.StepStatus) and the solver's own status, iterations, solve time,
-  max|sigma|, slack ratio (bound (10)), fallback flag;
-  level WARN on a fallback;
+* ``controller/ddmpc_status`` (std_msgs/Float64MultiArray, a numeric record per control instant,
+  elements named by its dimension's label: ros.codecs.bottle.DDMPC_STATUS): step status (the
+  index of core.bottle.ddmpc.StepStatus), ok (1/0; 0 on a fallback), iterations, solve time,
+  max|sigma|, slack ratio (bound (10)), the command, data swaps; the solver's own status text is
+  in the node's state on /diagnostics (``solver_status``);
 * ``controller/predicted_contact`` (nav_msgs/Path): the predicted contact position over the
   horizon (pose x = c in ``forearm_skin``, the features' frame; stamps at the predicted
   instants), and
@@ -24,8 +25,8 @@ from __future__ import annotations
 
 import sys
 
-from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path
+from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from tactile_servo.core.bottle.servo import TiltAnswer
@@ -48,12 +49,16 @@ class DdmpcControllerNode(TiltControllerNode):
             f"dataset {self.params.dataset_file}: {len(dataset.u)} samples at "
             f"{dataset.rate_hz:.1f} Hz, n = {dataset.order}, p = {dataset.y.shape[1]}, "
             f"eps_bar = {list(dataset.eps_bar)}; {dataset.source}")
-        self.status_pub = self.create_publisher(DiagnosticArray, topics.DDMPC_STATUS, reliable())
+        self.status_pub = self.create_publisher(Float64MultiArray, topics.DDMPC_STATUS,
+                                                reliable())
         self.path_pub = self.create_publisher(Path, topics.PREDICTED_CONTACT, reliable())
         self.plan_pub = self.create_publisher(JointTrajectory, topics.PLANNED_TILT, reliable())
         self.prediction = PredictionMessages()
         self._solves = 0
+        self._solver_status = ""
         self.start(servo)
+        self.status.values = lambda: {**self.controller.counters(),
+                                      "solver_status": self._solver_status}
 
     def retune(self, params: DdmpcControllerParams) -> None:
         self.servo.retune(params.controller)
@@ -62,8 +67,8 @@ class DdmpcControllerNode(TiltControllerNode):
         if answer.status is None:  # not a control instant with a QP step
             return
         step = answer.output.step
-        self.status_pub.publish(ddmpc_status_message(msg.header.stamp, answer.status, step.ok,
-                                                     step.status.value))
+        self.status_pub.publish(ddmpc_status_message(msg.header.stamp, answer.status))
+        self._solver_status = step.solver_status
         self._solves += 1
         if (not self.params.publish_prediction or len(step.predicted_y) == 0
                 or (self._solves - 1) % self.params.prediction_every):

@@ -6,7 +6,9 @@ Subscribes ``controller/forearm_tilt`` (sensor_msgs/JointState, joint ``forearm_
 controller owns the tilt), or ``trajectory`` (built in, Fig. 9: the elbow point moves by
 ``A (1 - cos(2 pi (t - t_0) / T)) / 2``). Publishes ``joint_commands`` (sensor_msgs/JointState, all 7 joints,
 wrist held at its initial position) once per tilt message, stamped with that message's stamp
-(the simulator's lockstep waits for it).
+(the simulator's lockstep waits for it); with ``forward_command.topic``, the same positions also
+as std_msgs/Float64MultiArray in ``forward_command.joints`` order, for a ros2_control
+``forward_command_controller``.
 
 A tilt that is NaN/inf or beyond ``ik.alpha_limit_rad``, a malformed message or a reference out of
 reach is rejected with an error naming the field; the last valid command is published again.
@@ -36,6 +38,7 @@ from tactile_servo.core.errors import InputError, Rejection
 from tactile_servo.core.robot import ARM_JOINT_NAMES
 from tactile_servo.ros import topics
 from tactile_servo.ros.codecs import OK, WARN, joint_state_message, read_tilt_message
+from tactile_servo.ros.forward_command import ForwardCommandOutput
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.node_status import NodeStatus
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
@@ -52,6 +55,7 @@ class ForearmIkNode(Node):
         reject_unknown_parameters(self)
         self.commander = ForearmCommander(self.params)
         self.pub = self.create_publisher(JointState, topics.JOINT_COMMANDS, reliable())
+        self.forward = ForwardCommandOutput(self, ARM_JOINT_NAMES)
         self.halted = False
         self.halts = 0
         self.status = NodeStatus(self, values=lambda: {
@@ -107,6 +111,7 @@ class ForearmIkNode(Node):
 
     def publish_command(self, stamp, q) -> None:
         self.pub.publish(joint_state_message(stamp, ARM_JOINT_NAMES, q))
+        self.forward.publish(q)
 
 
 def main(args=None) -> int:

@@ -4,12 +4,13 @@
 Sees only the pad's pressure images and its own commands. Subscribes ``pad/image``
 (sensor_msgs/Image, 32FC1, the demonstration's rows x cols). Publishes, once per image:
 
-* ``controller/jacobian_status`` (diagnostic_msgs/DiagnosticArray, one status per image, stamped
-  with the image's stamp): servo status, desired step index and steps in all, NCC with the
-  desired step, condition number of the estimate, the last update's status and size, the
-  commanded velocity; level OK while following or complete, WARN without contact, ERROR on a
-  failed step or an unusable input or estimate (published first: the simulator waits for the
-  command);
+* ``controller/jacobian_status`` (std_msgs/Float64MultiArray, a numeric record per image,
+  elements named by its dimension's label: ros.codecs.pad.JACOBIAN_STATUS; element 0 the
+  image's stamp): servo status (index of ServoStatus), desired step index and steps in all, NCC
+  with the desired step, condition number of the estimate, the last update's status (index) and
+  size, the commanded velocity, the travel error (published first: the simulator waits for the
+  command). The node's state on /diagnostics says it in words: OK while following or complete,
+  WARN without contact or paused, ERROR on a failed step or an unusable input or estimate;
 * ``pad/cmd_twist`` (geometry_msgs/TwistStamped, frame ``world``, stamped with the image's stamp):
   the pad velocity, ``linear.y``, ``linear.z`` [m/s], ``angular.x`` (roll) [rad/s]; always
   finite and within ``servo.pi.max_velocity``; zero once complete or failed.
@@ -25,10 +26,10 @@ from __future__ import annotations
 
 import sys
 
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
 from sensor_msgs.msg import Image
+from std_msgs.msg import Float64MultiArray
 
 from tactile_servo.core.errors import InputError, Rejection
 from tactile_servo.core.pad.jacobian_servo import PadServoOutput, ServoStatus
@@ -60,7 +61,7 @@ class JacobianServoNode(Node):
         demo = self.servo.sequencer.demo
         self.shape = demo.shape
         self.pub = self.create_publisher(TwistStamped, topics.PAD_TWIST, reliable())
-        self.status_pub = self.create_publisher(DiagnosticArray, topics.JACOBIAN_STATUS,
+        self.status_pub = self.create_publisher(Float64MultiArray, topics.JACOBIAN_STATUS,
                                                 reliable())
         self.status = NodeStatus(self, values=lambda: {
             "step": self.servo.sequencer.index, "steps_total": demo.steps,
@@ -104,8 +105,7 @@ class JacobianServoNode(Node):
 
     def publish_status(self, stamp, out: PadServoOutput) -> None:
         values = out.status_values(self.servo.sequencer.demo.steps)
-        self.status_pub.publish(jacobian_status_message(stamp, LEVELS[out.status],
-                                                        out.status.value, values))
+        self.status_pub.publish(jacobian_status_message(stamp, values))
 
 
 def main(args=None) -> int:

@@ -6,7 +6,9 @@ and ``pad/cmd_twist`` (geometry_msgs/TwistStamped, frame ``world`` or empty: ``l
 ``linear.z`` [m/s], ``angular.x`` [rad/s] of the pad face; the other components must be 0: this
 robot cannot move along them). Publishes ``joint_commands`` (sensor_msgs/JointState, pad_y,
 pad_z, pad_roll) once per twist, stamped with the twist's stamp (the simulator's lockstep waits
-for it), within the URDF's position and velocity limits.
+for it), within the URDF's position and velocity limits; with ``forward_command.topic``, the same
+positions also as std_msgs/Float64MultiArray in ``forward_command.joints`` order (a ros2_control
+``forward_command_controller``).
 
 A twist that is not finite, asks for a motion the robot does not have, or comes before any
 joint state is rejected naming the field; the last valid command is published again.
@@ -26,6 +28,7 @@ from tactile_servo.core.pad.pad_ik import PadCommander
 from tactile_servo.core.robot import PAD_JOINT_NAMES
 from tactile_servo.ros import topics
 from tactile_servo.ros.codecs import OK, from_time, joint_state_message, read_pad_twist
+from tactile_servo.ros.forward_command import ForwardCommandOutput
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.node_status import NodeStatus
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters, subscribe
@@ -45,6 +48,7 @@ class PadIkNode(Node):
         self.commander = PadCommander(self.params)
         self.status = NodeStatus(self)
         self.pub = self.create_publisher(JointState, topics.JOINT_COMMANDS, reliable())
+        self.forward = ForwardCommandOutput(self, PAD_JOINT_NAMES)
         # joint_states first: in one executor its first message is taken before a twist
         subscribe(self, JointState, topics.JOINT_STATES, self.on_joint_states, reliable(),
                   on_matched=self.status.matched)
@@ -77,6 +81,7 @@ class PadIkNode(Node):
             return  # nothing to repeat before the first joint state
         self.pub.publish(joint_state_message(msg.header.stamp, PAD_JOINT_NAMES,
                                              answer.positions))
+        self.forward.publish(answer.positions)
 
 
 def main(args=None) -> int:

@@ -41,8 +41,8 @@ NODES: dict[str, NodeEntry] = {
                             "BagReplayParams"),
     "scene_publisher": NodeEntry("tactile_servo.nodes.scene_publisher", "ScenePublisherNode",
                                  "ScenePublisherParams"),
-    "foxglove_bridge": NodeEntry("tactile_servo.nodes.foxglove_bridge", "FoxgloveBridgeNode",
-                                 "FoxgloveBridgeParams"),
+    "tactile_foxglove_bridge": NodeEntry("tactile_servo.nodes.tactile_foxglove_bridge",
+                                         "FoxgloveBridgeNode", "FoxgloveBridgeParams"),
 }
 
 

@@ -1,10 +1,11 @@
 """ROS 2 node ``scene_publisher``: what a 3-D view of a run needs, from the graph's own topics.
 
 * ``/robot_description`` (std_msgs/String, latched): the installed URDF (``urdf_file``);
-* ``/tf`` (tf2_msgs/TFMessage) from ``joint_states``: every URDF joint's child link in its
+* ``/tf`` (tf2_msgs/TFMessage) from ``joint_states``: every moving URDF joint's child link in its
   parent's frame, by forward kinematics with pinocchio (tactile_servo.core.robot_frames), once
-  per ``tf_every`` joint states. Only where tf2_msgs is installed (a ROS install; the PyPI
-  wheels have no tf2_msgs): else the Foxglove bridge computes the same transforms itself;
+  per ``tf_every`` joint states, and ``/tf_static`` (latched, once) for the fixed joints. Only
+  where tf2_msgs is installed (a ROS install; the PyPI wheels have no tf2_msgs): else the
+  Foxglove bridge computes the same transforms itself;
 * ``scene/pressure_cloud`` (sensor_msgs/PointCloud2): the pressure image as coloured points at
   the tactels' calibrated positions (from the latched layout), every ``cloud_every`` frames;
 * ``scene/markers`` (visualization_msgs/MarkerArray): the bottle (from the simulator's contact
@@ -84,6 +85,7 @@ class ScenePublisherNode(Node):
             subscribe(self, Odometry, p.truth_topic, self.on_truth, reliable())
 
     def _tf_publisher(self):
+        """/tf's publisher, and /tf_static (latched) published once; None without tf2_msgs."""
         try:
             from tf2_msgs.msg import TFMessage
         except ImportError:
@@ -91,6 +93,9 @@ class ScenePublisherNode(Node):
                 "tf2_msgs is not installed: no /tf from this node (the Foxglove bridge computes "
                 "it from joint_states)")
             return None
+        self.create_publisher(TFMessage, topics.TF_STATIC, latched()).publish(
+            tf_message_cdr(self.get_clock().now().nanoseconds * 1e-9,
+                           self.frames.static_transforms()))
         return self.create_publisher(TFMessage, topics.TF, reliable())
 
     def on_joint_states(self, msg: JointState) -> None:
@@ -98,7 +103,7 @@ class ScenePublisherNode(Node):
         if self.tf_pub is None or (self.joint_count - 1) % self.params.tf_every:
             return
         try:
-            transforms = self.frames.transforms(list(msg.name), list(msg.position))
+            transforms = self.frames.moving_transforms(list(msg.name), list(msg.position))
         except KeyError as exc:
             self.get_logger().warning(f"joint_states: joint {exc} is not in the URDF",
                                       throttle_duration_sec=5.0)

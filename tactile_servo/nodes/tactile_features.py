@@ -11,10 +11,12 @@ Publishes, once per valid frame (the core
 
 * ``tactile/features`` (nav_msgs/Odometry): c in ``pose.pose.position.x`` [m], the lateral
   centre of pressure in ``.y``, c_dot in ``twist.twist.linear.x`` [m/s], stamped with the
-  region's effective sample time; no contact is ``pose.covariance[0] = -1`` ("no estimate"),
-  see :mod:`tactile_servo.ros.codecs`, the one writer and reader of this message;
-* ``tactile/contact_info`` (sensor_msgs/JointState used as a stamped named vector): names
-  ``normal_force_n``, ``contact_area_m2``, ``region_tactels``, ``in_contact`` (1/0) in ``position``.
+  region's effective sample time; no contact is an infinite variance of c and c_dot
+  (``pose.covariance[0]`` and ``twist.covariance[0]`` = +inf: nothing measured), see
+  :mod:`tactile_servo.ros.codecs.bottle`, the one writer and reader of this message;
+* ``tactile/contact_info`` (std_msgs/Float64MultiArray, a numeric record: its dimension is
+  labelled ``stamp_s,normal_force_n,contact_area_m2,region_tactels,in_contact``, in_contact 1/0),
+  with the same stamp.
 
 Frames of the wrong encoding or size, or with NaN/inf tactels, and a layout that does not fit
 the layout file are rejected with an error naming the field; nothing is published for them.
@@ -26,7 +28,8 @@ from collections import deque
 
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from sensor_msgs.msg import Image, JointState, PointCloud2
+from sensor_msgs.msg import Image, PointCloud2
+from std_msgs.msg import Float64MultiArray
 
 from tactile_servo.core.bottle.feature_pipeline import FRAME_SKIPPED
 from tactile_servo.core.errors import InputError, Rejection
@@ -55,7 +58,7 @@ class TactileFeaturesNode(Node):
         self.waiting: deque = deque(maxlen=self.params.max_frames_before_layout)
         self.dropped_before_layout = 0
         self.pub_features = self.create_publisher(Odometry, topics.FEATURES, reliable())
-        self.pub_info = self.create_publisher(JointState, topics.CONTACT_INFO, reliable())
+        self.pub_info = self.create_publisher(Float64MultiArray, topics.CONTACT_INFO, reliable())
         self.status = NodeStatus(self, values=self.status_values)
         self.status.set(WARN, "waiting for skin/layout")
         subscribe(self, PointCloud2, topics.SKIN_LAYOUT, self.on_layout, latched(),
@@ -107,7 +110,7 @@ class TactileFeaturesNode(Node):
         self.status.set(WARN if degraded else OK, state)
         out = features_message(answer.features)
         self.pub_features.publish(out)
-        self.pub_info.publish(contact_info_message(answer.features, out.header))
+        self.pub_info.publish(contact_info_message(answer.features))
 
 
 def main(args=None) -> int:

@@ -13,16 +13,18 @@ __all__ = ["subscribe_to_new_topics"]
 
 def subscribe_to_new_topics(node: Node, subscriptions: dict, only: list[str],
                             exclude: list[str], on_topic: Callable[[str, str, list], None],
-                            on_message: Callable[[str, bytes], None], verb: str) -> None:
+                            on_message: Callable[[str, bytes], None], verb: str,
+                            allow: Callable[[str], bool] | None = None) -> None:
     """Subscribe to every topic that other nodes advertise and ``subscriptions`` (topic ->
     subscription, updated here) does not have yet: those of ``only`` if given, none of
     ``exclude``; raw (the CDR bytes, not deserialised), with a QoS that matches the publishers
-    (:func:`~tactile_servo.ros.qos.matching_qos`). ``on_topic(topic, type_name, infos)``
+    (:func:`~tactile_servo.ros.qos.matching_qos`); ``allow(topic)``, if given, must also say yes. ``on_topic(topic, type_name, infos)``
     prepares a new topic first; a type that is not installed (ImportError, AttributeError, no
     definition: FileNotFoundError) skips the topic with a warning. ``verb``: for the log
     ("recording", "streaming")."""
     for topic, types in node.get_topic_names_and_types():
-        if topic in subscriptions or topic in exclude or (only and topic not in only):
+        if topic in subscriptions or topic in exclude or (only and topic not in only) or (
+                allow is not None and not allow(topic)):
             continue
         infos = [i for i in node.get_publishers_info_by_topic(topic)
                  if i.node_name != node.get_name()]

@@ -10,7 +10,7 @@ from __future__ import annotations
 __all__ = ["absolute", "SKIN_FRAME", "SKIN_LAYOUT", "JOINT_STATES", "JOINT_COMMANDS",
            "CONTACT_TRUTH", "BOTTLE_IMPULSE", "FEATURES", "CONTACT_INFO", "TILT", "DDMPC_STATUS",
            "PREDICTED_CONTACT", "PLANNED_TILT", "FOREARM_REFERENCE", "PAD_IMAGE", "PAD_LAYOUT",
-           "PAD_CONTACT", "PAD_TWIST", "JACOBIAN_STATUS", "ROBOT_DESCRIPTION", "TF",
+           "PAD_CONTACT", "PAD_TWIST", "JACOBIAN_STATUS", "ROBOT_DESCRIPTION", "TF", "TF_STATIC",
            "PRESSURE_CLOUD", "SCENE_MARKERS", "SCENE_OBJECT", "CLOCK", "DIAGNOSTICS",
            "DESCRIPTION", "ROSOUT", "PARAMETER_EVENTS", "LOOP_SUFFIX", "FAULTS_SUFFIX",
            "STATE_SUFFIX", "RUNNER_FAULTS", "RUNNER", "PAUSE_SERVICE", "RESET_SERVICE",
@@ -40,7 +40,8 @@ JACOBIAN_STATUS = "controller/jacobian_status"  # the servo's state per image
 
 # the scene of the live view
 ROBOT_DESCRIPTION = "/robot_description"
-TF = "/tf"
+TF = "/tf"  # the moving joints' transforms
+TF_STATIC = "/tf_static"  # the fixed joints', latched
 PRESSURE_CLOUD = "scene/pressure_cloud"
 SCENE_MARKERS = "scene/markers"
 SCENE_OBJECT = "scene/object"

@@ -6,7 +6,7 @@ the nodes and the in-process driver (so a run in process equals the graph's). No
 * ``pid_controller``: :class:`PidControllerParams` -> ``core.bottle.pid.PidServo``
 * ``ddmpc_controller``: :class:`DdmpcControllerParams` -> ``core.bottle.ddmpc_servo.DdmpcServo``
   (either behind ``core.bottle.servo.TiltController``: :func:`tilt_controller`)
-* ``forearm_ik``: :data:`ForearmIkParams` -> ``core.bottle.forearm_ik.ForearmCommander``
+* ``forearm_ik``: :class:`ForearmIkParams` -> ``core.bottle.forearm_ik.ForearmCommander``
 """
 from __future__ import annotations
 
@@ -25,6 +25,7 @@ from tactile_servo.core.bottle.pid import PidConfig, PidServo, PidServoConfig
 from tactile_servo.core.bottle.servo import (FeatureGate, FeatureInputConfig, TiltController,
                                              TiltServo)
 from tactile_servo.core.bottle.velocity import VelocityFilterConfig
+from tactile_servo.core.commands import ForwardCommandConfig
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.errors import InputError
 from tactile_servo.core.skin_layout import LayoutError, LayoutPoints, SkinCalibration, SkinLayout
@@ -70,7 +71,11 @@ class DdmpcControllerParams:
     controller: DdmpcServoConfig = field(default_factory=DdmpcServoConfig)
 
 
-ForearmIkParams = ForearmCommanderConfig
+@dataclass
+class ForearmIkParams(ForearmCommanderConfig):
+    """The ``forearm_ik`` node's parameters: the commander's, and a ros2_control output."""
+
+    forward_command: ForwardCommandConfig = field(default_factory=ForwardCommandConfig)
 
 
 def load_skin_layout(layout_file: str) -> SkinLayout:

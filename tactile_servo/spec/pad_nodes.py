@@ -3,12 +3,13 @@ the nodes and the in-process driver. No ROS.
 
 * ``jacobian_servo``: :class:`JacobianServoParams` -> ``core.pad.jacobian_servo.JacobianServo``
 * ``pad_teacher``: :class:`PadTeacherParams` -> ``core.pad.teach_motion.TeachMotion``
-* ``pad_ik``: :data:`PadIkParams` -> ``core.pad.pad_ik.PadCommander``
+* ``pad_ik``: :class:`PadIkParams` -> ``core.pad.pad_ik.PadCommander``
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from tactile_servo.core.commands import ForwardCommandConfig
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.pad.jacobian_servo import (Demonstration, DemonstrationError,
                                                    JacobianServo, JacobianServoConfig)
@@ -37,7 +38,11 @@ class PadTeacherParams:
     motion: TeachMotionConfig = field(default_factory=TeachMotionConfig)
 
 
-PadIkParams = PadCommanderConfig
+@dataclass
+class PadIkParams(PadCommanderConfig):
+    """The ``pad_ik`` node's parameters: the commander's, and a ros2_control output."""
+
+    forward_command: ForwardCommandConfig = field(default_factory=ForwardCommandConfig)
 
 
 def load_demonstration(path_param: str) -> Demonstration:

@@ -40,9 +40,18 @@ def add_tf(bag: str | Path, target: str | Path, urdf: str | Path, every: int = 1
     for topic, info in sorted(recorded.items()):
         writer.add_topic(topic, info.type, info.qos)
     writer.add_topic(topics.TF, TF_TYPE, [qos_profile()], definition=tf_definition())
+    writer.add_topic(topics.TF_STATIC, TF_TYPE,
+                     [qos_profile(durability="transient_local", depth=1)],
+                     definition=tf_definition())
     count = seen = 0
+    static_written = False
     try:
         for m in read_messages(bag):
+            if not static_written:  # the fixed joints, once, at the bag's start
+                writer.write(topics.TF_STATIC, tf_message_cdr(m.log_time_ns * 1e-9,
+                                                              frames.static_transforms()),
+                             m.log_time_ns)
+                static_written = True
             writer.write(m.topic, m.data, m.log_time_ns)
             if m.topic != JOINT_STATES:
                 continue
@@ -50,7 +59,8 @@ def add_tf(bag: str | Path, target: str | Path, urdf: str | Path, every: int = 1
             if (seen - 1) % every:
                 continue
             msg = deserialize_message(m.data, JointState)
-            writer.write(topics.TF, tf_message_cdr(from_time(msg.header.stamp), frames.transforms(
+            writer.write(topics.TF, tf_message_cdr(from_time(msg.header.stamp),
+                                                   frames.moving_transforms(
                 list(msg.name), list(msg.position))), m.log_time_ns)
             count += 1
     finally:

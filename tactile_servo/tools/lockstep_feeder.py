@@ -24,6 +24,7 @@ from tactile_servo.nodes.registry import node_class
 from tactile_servo.ros import topics
 from tactile_servo.ros.bag import (BagWriter, bag_topics, leading_stamp, message_class,
                                    qos_profile, read_messages, stamp_ns)
+from tactile_servo.ros.codecs import STAMP_LABEL
 from tactile_servo.ros.params import reject_unknown_parameters
 from tactile_servo.ros.qos import qos_from_offered
 from tactile_servo.spec.run_description import RunDescription
@@ -167,6 +168,24 @@ class LockstepFeeder:
         self.close()
 
 
+NUMERIC_RECORD_TYPE = "std_msgs/msg/Float64MultiArray"  # a record whose data[0] is its stamp
+
+
+def record_stamps_ns(type_name: str, messages: list[bytes]) -> np.ndarray | None:
+    """The stamps [ns] of a topic's messages: the leading stamp of stamped types, ``data[0]`` of
+    numeric records (:class:`~tactile_servo.ros.codecs.common.NumericRecord`: a dimension label
+    that starts with ``stamp_s``); None for messages without one."""
+    if leading_stamp(type_name):
+        return np.array([stamp_ns(d) for d in messages], dtype=np.int64)
+    if type_name != NUMERIC_RECORD_TYPE or not messages:
+        return None
+    decoded = [deserialize_message(d, message_class(type_name)) for d in messages]
+    if not all(m.layout.dim and m.layout.dim[0].label.startswith(STAMP_LABEL + ",") and m.data
+               for m in decoded):
+        return None
+    return np.array([round(m.data[0] * 1e9) for m in decoded], dtype=np.int64)
+
+
 class _Answers:
     """How many messages each output must have before an input goes out: those the recording
     has stamped before the input's stamp (outputs carry their input's stamp, or a later one
@@ -175,8 +194,11 @@ class _Answers:
     recorder may write an answer before its question)."""
 
     def __init__(self, recorded: dict[str, list[bytes]], types: dict[str, str]):
-        self.stamps = {t: np.sort([stamp_ns(d) for d in v]) for t, v in recorded.items()
-                       if t in types and leading_stamp(types[t])}
+        self.stamps = {}
+        for t, v in recorded.items():
+            stamps = record_stamps_ns(types[t], v) if t in types else None
+            if stamps is not None:
+                self.stamps[t] = np.sort(stamps)
         self.in_file = {t: 0 for t in recorded}
         self.stamped_inputs: dict[str, bool] = {}
 

@@ -214,3 +214,47 @@ def test_the_ros_check_refuses_a_ros_import():
     code = BLOCK_ROS + "import rclpy\n"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode != 0 and "no ROS here: rclpy" in result.stderr
+
+
+# pip distribution (setup.py) -> its rosdep key in package.xml (ros/rosdistro, jazzy), or None:
+# no key exists there, which package.xml must then say in its comment
+ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "pyyaml": "python3-yaml",
+               "pybullet": "python3-pybullet-pip", "pin": "pinocchio", "proxsuite": "proxsuite",
+               "daqp": None, "mcap": None, "matplotlib": "python3-matplotlib",
+               "tqdm": "python3-tqdm", "dask[distributed]": None, "optuna": None,
+               "foxglove-sdk": None, "rosbags": "python3-rosbags-pip",
+               "pytest": "python3-pytest", "mcap-ros2-support": None,
+               "websockets": "python3-websockets",
+               "colcon-common-extensions": "python3-colcon-common-extensions", "osqp": None,
+               "cvxpy": "python3-cvxpy-pip"}
+
+
+def test_every_python_dependency_has_its_rosdep_key_in_package_xml_or_says_it_has_none():
+    """setup.py and package.xml name the same dependencies: each pip requirement either has
+    its rosdep key as a depend (exec for install_requires, test for the test extra) or is
+    named in package.xml's comment of requirements without a key."""
+    import ast
+    import re
+    import xml.etree.ElementTree as ET
+
+    tree = ast.parse((ROOT / "setup.py").read_text())
+    call = next(n for n in ast.walk(tree) if isinstance(n, ast.Call)
+                and getattr(n.func, "id", "") == "setup")
+    kw = {k.arg: k.value for k in call.keywords}
+    runtime = [ast.literal_eval(e) for e in kw["install_requires"].elts]
+    extras = {ast.literal_eval(k): [ast.literal_eval(e) for e in v.elts]
+              for k, v in zip(kw["extras_require"].keys, kw["extras_require"].values)}
+    package = (ROOT / "package.xml").read_text()
+    root = ET.fromstring(package)
+    depends = {tag: {e.text for e in root.iter(tag)} for tag in ("exec_depend", "test_depend")}
+    comments = " ".join(re.findall(r"<!--(.*?)-->", package, re.S))
+    for requirements, tag in ((runtime, "exec_depend"), (extras["test"], "test_depend")):
+        for req in requirements:
+            name = re.match(r"[A-Za-z0-9_.\-\[\]]+", req).group(0)
+            assert name in ROSDEP_KEYS, f"{name}: add its rosdep key (or None) here"
+            key = ROSDEP_KEYS[name]
+            if key is None:
+                bare = name.split("[")[0]
+                assert bare in comments, f"package.xml does not say {bare} has no rosdep key"
+            else:
+                assert key in depends[tag], f"package.xml lacks <{tag}>{key}</{tag}> ({name})"

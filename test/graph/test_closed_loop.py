@@ -312,6 +312,7 @@ def test_pad_teach_and_follow_through_the_graph_equal_in_process(tmp_path):
         counts["/pad/cmd_twist"] == counts["/joint_commands"] == 600, counts
     _bag_reads_with_rosbags_and_mcap_ros2(tmp_path / "graph" / "bag")
     _same_from_bag_alone(tmp_path / "graph", tmp_path / "analyzed")  # the pad's report
+    _layout_plots_fields_of("pad.json", tmp_path / "graph" / "bag")  # the pad's live view
 
 
 def _same_from_bag_alone(run_dir, target):
@@ -388,6 +389,13 @@ def test_replaying_nodes_on_a_bag_gives_their_recorded_outputs_until_a_parameter
 def test_the_foxglove_layout_plots_fields_the_graph_records(graph_run):
     """Every plotted message path of config/foxglove/tactile_servo.json names a topic of a
     DDMPC run's bag and a field its messages have (a typo would draw an empty plot)."""
+    out, _ = graph_run("bottle_ddmpc")
+    _layout_plots_fields_of("tactile_servo.json", out / "bag")
+
+
+def _layout_plots_fields_of(layout_name: str, bag) -> None:
+    """Every Plot panel's message path of a Foxglove layout resolves to a float in the first
+    message of its topic in ``bag``; every Image panel's topic is in the bag."""
     import re
 
     from rclpy.serialization import deserialize_message
@@ -395,13 +403,12 @@ def test_the_foxglove_layout_plots_fields_the_graph_records(graph_run):
     from tactile_servo.paths import config_dir
     from tactile_servo.ros.bag import message_class, read_messages
 
-    layout = json.loads((config_dir() / "foxglove" / "tactile_servo.json").read_text())
+    layout = json.loads((config_dir() / "foxglove" / layout_name).read_text())
     paths = [p["value"] for key, panel in layout["configById"].items()
              if key.startswith("Plot!") for p in panel["paths"]]
     assert len(paths) >= 6
-    out, _ = graph_run("bottle_ddmpc")
     first = {}
-    for m in read_messages(out / "bag"):
+    for m in read_messages(bag):
         first.setdefault(m.topic, m)
     images = [panel["imageMode"]["imageTopic"] for key, panel in layout["configById"].items()
               if key.startswith("Image!")]
@@ -477,3 +484,18 @@ def test_the_nodes_of_a_launch_file_started_as_listed_give_the_runners_metrics(t
                  duration_s=3.0)
     assert launched["message_counts"]["/skin/frame"] == 750
     _same(launched, runner, *TOLERANCE["bottle_pid"])
+
+
+def test_a_node_that_refuses_its_parameters_ends_the_run_with_its_own_reason(tmp_path, capsys):
+    """The runner watches its children while the graph starts: the PID exits on a gain out of
+    range, and the run ends (exit code 2) in one line quoting the node's reason."""
+    from tactile_servo.cli import main
+
+    code = main(["experiment", "config/experiments/bottle_pid.yaml", "--out", str(tmp_path),
+                 "--set", "pid_controller.pid.kp=-5"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err[-1].startswith("tactile-servo experiment: error: node pid_controller exited with "
+                              "code 2: pid_controller: invalid parameter: parameter 'pid.kp' = "
+                              "-5.0 is invalid: allowed [0, 1000] rad/m"), err
+    assert "Traceback" not in "\n".join(err)

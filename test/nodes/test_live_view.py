@@ -137,10 +137,14 @@ def test_a_websocket_client_subscribes_to_the_skin_frame_and_decodes_it(tmp_path
     joints = JointState(name=list(ARM_JOINT_NAMES), position=[0.1] * 7)
     joints.header.stamp = to_time(2.5)
     with SkinListener() as listener, NodeProcess(
-            "foxglove_bridge", overrides={"port": 0, "discovery_period_s": 0.05},
+            "tactile_foxglove_bridge", overrides={
+                "port": 0, "discovery_period_s": 0.05,
+                "topic_whitelist": ["/skin/.*", "/joint_states"]},  # the official's meaning
             log_path=tmp_path / "bridge.log") as bridge:
         frame_pub = listener.node.create_publisher(Image, "skin/frame", QOS)
         joint_pub = listener.node.create_publisher(JointState, "joint_states", QOS)
+        hidden_pub = listener.node.create_publisher(Image, "not/whitelisted", QOS)
+        hidden_pub.publish(img)
         port = _server_port(bridge)
         assert wait_until(lambda: listener.spin_once(0.01) or (
             frame_pub.get_subscription_count() > 0 and joint_pub.get_subscription_count() > 0),
@@ -149,7 +153,7 @@ def test_a_websocket_client_subscribes_to_the_skin_frame_and_decodes_it(tmp_path
                      open_timeout=10) as ws:
             channels, subscribed, got = {}, {}, {}
             deadline = time.monotonic() + 30.0
-            while len(got) < 2 and time.monotonic() < deadline:
+            while len(got) < 3 and time.monotonic() < deadline:
                 frame_pub.publish(img)
                 joint_pub.publish(joints)
                 try:
@@ -161,7 +165,7 @@ def test_a_websocket_client_subscribes_to_the_skin_frame_and_decodes_it(tmp_path
                     if doc["op"] == "advertise":
                         for ch in doc["channels"]:
                             channels[ch["topic"]] = ch
-                            if ch["topic"] in ("/skin/frame", "/tf"):
+                            if ch["topic"] in ("/skin/frame", "/tf", "/tf_static"):
                                 sub_id = len(subscribed) + 1
                                 subscribed[sub_id] = ch["topic"]
                                 ws.send(json.dumps({"op": "subscribe", "subscriptions": [
@@ -170,6 +174,7 @@ def test_a_websocket_client_subscribes_to_the_skin_frame_and_decodes_it(tmp_path
                 opcode, sub_id, _log_time = struct.unpack_from("<BIQ", message)
                 if opcode == 1 and sub_id in subscribed:
                     got.setdefault(subscribed[sub_id], message[13:])
+    assert "/not/whitelisted" not in channels and "/joint_states" in channels
     frame = channels["/skin/frame"]
     assert frame["encoding"] == "cdr" and frame["schemaEncoding"] == "ros2msg"
     assert frame["schemaName"] == "sensor_msgs/msg/Image"
@@ -178,6 +183,9 @@ def test_a_websocket_client_subscribes_to_the_skin_frame_and_decodes_it(tmp_path
     assert received == img
     tf = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(got["/tf"], "tf2_msgs/msg/TFMessage")
     assert tf.transforms[0].child_frame_id == "shoulder_pitch_link"
+    static = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(got["/tf_static"],
+                                                              "tf2_msgs/msg/TFMessage")
+    assert [t.child_frame_id for t in static.transforms] == ["forearm_skin"]  # the fixed joint
     assert "ws://127.0.0.1:" in bridge.output()  # localhost by default
 
 
@@ -255,15 +263,23 @@ def test_add_tf_writes_a_bag_foxglove_and_rosbags_read_with_tf(tmp_path):
                 4_000_000 * (k + 1))
     w.close()
     assert add_tf(tmp_path / "bag", tmp_path / "with_tf", arm_urdf_path()) == 3
-    expected = RobotFrames(arm_urdf_path()).transforms(list(ARM_JOINT_NAMES), [0.1] * 7)
+    frames = RobotFrames(arm_urdf_path())
+    expected = frames.moving_transforms(list(ARM_JOINT_NAMES), [0.1] * 7)
     with AnyReader([tmp_path / "with_tf"]) as reader:
-        counts, tf = {}, []
+        counts, tf, static = {}, [], []
         for con, _, raw in reader.messages():
             counts[con.topic] = counts.get(con.topic, 0) + 1
             msg = reader.deserialize(raw, con.msgtype)
             if con.topic == "/tf":
                 tf.append(msg)
-        assert counts == {"/joint_states": 3, "/tf": 3}
+            elif con.topic == "/tf_static":
+                static.append((msg, con.ext.offered_qos_profiles))
+        assert counts == {"/joint_states": 3, "/tf": 3, "/tf_static": 1}
+    # the fixed joints once, latched; the moving ones at every joint state
+    assert [t.child_frame_id for t in static[0][0].transforms] == [
+        t.child for t in frames.static_transforms()] == ["forearm_skin"]
+    assert "transient_local" in str(static[0][1]).lower()
+    assert {t.child_frame_id for t in tf[0].transforms}.isdisjoint({"forearm_skin"})
     assert tf[-1].transforms[4].transform.rotation.x == pytest.approx(
         expected[4].quaternion_xyzw[0], abs=1e-15)  # at the last joint state, q = 0.1
     with open(tmp_path / "with_tf" / "bag_0.mcap", "rb") as f:

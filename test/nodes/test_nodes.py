@@ -174,12 +174,14 @@ def test_ik_node_holds_the_last_valid_command_on_bad_input(tmp_path):
 
 
 def test_ddmpc_node_never_publishes_nan_and_reports_its_solves(tmp_path):
-    from diagnostic_msgs.msg import DiagnosticArray
+    from std_msgs.msg import Float64MultiArray
+
+    from tactile_servo.ros.codecs import read_ddmpc_status
 
     with SkinListener() as listener:
         h = Harness(listener, "tactile/features", Odometry, "controller/forearm_tilt", JointState)
         status = []
-        listener.node.create_subscription(DiagnosticArray, "controller/ddmpc_status",
+        listener.node.create_subscription(Float64MultiArray, "controller/ddmpc_status",
                                           status.append, QOS)
         with NodeProcess("ddmpc_controller", overrides={
                 "controller.sample_every": 1,
@@ -195,6 +197,10 @@ def test_ddmpc_node_never_publishes_nan_and_reports_its_solves(tmp_path):
             lost = h.send(features(9 * dt, 0.13, 0.0, contact=False))
             assert wait_until(lambda: listener.spin_once(0.01) or len(status) >= 3, 10.0,
                               poll_s=0.0), status
+            # the solver's own status text: in the node's state on /diagnostics
+            assert wait_until(lambda: listener.spin_once(0.01) or listener.statuses.get(
+                "ddmpc_controller: state", {}).get("solver_status") == "DAQP_SOLVED", 10.0,
+                poll_s=0.0), listener.statuses.get("ddmpc_controller: state")
             proc.stop()
     alphas = [o.position[0] for o in good + bad + [lost]]
     assert all(math.isfinite(a) and abs(a) <= 0.25 for a in alphas)
@@ -203,10 +209,11 @@ def test_ddmpc_node_never_publishes_nan_and_reports_its_solves(tmp_path):
     # so the plan tilts the wrist up (positive alpha) to roll it back
     assert good[-1].position[0] > 0.0
     assert status, "no status published"
-    keys = {kv.key: kv.value for kv in status[-1].status[0].values}
-    assert {"status", "solver_status", "iterations", "solve_time_ms", "slack_ratio"} <= set(keys)
+    keys = read_ddmpc_status(status[-1])  # numbers, named by the array's dimension label
+    assert {"status", "ok", "iterations", "solve_time_ms", "slack_ratio"} <= set(keys)
     assert keys["status"].startswith("SOLVED"), keys  # maybe SOLVED_OVER_TIME_BUDGET
-    assert keys["solver_status"] == "DAQP_SOLVED", keys  # the default solver
+    assert keys["ok"] is True and keys["iterations"] > 0 and keys["solve_time_ms"] > 0.0
+    assert keys["t"] in {from_time(o.header.stamp) for o in good + [lost]}  # a feature's stamp
     out = proc.output()
     for field in ("pose.pose.position.x", "twist.twist.linear.x", "header.stamp"):
         assert f"field '{field}'" in out, (field, out)

@@ -60,6 +60,9 @@ def test_colcon_build_installs_marker_config_and_executables(tmp_path):
     assert (install / "share/tactile_servo/config/skin/forearm_calibration.csv").is_file()
     # the robot descriptions, where paths.share_dir("urdf") finds them through the ament index
     assert (install / "share/tactile_servo/urdf/trx_arm.urdf").is_file()
+    # ros2 launch tactile_servo <name>.launch.xml finds them here
+    launched = sorted(p.name for p in (install / "share/tactile_servo/launch").iterdir())
+    assert launched == sorted(p.name for p in (SOURCE / "launch").glob("*.launch.xml"))
     for name in console_scripts():
         exe = install / "lib/tactile_servo" / name
         assert exe.is_file() and os.access(exe, os.X_OK), name

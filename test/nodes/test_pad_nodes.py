@@ -3,14 +3,15 @@ import math
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import Float64MultiArray
 from test_nodes import QOS, Harness
 
 from tactile_servo.core.pad.jacobian_servo import Demonstration
 from tactile_servo.paths import resolve_config_path
-from tactile_servo.ros.codecs import from_time, image_32fc1, to_time, twist_message
+from tactile_servo.ros.codecs import (from_time, image_32fc1, read_jacobian_status, to_time,
+                                      twist_message)
 from tactile_servo.ros.skin_listener import SkinListener
 from tactile_servo.run.processes import NodeProcess, wait_until
 
@@ -32,7 +33,7 @@ def test_jacobian_servo_node_follows_stops_on_bad_images_and_reports_every_cycle
     with SkinListener() as listener:
         h = Harness(listener, "pad/image", Image, "pad/cmd_twist", TwistStamped)
         statuses = []
-        listener.node.create_subscription(DiagnosticArray, "controller/jacobian_status",
+        listener.node.create_subscription(Float64MultiArray, "controller/jacobian_status",
                                           statuses.append, QOS)
         with NodeProcess("jacobian_servo", log_path=tmp_path / "j.log") as proc:
             h.wait_connected("jacobian_servo")
@@ -60,12 +61,13 @@ def test_jacobian_servo_node_follows_stops_on_bad_images_and_reports_every_cycle
     assert np.all(v[4:, :3] == 0.0)  # malformed: rejected, stopped
     assert [from_time(o.header.stamp) for o in outs] == pytest.approx(
         [0.01, 0.02, 0.03, 0.04, 0.05, 0.06])
-    values = [{kv.key: kv.value for kv in s.status[0].values} for s in statuses]
+    values = [read_jacobian_status(s) for s in statuses]  # numbers, named by the label
     assert [v["status"] for v in values[:4]] == ["FOLLOWING", "FOLLOWING", "BAD_INPUT",
                                                   "NO_CONTACT"]
-    assert values[0]["step"] == "1" and float(values[0]["ncc"]) == pytest.approx(1.0)
-    assert values[0]["steps_total"] == str(demo.steps)
-    assert math.isfinite(float(values[0]["condition"]))
+    assert values[0]["step"] == 1 and values[0]["ncc"] == pytest.approx(1.0)
+    assert values[0]["steps_total"] == demo.steps
+    assert math.isfinite(values[0]["condition"])
+    assert [v["t"] for v in values[:4]] == pytest.approx([0.01, 0.02, 0.03, 0.04])
     out = proc.output()
     for field in ("height", "encoding"):
         assert f"field '{field}'" in out, (field, out)
@@ -75,7 +77,13 @@ def test_pad_ik_node_integrates_twists_and_rejects_what_the_robot_cannot_do(tmp_
     with SkinListener() as listener:
         h = Harness(listener, "pad/cmd_twist", TwistStamped, "joint_commands", JointState)
         joints = listener.node.create_publisher(JointState, "joint_states", QOS)
-        with NodeProcess("pad_ik", log_path=tmp_path / "ik.log") as proc:
+        forward = []  # a forward_command_controller's input, in its joint order
+        listener.node.create_subscription(Float64MultiArray, "pad_controller/commands",
+                                          forward.append, QOS)
+        with NodeProcess("pad_ik", overrides={
+                "forward_command.topic": "pad_controller/commands",
+                "forward_command.joints": ["pad_roll", "pad_y", "pad_z"]},
+                log_path=tmp_path / "ik.log") as proc:
             h.wait_connected("pad_ik")
             state = JointState(name=["pad_y", "pad_z", "pad_roll"],
                                position=[0.01, -0.008, 0.0])
@@ -93,14 +101,28 @@ def test_pad_ik_node_integrates_twists_and_rejects_what_the_robot_cannot_do(tmp_
             sideways.twist.linear.x = 0.01
             repeated = h.send(sideways)
             nan = h.send(twist_message(to_time(0.04), (0.0, math.nan, 0.0)))
+            assert wait_until(lambda: listener.spin_once(0.01) or len(forward) >= 4, 5.0,
+                              poll_s=0.0)
             proc.stop()
     assert list(first.name) == ["pad_y", "pad_z", "pad_roll"]
+    # every joint command, also as the controller takes it: data in its joints' order
+    for joint_state, array in zip([first, second, repeated, nan], forward[-4:]):
+        y, z, roll = joint_state.position
+        assert array.data.tolist() == [roll, y, z] and not array.layout.dim
     assert first.position.tolist() == pytest.approx([0.01, -0.008, 0.0], abs=1e-9)
     assert second.position[0] == pytest.approx(0.01 + 0.01 * 0.01, abs=1e-9)
     assert repeated.position.tolist() == nan.position.tolist() == second.position.tolist()
     out = proc.output()
     for field in ("twist.linear.x", "twist.linear.z"):
         assert f"field '{field}'" in out, (field, out)
+
+
+def test_a_forward_command_order_with_a_joint_the_robot_lacks_is_refused(tmp_path):
+    proc = NodeProcess("pad_ik", overrides={"forward_command.topic": "c",
+                                            "forward_command.joints": ["pad_y", "elbow"]},
+                       log_path=tmp_path / "ik.log")
+    assert proc.wait(timeout=30) == 2
+    assert "forward_command.joints" in proc.output() and "pad_roll" in proc.output()
 
 
 @pytest.mark.parametrize("node,topic", [("pad_sim", "pad/image"), ("jacobian_servo", "pad/cmd_twist"),

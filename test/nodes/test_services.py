@@ -80,3 +80,39 @@ def test_a_simulator_reset_puts_the_world_back_while_sim_time_goes_on(tmp_path):
     assert after[0] > asked_at  # sim time went on
     assert abs(after[1] - 0.13) < 0.002  # back at its start
     assert joints[3] == pytest.approx(0.7, abs=0.02)  # the elbow at its initial position
+
+
+def test_the_jacobian_servo_pauses_halts_on_a_timed_out_step_and_is_re_armed(tmp_path):
+    """Paused, the pad is stopped; a step not matched within its time-out halts the servo (zero
+    velocity for every image after) until ``/jacobian_servo/rearm``; re-arming a servo that has
+    not halted is refused with the reason."""
+    import numpy as np
+    from geometry_msgs.msg import TwistStamped
+    from sensor_msgs.msg import Image
+    from test_pad_nodes import pad_image, twist
+
+    from tactile_servo.core.pad.jacobian_servo import Demonstration
+    from tactile_servo.paths import resolve_config_path
+
+    demo = Demonstration.load(resolve_config_path("demonstrations/object1.npz"))
+    far = demo.images[-1]  # no match for step 1
+    with SkinListener() as listener:
+        h = Harness(listener, "pad/image", Image, "pad/cmd_twist", TwistStamped)
+        with NodeProcess("jacobian_servo", overrides={"servo.sequencer.step_timeout_s": 0.05},
+                         log_path=tmp_path / "j.log"):
+            h.wait_connected("jacobian_servo")
+            refused = call(listener, Trigger, "/jacobian_servo/rearm", Trigger.Request())
+            moving = twist(h.send(pad_image(0.01, demo.images[0])))  # step 0 matched
+            call(listener, SetBool, "/jacobian_servo/pause", SetBool.Request(data=True))
+            paused = twist(h.send(pad_image(0.02, demo.images[1])))
+            call(listener, SetBool, "/jacobian_servo/pause", SetBool.Request(data=False))
+            halted = [twist(h.send(pad_image(0.03 + 0.02 * k, far))) for k in range(6)]
+            assert wait_until(lambda: listener.spin_once(0.01) or listener.statuses.get(
+                "jacobian_servo: state", {}).get("halted") == "true", 10.0, poll_s=0.0)
+            rearmed = call(listener, Trigger, "/jacobian_servo/rearm", Trigger.Request())
+            again = twist(h.send(pad_image(0.2, demo.images[1])))
+    assert not refused.success and "not halted" in refused.message
+    assert np.any(moving[:3] != 0.0) and not np.any(paused)
+    assert not np.any(halted[-1])  # halted: stopped
+    assert rearmed.success and rearmed.message.startswith("re-armed at step")
+    assert np.any(again[:3] != 0.0)  # servoing again

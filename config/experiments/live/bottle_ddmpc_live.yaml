@@ -10,7 +10,7 @@ experiment:
     extends: experiments/bottle_ddmpc.yaml
     name: bottle_ddmpc_live
     nodes: [bottle_sim, tactile_features, ddmpc_controller, forearm_ik, scene_publisher,
-            foxglove_bridge, bag_recorder]
+            tactile_foxglove_bridge, bag_recorder]
     # the scene publisher and the bridge read these too: two readers more each, so that sim
     # time starts only once the recorder is among them (the gate counts readers)
     start_when_subscribed: ["skin/frame:4", "sim/contact_truth:3", "joint_states:3",
@@ -25,8 +25,8 @@ scene_publisher:
     bottle_radius_m: 0.035  # bottle_sim.sim.world.bottle.radius_m
     full_scale: 0.3  # N per tactel
 
-foxglove_bridge:
+tactile_foxglove_bridge:
   ros__parameters:
-    host: 127.0.0.1
+    address: 127.0.0.1
     port: 8765
     urdf_file: trx_arm.urdf

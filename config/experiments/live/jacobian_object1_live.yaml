@@ -6,7 +6,8 @@ experiment:
   ros__parameters:
     extends: experiments/jacobian_object1.yaml
     name: jacobian_object1_live
-    nodes: [pad_sim, jacobian_servo, pad_ik, scene_publisher, foxglove_bridge, bag_recorder]
+    nodes: [pad_sim, jacobian_servo, pad_ik, scene_publisher, tactile_foxglove_bridge,
+            bag_recorder]
     # the scene publisher and the bridge read these too: more readers each, so that sim time
     # starts only once the recorder is among them (the gate counts readers)
     start_when_subscribed: ["pad/image:4", "joint_states:4", "sim/pad_contact:2",
@@ -22,8 +23,8 @@ scene_publisher:
     cloud_every: 1
     full_scale: 40.0  # kPa
 
-foxglove_bridge:
+tactile_foxglove_bridge:
   ros__parameters:
-    host: 127.0.0.1
+    address: 127.0.0.1
     port: 8765
     urdf_file: pad_robot.urdf

@@ -241,18 +241,18 @@ class DdmpcServo(TiltServo):
         self._hold(alpha)
         return ServoOutput(alpha, True, step, self.swaps, "" if step.ok else step.status.value)
 
-    def status_values(self, out: ServoOutput) -> dict[str, str] | None:
-        """The status of a control instant with a QP step, as ``controller/ddmpc_status`` carries
-        it (one writer: the node publishes it, the in-process driver records it)."""
+    def status_values(self, out: ServoOutput) -> dict | None:
+        """The status of a control instant with a QP step, typed, as ``controller/ddmpc_status``
+        carries it (one writer: the node publishes it, the in-process driver records it; the
+        solver's own status text goes to the node's state on /diagnostics)."""
         step = out.step
         if step is None:
             return None
-        return {"status": step.status.value, "solver_status": step.solver_status,
-                "ok": str(step.ok).lower(), "iterations": str(step.iterations),
-                "solve_time_ms": f"{step.solve_time_s * 1e3:.4f}",
-                "max_abs_sigma": f"{step.max_abs_sigma:.6g}",
-                "slack_ratio": f"{step.slack_ratio:.6g}", "alpha_rad": f"{out.alpha:.9g}",
-                "data_swaps": str(out.data_swaps)}
+        return {"status": step.status.value, "ok": bool(step.ok),
+                "iterations": int(step.iterations), "solve_time_ms": step.solve_time_s * 1e3,
+                "max_abs_sigma": float(step.max_abs_sigma),
+                "slack_ratio": float(step.slack_ratio), "alpha_rad": float(out.alpha),
+                "data_swaps": int(out.data_swaps)}
 
     def _hold(self, alpha: float) -> None:
         """``alpha`` is the input from now until the next control instant."""

@@ -110,7 +110,7 @@ class TiltServo(ABC):
         """The input stream had a gap: forget what was measured before it (increments, past
         window, plans made from it) and start again from the last command, which stays."""
 
-    def status_values(self, out: ServoOutput) -> dict[str, str] | None:
+    def status_values(self, out: ServoOutput) -> dict | None:
         """The controller's own status at this output (key-values as its status topic carries
         them), or None: none to report (the default)."""
         return None
@@ -133,7 +133,7 @@ class TiltAnswer:
     rate_rad_s: float  # its change since the previous command per sample period (0: repeated)
     sample: FeatureSample | None = None
     output: ServoOutput | None = None
-    status: dict[str, str] | None = None  # the servo's own status here (TiltServo.status_values)
+    status: dict | None = None  # the servo's own status here, typed (TiltServo.status_values)
     rejected: Rejection | None = None
     paused: bool = False  # the controller is paused: the last command, held
 

@@ -287,6 +287,9 @@ class JacobianServoConfig:
     estimator: JacobianEstimatorConfig = field(default_factory=JacobianEstimatorConfig)
 
 
+NO_UPDATE = "NONE"  # a status's update field when no update was made at this image
+
+
 class ServoStatus(enum.Enum):
     FOLLOWING = "FOLLOWING"
     COMPLETE = "COMPLETE"  # every step matched: the pad stops
@@ -308,18 +311,19 @@ class PadServoOutput:
     message: str = ""
     travel_error_m: float = 0.0  # the travel gate's measure for the desired step
 
-    def status_values(self, steps_total: int) -> dict[str, str]:
-        """This output as ``controller/jacobian_status`` carries it (one writer: the node
-        publishes it, the in-process driver records it)."""
+    def status_values(self, steps_total: int) -> dict:
+        """This output as ``controller/jacobian_status`` carries it, typed (one writer: the
+        node publishes it, the in-process driver records it; the message goes to the node's
+        state on /diagnostics)."""
         u = self.update
-        return {"status": self.status.value, "step": str(self.step),
-                "steps_total": str(steps_total), "ncc": f"{self.ncc:.6f}",
-                "condition": f"{self.condition:.6g}",
-                "update": u.status.value if u is not None else "NONE",
-                "update_norm": f"{u.change_norm:.6g}" if u is not None else "0",
-                "velocity": ",".join(f"{v:.9g}" for v in self.velocity),
-                "travel_error": f"{self.travel_error_m:.6g}",
-                "message": self.message}
+        vy, vz, vroll = (float(v) for v in self.velocity)
+        return {"status": self.status.value, "step": int(self.step),
+                "steps_total": int(steps_total), "ncc": float(self.ncc),
+                "condition": float(self.condition),
+                "update": u.status.value if u is not None else NO_UPDATE,
+                "update_norm": float(u.change_norm) if u is not None else 0.0,
+                "velocity_y": vy, "velocity_z": vz, "velocity_roll": vroll,
+                "travel_error": float(self.travel_error_m)}
 
 
 def taught_y_slope(demo: Demonstration, half_span_m: float) -> np.ndarray:

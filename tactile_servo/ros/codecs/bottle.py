@@ -7,40 +7,57 @@ plans.
   ``tactile_contact`` (the frame whose pose this is: the contact);
 * ``pose.pose.position.x`` = c [m], ``.y`` = the centre of pressure across [m];
 * ``twist.twist.linear.x`` = c_dot [m/s];
-* contact: in contact, both covariances are all zeros ("unknown", REP 145 / sensor_msgs); without
-  contact, ``pose.covariance[0]`` and ``twist.covariance[0]`` are -1, the sensor_msgs convention
-  for "no estimate of this element", and c holds the last contact's value, c_dot is 0;
+* contact: in contact, both covariances are all zeros (unknown); without contact nothing is
+  measured, so the variance of c and of c_dot is infinite: ``pose.covariance[0]`` and
+  ``twist.covariance[0]`` are +inf (what any Odometry consumer reads as "no information"), c
+  holds the last contact's value, c_dot is 0. Bags recorded before this encoding marked no contact
+  with -1 there; the reader takes both;
 * ``header.stamp``: the effective sample time of the contact region (>= the frame's stamp).
+
+``tactile/contact_info`` and ``controller/ddmpc_status`` are numeric records
+(:class:`~tactile_servo.ros.codecs.common.NumericRecord`: std_msgs/Float64MultiArray, its one
+dimension labelled with the element names): :data:`CONTACT_INFO` and :data:`DDMPC_STATUS`.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from tactile_servo.core.bottle.ddmpc import StepStatus
 from tactile_servo.core.bottle.features import TactileFeatures
 from tactile_servo.core.errors import InputError
-from tactile_servo.ros.codecs.common import (OK, WARN, WORLD_FRAME_ID, from_time, status_array,
-                                             to_time)
+from tactile_servo.ros.codecs.common import (WORLD_FRAME_ID, NumericRecord, from_time,
+                                             status_values, to_time)
 
 __all__ = ["SKIN_FRAME_ID", "CONTACT_FRAME_ID", "BOTTLE_CONTACT_FRAME_ID", "TILT_JOINT",
-           "CONTACT_INFO_NAMES", "features_message", "read_features_message",
+           "CONTACT_INFO", "DDMPC_STATUS", "features_message", "read_features_message",
            "contact_info_message", "truth_message", "ContactTruthMessage", "read_truth_message",
-           "tilt_message", "read_tilt_message", "ddmpc_status_message", "PredictionMessages",
-           "read_impulse_message", "MAX_IMPULSE_N_S"]
+           "tilt_message", "read_tilt_message", "ddmpc_status_message", "read_ddmpc_status",
+           "PredictionMessages", "read_impulse_message", "MAX_IMPULSE_N_S"]
 
 SKIN_FRAME_ID = "forearm_skin"  # the skin frame: c is measured along its x
 CONTACT_FRAME_ID = "tactile_contact"  # the contact, as the features measure it
 BOTTLE_CONTACT_FRAME_ID = "bottle_contact"  # the contact, as the simulator knows it
 TILT_JOINT = "forearm_tilt"  # the controllers' one virtual joint
-NO_ESTIMATE = -1.0  # covariance[0] of an element that has no estimate (sensor_msgs convention)
-CONTACT_INFO_NAMES = ["normal_force_n", "contact_area_m2", "region_tactels", "in_contact"]
+NO_CONTACT_VARIANCE = math.inf  # covariance[0] without contact: nothing is known of c
+OLD_NO_CONTACT = -1.0  # what bags recorded before the numeric encoding carry there instead
+# the contact's size, with the features of the same frame (same stamp)
+CONTACT_INFO = NumericRecord(("normal_force_n", "contact_area_m2", "region_tactels",
+                              "in_contact"), enums={}, bools=("in_contact",),
+                             ints=("region_tactels",))
+# the DDMPC's step at a control instant: status is the index in StepStatus's values
+DDMPC_STATUS = NumericRecord(
+    ("status", "ok", "iterations", "solve_time_ms", "max_abs_sigma", "slack_ratio", "alpha_rad",
+     "data_swaps"), enums={"status": tuple(s.value for s in StepStatus)}, bools=("ok",),
+    ints=("iterations", "data_swaps"))
 MAX_IMPULSE_N_S = 10.0  # the largest push component the simulator takes
 
 
@@ -55,26 +72,25 @@ def features_message(f: TactileFeatures) -> Odometry:
     out.pose.pose.orientation.w = 1.0
     out.twist.twist.linear.x = f.velocity_m_s
     if not f.in_contact:
-        out.pose.covariance[0] = NO_ESTIMATE
-        out.twist.covariance[0] = NO_ESTIMATE
+        out.pose.covariance[0] = NO_CONTACT_VARIANCE
+        out.twist.covariance[0] = NO_CONTACT_VARIANCE
     return out
 
 
-def contact_info_message(f: TactileFeatures, header) -> JointState:
-    """``tactile/contact_info``: a stamped named vector (sensor_msgs/JointState's ``position``)
-    with :data:`CONTACT_INFO_NAMES`."""
-    info = JointState()
-    info.header = header
-    info.name = CONTACT_INFO_NAMES
-    info.position = [f.force_n, f.area_m2, float(f.region_tactels), float(f.in_contact)]
-    return info
+def contact_info_message(f: TactileFeatures) -> Float64MultiArray:
+    """``tactile/contact_info``: :data:`CONTACT_INFO` of one frame's contact, stamped as its
+    features."""
+    return CONTACT_INFO.message(f.stamp_s, {
+        "normal_force_n": f.force_n, "contact_area_m2": f.area_m2,
+        "region_tactels": f.region_tactels, "in_contact": f.in_contact})
 
 
 def read_features_message(msg: Odometry) -> TactileFeatures:
     """The reader of :func:`features_message` (live and from bags): the record as the message
     carries it (force, area and tactels are on ``tactile/contact_info``; the values are not yet
     checked: see :class:`~tactile_servo.core.bottle.servo.FeatureGate`)."""
-    in_contact = not (msg.pose.covariance[0] == NO_ESTIMATE)
+    no_contact = msg.pose.covariance[0]
+    in_contact = not (no_contact == NO_CONTACT_VARIANCE or no_contact == OLD_NO_CONTACT)
     p = msg.pose.pose.position
     return TactileFeatures(from_time(msg.header.stamp), in_contact, p.x, p.y,
                            msg.twist.twist.linear.x)
@@ -149,11 +165,19 @@ def read_impulse_message(msg: Vector3Stamped) -> tuple[str, np.ndarray]:
     return frame, v
 
 
-def ddmpc_status_message(stamp: Time, values: dict[str, str], ok: bool,
-                         status: str) -> DiagnosticArray:
-    """``controller/ddmpc_status``: one status per control instant, level WARN on a fallback."""
-    return status_array(stamp, "ddmpc", "", OK if ok else WARN,
-                        status if ok else f"fallback: {status}", values)
+def ddmpc_status_message(stamp: Time, values: dict) -> Float64MultiArray:
+    """``controller/ddmpc_status``: :data:`DDMPC_STATUS` at one control instant (``values``:
+    the servo's ``status_values``)."""
+    return DDMPC_STATUS.message(from_time(stamp), values)
+
+
+def read_ddmpc_status(msg) -> dict:
+    """The reader of :func:`ddmpc_status_message`, ``"t"`` its stamp; also of the
+    diagnostic_msgs/DiagnosticArray that bags recorded before it carry."""
+    if isinstance(msg, Float64MultiArray):
+        return DDMPC_STATUS.read(msg)
+    return {**DDMPC_STATUS.read_text(status_values(msg.status[0])),
+            "t": from_time(msg.header.stamp)}
 
 
 class PredictionMessages:

@@ -5,12 +5,15 @@ commands, statuses on /diagnostics (fast paths for the 300 Hz loop).
 from __future__ import annotations
 
 import array
+import math
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import Image, JointState, PointCloud2, PointField
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from tactile_servo.core.errors import InputError
 from tactile_servo.core.skin_layout import (LAYOUT_FIELDS, LayoutPoints, pack_layout_points,
@@ -20,7 +23,7 @@ from tactile_servo.core.stamps import join_stamp, split_stamp
 __all__ = ["to_time", "from_time", "image_32fc1", "image_to_array", "ImageError",
            "layout_cloud", "read_layout_cloud", "LAYOUT_FIELDS", "joint_state_message",
            "key_values", "status_array", "status_values", "OK", "WARN", "ERROR",
-           "WORLD_FRAME_ID"]
+           "WORLD_FRAME_ID", "NumericRecord", "STAMP_LABEL", "forward_command_message"]
 
 WORLD_FRAME_ID = "world"  # both robots' base frame
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
@@ -118,6 +121,13 @@ def joint_state_message(stamp: Time, names: Sequence[str], positions: Sequence[f
     return msg
 
 
+def forward_command_message(positions: np.ndarray, order: np.ndarray) -> Float64MultiArray:
+    """std_msgs/Float64MultiArray of joint positions in a ros2_control
+    ``forward_command_controller``'s joint order (``order``: indices into ``positions``), the
+    layout left empty as that controller expects."""
+    return Float64MultiArray(data=array.array("d", np.asarray(positions, dtype=float)[order]))
+
+
 def key_values(values: dict[str, object]) -> list[KeyValue]:
     """A status's values as text: floats to 6 significant digits, booleans as true/false."""
     def text(v) -> str:
@@ -142,3 +152,89 @@ def status_array(stamp: Time, name: str, hardware_id: str, level: int, message: 
 def status_values(status: DiagnosticStatus) -> dict[str, str]:
     """The reader of a status's values."""
     return {kv.key: kv.value for kv in status.values}
+
+
+STAMP_LABEL = "stamp_s"  # element 0 of a numeric record: its sample time (sim seconds)
+
+
+@dataclass(frozen=True)
+class NumericRecord:
+    """A stamped record of named numbers on ``std_msgs/Float64MultiArray``, the common_interfaces
+    type for a numeric vector: a plotting tool reads ``data[i]``, the analysis the same numbers.
+
+    The type has no header and its layout labels dimensions, not elements, so the record is a
+    1-D array whose one dimension is labelled with the element names in order, comma-separated
+    (``stamp_s,status,ok,...``; ``size`` = ``stride`` = their count), element 0 being the sample
+    time. Fields are numbers; ``enums`` fields carry the index of their value in the listed
+    values, ``bools`` 1.0 or 0.0, ``ints`` whole numbers; the reader gives each back typed (the
+    enum's value as text) and refuses an array whose label or size is not this record's.
+    """
+
+    fields: tuple[str, ...]
+    enums: dict[str, tuple[str, ...]]
+    bools: tuple[str, ...] = ()
+    ints: tuple[str, ...] = ()
+
+    @property
+    def label(self) -> str:
+        return ",".join((STAMP_LABEL, *self.fields))
+
+    def message(self, stamp_s: float, values: dict, msg: Float64MultiArray | None = None
+                ) -> Float64MultiArray:
+        msg = msg or Float64MultiArray()
+        n = len(self.fields) + 1
+        if not msg.layout.dim:
+            msg.layout.dim = [MultiArrayDimension(label=self.label, size=n, stride=n)]
+        msg.data = array.array("d", [stamp_s, *(self._code(f, values[f]) for f in self.fields)])
+        return msg
+
+    def _code(self, field: str, value) -> float:
+        if field in self.enums:
+            return float(self.enums[field].index(value))
+        return float(value)
+
+    def read(self, msg: Float64MultiArray) -> dict:
+        """The record's values by name, typed, with ``"t"`` its stamp; InputError names the
+        field of an array that is not this record."""
+        dims = msg.layout.dim
+        if len(dims) != 1 or dims[0].label != self.label:
+            raise InputError("layout.dim", f"is {[d.label for d in dims]}, expected one "
+                                           f"dimension labelled '{self.label}'")
+        if len(msg.data) != len(self.fields) + 1 or dims[0].size != len(msg.data):
+            raise InputError("data", f"has {len(msg.data)} values, expected "
+                                     f"{len(self.fields) + 1}")
+        out = {"t": float(msg.data[0])}
+        for field, value in zip(self.fields, msg.data[1:]):
+            out[field] = self._typed(field, value)
+        return out
+
+    def _typed(self, field: str, value: float):
+        if field in self.enums:
+            names = self.enums[field]
+            k = int(value) if math.isfinite(value) else -1
+            if not 0 <= k < len(names) or k != value:
+                raise InputError("data", f"{field} = {value} is not a code of {names}")
+            return names[k]
+        if field in self.bools:
+            return bool(value)
+        if field in self.ints:
+            return int(value)
+        return float(value)
+
+    def read_text(self, values: dict[str, str]) -> dict:
+        """The same record from the text values of a diagnostic_msgs status (the encoding of
+        bags recorded before the numeric one), typed alike; fields it lacks are NaN."""
+        out = {}
+        for field in self.fields:
+            text = values.get(field)
+            if text is None:
+                out[field] = "" if field in self.enums else math.nan
+            elif field in self.enums:
+                out[field] = text
+            elif field in self.bools:
+                out[field] = text == "true"
+            elif field in self.ints:
+                out[field] = int(float(text))
+            else:
+                out[field] = float(text)
+        return out

@@ -1,21 +1,32 @@
 """Codecs of paper 001's topics: the pad's velocity command, its contact ground truth and the
-Jacobian servo's status."""
+Jacobian servo's status (:data:`JACOBIAN_STATUS`, a
+:class:`~tactile_servo.ros.codecs.common.NumericRecord`)."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped, WrenchStamped
+from std_msgs.msg import Float64MultiArray
 
 from tactile_servo.core.errors import InputError
-from tactile_servo.ros.codecs.common import WORLD_FRAME_ID, status_array
+from tactile_servo.core.pad.jacobian_servo import NO_UPDATE, ServoStatus
+from tactile_servo.core.pad.tactile_jacobian import UpdateStatus
+from tactile_servo.ros.codecs.common import (WORLD_FRAME_ID, NumericRecord, from_time,
+                                             status_values)
 
-__all__ = ["PAD_FRAME_ID", "twist_message", "read_pad_twist", "pad_contact_message",
-           "jacobian_status_message"]
+__all__ = ["PAD_FRAME_ID", "JACOBIAN_STATUS", "twist_message", "read_pad_twist",
+           "pad_contact_message", "jacobian_status_message", "read_jacobian_status"]
 
 PAD_FRAME_ID = "pad_face"  # the pad's sensing face
+# the servo's state per image: status and update are indices in the listed values
+JACOBIAN_STATUS = NumericRecord(
+    ("status", "step", "steps_total", "ncc", "condition", "update", "update_norm", "velocity_y",
+     "velocity_z", "velocity_roll", "travel_error"),
+    enums={"status": tuple(s.value for s in ServoStatus),
+           "update": (NO_UPDATE, *(u.value for u in UpdateStatus))},
+    ints=("step", "steps_total"))
 
 
 def twist_message(stamp: Time, velocity) -> TwistStamped:
@@ -56,7 +67,19 @@ def pad_contact_message(stamp: Time, force_n: float) -> WrenchStamped:
     return contact
 
 
-def jacobian_status_message(stamp: Time, level: int, status: str,
-                            values: dict[str, str]) -> DiagnosticArray:
-    """``controller/jacobian_status``: the servo's state for one image."""
-    return status_array(stamp, "jacobian_servo: step", "jacobian_servo", level, status, values)
+def jacobian_status_message(stamp: Time, values: dict) -> Float64MultiArray:
+    """``controller/jacobian_status``: :data:`JACOBIAN_STATUS` for one image (``values``: the
+    output's ``status_values``)."""
+    return JACOBIAN_STATUS.message(from_time(stamp), values)
+
+
+def read_jacobian_status(msg) -> dict:
+    """The reader of :func:`jacobian_status_message`, ``"t"`` its stamp; also of the
+    diagnostic_msgs/DiagnosticArray of bags recorded before it (velocity as one text)."""
+    if isinstance(msg, Float64MultiArray):
+        return JACOBIAN_STATUS.read(msg)
+    text = status_values(msg.status[0])
+    for name, v in zip(("velocity_y", "velocity_z", "velocity_roll"),
+                       text.get("velocity", "nan,nan,nan").split(",")):
+        text[name] = v
+    return {**JACOBIAN_STATUS.read_text(text), "t": from_time(msg.header.stamp)}

@@ -1,17 +1,16 @@
 """What Foxglove's 3-D panel draws, as ROS messages: ``/tf``, the pressure image as a coloured
 point cloud on the skin, the bottle or the object as markers.
 
-``/tf`` is ``tf2_msgs/msg/TFMessage``, which is not among common_interfaces (and not installable
-here): :func:`tf_message_cdr` writes its CDR bytes directly (classic CDR, little endian, as
-rmw_fastrtps does), for the Foxglove bridge and for bags; :func:`tf_definition` is its
-``ros2msg`` schema. Nothing here needs tf2_msgs.
+``/tf`` and ``/tf_static`` are ``tf2_msgs/msg/TFMessage``, which is not among common_interfaces
+(and not installable here): :func:`tf_message_cdr` serialises it with the rosbags typestore of
+Jazzy (pure Python, the same CDR as rmw_fastrtps), for the Foxglove bridge and for bags;
+:func:`tf_definition` is its ``ros2msg`` schema. Nothing here needs tf2_msgs.
 """
 from __future__ import annotations
 
 import array
 import functools
 import math
-import struct
 
 import numpy as np
 from geometry_msgs.msg import Point, Quaternion
@@ -35,39 +34,29 @@ def tf_definition() -> str:
     return message_definition(TF_TYPE, "geometry_msgs/TransformStamped[] transforms\n")
 
 
-class _CdrWriter:
-    """Classic CDR, little endian: each primitive aligned to its size from the payload's start
-    (after the 4-byte encapsulation header)."""
+@functools.cache
+def _typestore():
+    from rosbags.typesys import Stores, get_typestore  # the TF path only (a heavier import)
 
-    def __init__(self):
-        self.buf = bytearray(b"\x00\x01\x00\x00")  # CDR_LE, no options
-
-    def _align(self, n: int) -> None:
-        self.buf += b"\x00" * (-(len(self.buf) - 4) % n)
-
-    def put(self, fmt: str, *values) -> None:
-        self._align(struct.calcsize(fmt[0]))
-        self.buf += struct.pack("<" + fmt, *values)
-
-    def string(self, text: str) -> None:
-        data = text.encode() + b"\x00"
-        self.put("I", len(data))
-        self.buf += data
+    return get_typestore(Stores.ROS2_JAZZY)
 
 
 def tf_message_cdr(stamp_s: float, transforms: list[LinkTransform]) -> bytes:
-    """A ``tf2_msgs/msg/TFMessage`` with one ``TransformStamped`` per transform, serialised."""
-    w = _CdrWriter()
-    w.put("I", len(transforms))
+    """A ``tf2_msgs/msg/TFMessage`` with one ``TransformStamped`` per transform, serialised
+    (CDR, little endian) by rosbags' typestore."""
+    ts = _typestore()
+    t = ts.types
     stamp = to_time(stamp_s)
-    for t in transforms:
-        w.put("i", stamp.sec)
-        w.put("I", stamp.nanosec)
-        w.string(t.parent)
-        w.string(t.child)
-        w.put("ddd", *map(float, t.translation))
-        w.put("dddd", *map(float, t.quaternion_xyzw))
-    return bytes(w.buf)
+    header_stamp = t["builtin_interfaces/msg/Time"](sec=stamp.sec, nanosec=stamp.nanosec)
+    msg = t[TF_TYPE](transforms=[
+        t["geometry_msgs/msg/TransformStamped"](
+            header=t["std_msgs/msg/Header"](stamp=header_stamp, frame_id=tr.parent),
+            child_frame_id=tr.child,
+            transform=t["geometry_msgs/msg/Transform"](
+                translation=t["geometry_msgs/msg/Vector3"](*map(float, tr.translation)),
+                rotation=t["geometry_msgs/msg/Quaternion"](*map(float, tr.quaternion_xyzw))))
+        for tr in transforms])
+    return bytes(ts.serialize_cdr(msg, TF_TYPE))
 
 
 COLOURMAP = "inferno"  # black at no pressure, yellow-white at full scale
