@@ -27,7 +27,8 @@ from tactile_servo.analysis.report import analyze_bag
 from tactile_servo.ros.bag import repair_bag
 from tactile_servo.run.lifecycle import (Runner, RunPlan, clear_output, collected_data_sets,
                                          run_overrides)
-from tactile_servo.run.processes import NodeProcess, isolate_ros_environment, wait_until
+from tactile_servo.run.processes import (NodeProcess, isolate_ros_environment, stop_all,
+                                         wait_until)
 from tactile_servo.spec.experiment import Experiment, nest_params
 from tactile_servo.spec.run_description import DescriptionError, RunDescription
 
@@ -128,7 +129,11 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
                 wait_until(lambda: watch.spin() or watch.final_loop_seen, 5.0, poll_s=0.0)
         finally:
             watch.close_progress()
-            codes = {n: procs[n].stop() for n in reversed(list(procs))}
+            names = list(reversed(list(procs)))
+            if sys.exc_info()[0] is not None:  # failing (a node exited, Ctrl-C): all at once
+                codes = dict(zip(names, stop_all([procs[n] for n in names])))
+            else:  # the run's end: the simulator first, then the recorder, the chain
+                codes = {n: procs[n].stop() for n in names}
     if sim_code != 0 or any(c != 0 for n, c in codes.items() if n not in faults.down):
         raise RuntimeError(f"nodes exited with {codes}; logs in {out / 'logs'}:\n"
                            + procs[sim].output()[-2000:])

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Sequence
 
 __all__ = ["isolate_ros_environment", "reserve_domain_id", "find_node_executable",
-           "NodeProcess", "NodeExitedError"]
+           "NodeProcess", "NodeExitedError", "stop_all"]
 
 PACKAGE = "tactile_servo"
 _LOCKS: dict[int, int] = {}
@@ -93,6 +93,24 @@ class NodeExitedError(RuntimeError):
         super().__init__(f"node {node} exited with code {code}: {reason or 'no output'}{where}")
 
 
+def stop_all(procs: Sequence["NodeProcess"], timeout_s: float = 5.0) -> list[int]:
+    """Stop several children at once: SIGINT to all, then SIGTERM, then SIGKILL to those still
+    running after ``timeout_s`` each round (in parallel: a graph stops in one child's shutdown
+    time, not in the sum of them); their exit codes, in order."""
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        sent = [p for p in procs if p._signal(sig)]
+        deadline = time.monotonic() + timeout_s
+        for p in sent:
+            try:
+                p.proc.wait(max(deadline - time.monotonic(), 0.0))
+                p.stopped_by = sig
+            except subprocess.TimeoutExpired:
+                continue
+        if all(p.proc.poll() is not None for p in procs):
+            break
+    return [p._close_log() for p in procs]
+
+
 class NodeProcess:
     """One node executable as a child process: ``<exe> --ros-args --params-file F -p k:=v``.
 
@@ -128,18 +146,19 @@ class NodeProcess:
     def stop(self, timeout_s: float = 5.0) -> int:
         """Stop the child (and anything it started); returns its exit code. ``stopped_by``:
         the signal that ended it (None if it had ended by itself)."""
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            if self.proc.poll() is not None:
-                break
-            try:
-                os.killpg(self.proc.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.proc.wait(timeout_s)
-                self.stopped_by = sig
-            except subprocess.TimeoutExpired:
-                continue
+        return stop_all([self], timeout_s)[0]
+
+    def _signal(self, sig: signal.Signals) -> bool:
+        """Send ``sig`` to the child's group if it still runs; whether it was sent."""
+        if self.proc.poll() is not None:
+            return False
+        try:
+            os.killpg(self.proc.pid, sig)
+        except ProcessLookupError:
+            return False
+        return True
+
+    def _close_log(self) -> int:
         code = self.proc.wait()
         if self._log:
             self._log.close()
