@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,11 +97,19 @@ class ClockConfig:
 
 
 class LoopTiming:
-    """Per-frame timing of the closed loop as the simulator sees it (wall clock)."""
+    """Per-frame timing of the closed loop as the simulator sees it (wall clock).
 
-    def __init__(self):
-        self.e2e_s: list[float] = []  # per answered frame
-        self.answer_s: list[float] = []  # frame publication to its answer's arrival
+    Counts are over the whole run; the latency percentiles over the last ``window`` answered
+    frames (60 s at 250 Hz by default), so that memory and the once-a-second summary stay
+    bounded however long the run (an hour's soak: ``tactile-servo bench soak``).
+    """
+
+    WINDOW = 15000  # answered frames the percentiles cover
+
+    def __init__(self, window: int = WINDOW):
+        self.e2e_s: deque[float] = deque(maxlen=window)  # per answered frame, the newest
+        self.answer_s: deque[float] = deque(maxlen=window)  # publication to answer arrival
+        self.answered = 0
         self.first_wall: float | None = None
         self.last_wall = 0.0
         self.frames = 0
@@ -124,6 +133,7 @@ class LoopTiming:
         if self._open is not None and stamp_s >= self._open[0] - 1e-9:
             _, published, end = self._open
             answer = time.perf_counter() - published
+            self.answered += 1
             self.answer_s.append(answer)
             self.e2e_s.append(answer + (end - stamp_s))
             self._open = None
@@ -138,7 +148,8 @@ class LoopTiming:
             self._open = None
 
     def summary(self) -> dict[str, float]:
-        out = {"frames": self.frames, "answered_frames": len(self.e2e_s),
+        out = {"frames": self.frames, "answered_frames": self.answered,
+               "latency_window_frames": len(self.e2e_s),
                "missed_deadlines": self.missed_deadlines, "late_answers": self.late_answers,
                "late_frames": self.late_frames,
                "loop_wall_s": (self.last_wall - self.first_wall) if self.first_wall else 0.0}

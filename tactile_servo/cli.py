@@ -21,6 +21,7 @@ from tactile_servo.bench import graph as bench_graph
 from tactile_servo.bench import realtime as bench_realtime
 from tactile_servo.bench import skin as bench_skin
 from tactile_servo.bench import skin_noise as bench_skin_noise
+from tactile_servo.bench import soak as bench_soak
 from tactile_servo.bench import sweep as bench_sweep
 from tactile_servo.core.config import ConfigError
 from tactile_servo.core.errors import InputError
@@ -73,6 +74,8 @@ COMMANDS: Table = {
         "skin-noise": (bench_skin_noise, "how noisy the tactile velocity is on a rolling "
                                          "bottle: each read-out effect alone and all (Fig. 4)"),
         "sweep": (bench_sweep, "runs per minute of a bottle_pid sweep, 1 and 2 workers"),
+        "soak": (bench_soak, "an hour in real time: each node's memory and CPU and the loop's "
+                             "latency, first minutes against last"),
         "graph": (bench_graph, "the node graph: lockstep speed per layout, real-time timing "
                                "(latency, deadlines) idle and loaded"),
         "realtime": (bench_realtime, "experiments in real time on several seeds: falls, RMS "

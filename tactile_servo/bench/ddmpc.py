@@ -14,7 +14,12 @@ the shipped dataset, the Hankel matrices from its newest N samples) is solved by
   variables and the initial condition as parameters (default solver, warm start).
 
 ``max_abs_du0`` is the largest deviation of the first input from a tight reference (proxsuite
-cold start with eps_abs = 1e-10 on the same reduced QP). Times are wall clock per step on this
+cold start on the same reduced QP, eps_abs = 1e-10) on every ``reference_every``-th step. The
+reference's iterations double (50, 100, ...) until the first input changes by at most 1e-14 rad
+from one to the next: the QP's equality constraints are inconsistent by about 1e-3 (noisy data),
+so proxsuite never meets eps_abs and used to run its 100 000 iterations (9.4 s per problem at
+N = 200, L = 50, 31 s at N = 400, L = 100), while its first input agrees with the final one to
+4e-16 rad after 50. Times are wall clock per step on this
 machine: median, p99, max. Rows go to ``--json`` as a list of dicts with fields ``solver``,
 ``N``, ``L``, ``p50_ms``, ``p99_ms``, ``max_ms``, ``max_abs_du0`` (and ``failures``).
 """
@@ -41,22 +46,39 @@ def _problems(data: Dataset, n: int, steps: int):
     return [(data.u[k:k + n, 0], data.y[k:k + n]) for k in range(steps)]
 
 
-def _reference_u0(mpc: Ddmpc, u_past, y_past) -> float:
+def _reference_u0(mpc: Ddmpc, u_past, y_past, settled_rad: float = 1e-14,
+                  max_iter: int = 100000) -> float:
     import proxsuite
 
     P, g, A, b, C, lo, up = mpc.qp_matrices(u_past, y_past)
-    qp = proxsuite.proxqp.dense.QP(P.shape[0], A.shape[0], C.shape[0])
-    qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.max_iter = 1e-10, 0.0, 100000
-    qp.init(P, g, A, b, C, lo, up)
-    qp.solve()
-    return float(mpc.Hu[mpc.n] @ qp.results.x)
+    previous, iterations = None, 50
+    while True:
+        qp = proxsuite.proxqp.dense.QP(P.shape[0], A.shape[0], C.shape[0])
+        qp.settings.eps_abs, qp.settings.eps_rel = 1e-10, 0.0
+        qp.settings.max_iter = iterations
+        qp.init(P, g, A, b, C, lo, up)
+        qp.solve()
+        u0 = float(mpc.Hu[mpc.n] @ qp.results.x)
+        solved = str(qp.results.info.status).endswith("PROXQP_SOLVED")
+        if solved or iterations >= max_iter or (
+                previous is not None and abs(u0 - previous) <= settled_rad):
+            return u0
+        previous, iterations = u0, 2 * iterations
 
 
 def _stats(times, du0, solver, N, L, failures):
     t = np.array(times) * 1e3
     return {"solver": solver, "N": N, "L": L, "p50_ms": float(np.median(t)),
             "p99_ms": float(np.percentile(t, 99)), "max_ms": float(t.max()),
-            "max_abs_du0": float(np.max(du0)), "failures": int(failures)}
+            "max_abs_du0": float(max(d for d in du0 if d is not None)),
+            "failures": int(failures)}
+
+
+def _deviation(u0: float, r: float | None) -> float | None:
+    """|u0 - reference| where a reference was solved (None: none at this step)."""
+    if r is None:
+        return None
+    return abs(u0 - r) if np.isfinite(u0) else np.inf
 
 
 def _ours(mpc_factory, problems, ref, solver="proxsuite"):
@@ -68,7 +90,7 @@ def _ours(mpc_factory, problems, ref, solver="proxsuite"):
         step = mpc.step(u_past, y_past)
         times.append(time.perf_counter() - start)
         fails += not step.ok
-        du0.append(abs(float(step.planned_u[0]) - r) if step.ok else np.inf)
+        du0.append(_deviation(float(step.planned_u[0]) if step.ok else np.nan, r))
     return times, du0, fails
 
 
@@ -93,7 +115,7 @@ def _osqp(mpc, problems, ref):
         times.append(time.perf_counter() - start)
         ok = res.info.status_val in (1, 2) and np.isfinite(u0)
         fails += not ok
-        du0.append(abs(u0 - r) if ok else np.inf)
+        du0.append(_deviation(u0 if ok else np.nan, r))
     return times, du0, fails
 
 
@@ -133,22 +155,24 @@ def _cvxpy(mpc: Ddmpc, problems, ref):
         except cp.error.SolverError:
             u0 = np.nan
         times.append(time.perf_counter() - start)
-        ok = np.isfinite(u0)
-        fails += not ok
-        du0.append(abs(u0 - r) if ok else np.inf)
+        fails += not np.isfinite(u0)
+        du0.append(_deviation(u0, r))
     return times, du0, fails
 
 
 def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
-            solvers=("proxsuite", "daqp", "osqp", "cvxpy")) -> list[dict]:
+            solvers=("proxsuite", "daqp", "osqp", "cvxpy"), reference_every: int = 10
+            ) -> list[dict]:
     data = Dataset.load(resolve_config_path(dataset_path))
     base = DdmpcServoConfig()
     y_scale = np.array([base.position_scale_m, base.velocity_scale_m_s][:data.y.shape[1]])
     rows = []
     for N, L in sizes:
         if N > len(data.u) - steps:
-            raise ValueError(f"N = {N} + {steps} steps needs more than the dataset's "
-                             f"{len(data.u)} samples")
+            e = f"N = {N} + {steps} steps needs more than the dataset's {len(data.u)} samples"
+            print(f"{'-':>9} N={N:4d} L={L:3d}  not possible: {e}", flush=True)
+            rows += [{"solver": s, "N": N, "L": L, "error": e} for s in solvers]
+            continue
         # receding horizon (every step solves), no budget: time is what is measured
         cfg = replace(base.ddmpc, horizon=L, data_length=N, steps_per_solve=1,
                       time_budget_s=10.0)
@@ -163,8 +187,9 @@ def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
             rows += [{"solver": s, "N": N, "L": L, "error": str(e)} for s in solvers]
             continue
         problems = _problems(data, data.order, steps)
-        ref = [_reference_u0(mpc, *pr) for pr in tqdm(problems, desc=f"reference N={N} L={L}",
-                                                        leave=False)]
+        ref = [_reference_u0(mpc, *pr) if k % reference_every == 0 else None
+               for k, pr in enumerate(tqdm(problems, desc=f"reference N={N} L={L}",
+                                           leave=False))]
         for solver in solvers:
             if solver in ("proxsuite", "daqp"):
                 t, d, f = _ours(factory, problems, ref, solver)
@@ -187,11 +212,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                                                     for l in (25, 50, 100)),
                         help="NxL configurations (default: N 200/400/800 x L 25/50/100)")
     parser.add_argument("--dataset", default="datasets/bottle_ddmpc.npz")
+    parser.add_argument("--reference-every", type=int, default=10,
+                        help="compare the first input with the tight reference on every k-th "
+                             "step (default 10)")
 
 
 def main(args: argparse.Namespace) -> int:
     sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",")]
-    rows = measure(args.dataset, sizes, args.steps)
+    rows = measure(args.dataset, sizes, args.steps, reference_every=args.reference_every)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=2)

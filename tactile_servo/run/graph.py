@@ -108,7 +108,7 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
                         poll_s=0.0):
                     _fail(procs, f"controller graph did not connect: {watch.describe(edges)}")
                 if run.recorder:  # the bag gets every topic from its first message on
-                    wait_for_recorder(watch, exp, procs, bag)
+                    wait_for_recorder(watch, exp, procs, overrides)
                 procs[sim] = NodeProcess(sim, exp.files, overrides[sim],
                                          log_path=out / "logs" / f"{sim}.log")
             watch.follow_clock(duration, progress)
@@ -150,7 +150,7 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
     return metrics
 
 
-def wait_for_recorder(watch, exp: Experiment, procs: dict, bag: Path) -> None:
+def wait_for_recorder(watch, exp: Experiment, procs: dict, overrides: dict) -> None:
     """Until the recorder subscribes to every topic the running nodes advertise (the ones its
     parameters select): its discovery is periodic, and a short run would otherwise lose the
     first messages of a topic found late (the simulator's own topics are held back by its
@@ -159,7 +159,7 @@ def wait_for_recorder(watch, exp: Experiment, procs: dict, bag: Path) -> None:
     from tactile_servo.nodes.bag_recorder import BagRecorderParams
 
     params = exp.config(exp.run.recorder, BagRecorderParams,
-                        sets={exp.run.recorder: {"output_dir": str(bag)}})
+                        sets={exp.run.recorder: overrides[exp.run.recorder]})
     missing: list[str] = []
 
     def recorded() -> bool:

@@ -170,3 +170,21 @@ def test_sigint_stops_a_free_running_node_cleanly(tmp_path):
     assert code == 0, proc.output()
     assert proc.stopped_by == signal.SIGINT  # not the SIGTERM or SIGKILL that would follow
     assert "stopped at sim time" in proc.output()
+
+
+def test_the_loop_timing_keeps_a_bounded_window_and_counts_the_whole_run():
+    """However long the run, the latency percentiles cover the last ``window`` answered frames
+    (memory and the summary's cost stay flat), while the counts cover every frame."""
+    from sim_bridge.sim_node import LoopTiming
+
+    timing = LoopTiming(window=5)
+    for k in range(20):
+        timing.next_frame()
+        timing.published(0.004 * k, 0.004 * (k + 1))
+        if k != 7:  # one frame left unanswered: a missed deadline
+            timing.command(0.004 * k)
+    timing.next_frame()
+    summary = timing.summary()
+    assert summary["frames"] == 20 and summary["answered_frames"] == 19
+    assert summary["missed_deadlines"] == 1
+    assert summary["latency_window_frames"] == 5 and len(timing.e2e_s) == 5

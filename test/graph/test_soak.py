@@ -1,0 +1,22 @@
+"""The soak's short version (the hour is ``tactile-servo bench soak``): a real-time run sampled
+from /proc while it goes, its loop statuses read per minute from the bag."""
+import math
+
+from tactile_servo.bench.soak import loop_minutes, measure
+from tactile_servo.spec.experiment import load_experiment
+
+
+def test_a_short_soak_samples_every_node_and_reads_the_loop_per_minute(tmp_path):
+    experiment = "config/experiments/bottle_pid.yaml"
+    report = measure(experiment, minutes=1.05, out=tmp_path / "soak", sample_s=2.0,
+                     compare_minutes=0.3)
+    nodes = load_experiment(experiment).nodes
+    assert set(nodes) <= set(report["nodes"]), report["nodes"].keys()
+    for name in nodes:
+        rss = report["nodes"][name]["rss_mb"]
+        assert 10.0 < rss["first"] < 2000.0 and math.isfinite(rss["ratio"]), (name, rss)
+    (minute,) = loop_minutes(tmp_path / "soak" / "bag")  # one full minute of sim time
+    assert minute["minute"] == 1 and minute["sim_time_s"] >= 60.0
+    assert 0 <= minute["missed_in_minute"] <= minute["frames"]
+    assert math.isfinite(minute["answer_p99_ms"]) and minute["answer_p99_ms"] > 0.0
+    assert isinstance(report["bottle_fell"], bool)
