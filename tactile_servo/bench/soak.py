@@ -125,13 +125,14 @@ def _compare(values: list[tuple[float, float]], first_s: float, last_from_s: flo
 
 
 def measure(experiment: str, minutes: float, out: Path, sample_s: float = 10.0,
-            compare_minutes: float | None = None) -> dict:
+            compare_minutes: float | None = None, pin_simulator: int | None = None) -> dict:
     compare_s = 60.0 * (compare_minutes if compare_minutes is not None
                         else min(10.0, minutes / 3.0))
     sampler = ProcessSampler(sample_s)
     sampler.start()
     try:
         metrics = run(experiment, out, duration_s=60.0 * minutes, realtime=True, overwrite=True,
+                      pin_simulator=pin_simulator,
                       sets=[f"bag_recorder.topics=[{topics.DIAGNOSTICS}, "
                             f"{topics.absolute(topics.CONTACT_TRUTH)}, {topics.DESCRIPTION}]",
                             # the simulator's readers without a full recorder
@@ -142,6 +143,7 @@ def measure(experiment: str, minutes: float, out: Path, sample_s: float = 10.0,
     wall = max((r[0] for r in sampler.rows), default=0.0)
     last_from = wall - compare_s
     report: dict = {"experiment": experiment, "minutes": minutes, "compare_s": compare_s,
+                    "pin_simulator": pin_simulator,
                     "bottle_fell": metrics.get("bottle_fell"), "nodes": {}}
     by_name: dict[str, list] = {}
     for t, name, pid, rss, cpu in sampler.rows:
@@ -176,11 +178,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "a shorter run)")
     parser.add_argument("--out", default="runs/soak", help="the run's folder (its bag)")
     parser.add_argument("--json", help="write the report, every sample included")
+    parser.add_argument("--pin-simulator", type=int, metavar="CPU",
+                        help="the simulator on this CPU alone, the other nodes on the rest")
 
 
 def main(args: argparse.Namespace) -> int:
     r = measure(args.experiment, args.minutes, Path(args.out), args.sample_s,
-                args.compare_minutes)
+                args.compare_minutes, args.pin_simulator)
     first = r["compare_s"] / 60.0
     print(f"soak: {r['experiment']} for {r['minutes']:g} min in real time; first vs last "
           f"{first:g} min (last / first); bottle fell: {r['bottle_fell']}")

@@ -30,7 +30,7 @@ DRIVERS = ("graph", "in-process")
 def run(experiment: str | Path, out: str | Path | None = None, *, driver: str = "graph",
         layout: str = "processes", seed: int | None = None, duration_s: float | None = None,
         sets: list[str] = (), realtime: bool = False, progress: bool = False,
-        overwrite: bool = False, figures: bool = True) -> dict:
+        overwrite: bool = False, figures: bool = True, pin_simulator: int | None = None) -> dict:
     """Run an experiment file (relative: config/) and return its metrics; with ``out``, the
     run's files go there (the graph needs it: the bag). A collection run the experiment needs
     first runs with the same driver. ``figures=False`` (in process) leaves the plots and the
@@ -45,10 +45,13 @@ def run(experiment: str | Path, out: str | Path | None = None, *, driver: str = 
     if driver == "in-process":
         if realtime:
             raise ValueError("--realtime needs the graph (--driver graph)")
+        if pin_simulator is not None:
+            raise ValueError("--pin-simulator needs the graph (--driver graph)")
         return run_in_process(plan, out, again, sets, progress, overwrite, figures)
     if out is None:
         raise ValueError("the graph driver records a bag: give an output folder")
-    return run_graph(plan, out, again, sets, realtime, progress, overwrite, layout)
+    return run_graph(plan, out, again, sets, realtime, progress, overwrite, layout,
+                     pin_simulator)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -63,6 +66,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_driver_arguments(parser)
     parser.add_argument("--overwrite", action="store_true",
                         help="replace the bag, metrics and plot of a previous run in --out")
+    parser.add_argument("--pin-simulator", type=int, metavar="CPU",
+                        help="graph driver: the simulator's process on this CPU alone, every "
+                             "other process on the other CPUs")
 
 
 def add_driver_arguments(parser: argparse.ArgumentParser, driver_help: str = "") -> None:
@@ -98,7 +104,8 @@ def main(args: argparse.Namespace) -> int:
     try:
         metrics = run(args.experiment, args.out, driver=args.driver, layout=args.layout,
                       seed=args.seed, duration_s=args.duration, sets=args.set,
-                      realtime=args.realtime, progress=True, overwrite=args.overwrite)
+                      realtime=args.realtime, progress=True, overwrite=args.overwrite,
+                      pin_simulator=args.pin_simulator)
     except KeyboardInterrupt:
         print("interrupted: every node was stopped", file=sys.stderr)
         return 130

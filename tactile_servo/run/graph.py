@@ -17,6 +17,7 @@ folder.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -24,6 +25,7 @@ from pathlib import Path
 import yaml
 
 from tactile_servo.analysis.report import analyze_bag
+from tactile_servo.core.config import ConfigError
 from tactile_servo.ros.bag import repair_bag
 from tactile_servo.run.lifecycle import (Runner, RunPlan, clear_output, collected_data_sets,
                                          run_overrides)
@@ -51,14 +53,21 @@ def overrides_file(overrides: dict[str, dict], path: Path) -> Path:
 
 def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = (),
               realtime: bool = False, progress: bool = True, overwrite: bool = False,
-              layout: str = "processes") -> dict:
+              layout: str = "processes", pin_simulator: int | None = None) -> dict:
     """Run the experiment's node graph and score it from its bag. ``layout``: ``processes``
     (every node its own process, what ``ros2 run`` does), ``single-process`` (every node in one
     ``graph_container`` process with one executor) or ``chain`` (every node but the simulator
     and the recorder in one ``graph_container``). ``runner`` makes a collection run's data
-    first."""
+    first. ``pin_simulator``: the simulator's process runs on that CPU alone and every other
+    process on the other CPUs (a layout with the simulator in a process of its own)."""
     if layout not in LAYOUTS:
         raise ValueError(f"layout {layout!r}: one of {LAYOUTS}")
+    cpus = sorted(os.sched_getaffinity(0))
+    if pin_simulator is not None and (layout == "single-process" or pin_simulator not in cpus
+                                      or len(cpus) < 2):
+        raise ConfigError("--pin-simulator", pin_simulator, f"one of the CPUs {cpus} (two at "
+                          f"least), with the simulator in a process of its own (not "
+                          f"--layout single-process)")
     isolate_ros_environment()
     # rclpy (the ros extra) only here: the in-process driver and the sweeps import this module
     # on machines without ROS
@@ -111,6 +120,8 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
                     wait_for_recorder(watch, exp, procs, overrides)
                 procs[sim] = NodeProcess(sim, exp.files, overrides[sim],
                                          log_path=out / "logs" / f"{sim}.log")
+                if pin_simulator is not None:
+                    _pin(procs, sim, pin_simulator, cpus)
             watch.follow_clock(duration, progress)
             faults = ProcessFaults(exp, watch, procs, overrides, out / "logs")
             while procs[sim].poll() is None:
@@ -213,6 +224,14 @@ class ProcessFaults:
         self.watch.report_fault(f"{node} {what} at sim time {event['sim_time_s']:.3f} s", event)
         print(f"fault injected: {node} {what} at sim time {event['sim_time_s']:.3f} s",
               file=sys.stderr)
+
+
+def _pin(procs: dict[str, NodeProcess], sim: str, cpu: int, cpus: list[int]) -> None:
+    """The simulator on ``cpu`` alone, every other process on the rest (threads they start
+    later inherit it)."""
+    rest = set(cpus) - {cpu}
+    for name, proc in procs.items():
+        os.sched_setaffinity(proc.proc.pid, {cpu} if name == sim else rest)
 
 
 def _all_running(procs: dict[str, NodeProcess]) -> bool:

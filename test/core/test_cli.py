@@ -100,6 +100,8 @@ def test_the_layouts_are_the_graph_drivers_own_in_every_command():
     (["experiment", "{tmp}/broken.yaml", "--out", "{tmp}"], r"broken\.yaml'.*a YAML experiment"),
     (["analyze", "{tmp}/no_bag", "--out", "{tmp}/report"], r"no_bag"),
     (["launch-file", "experiments/bottle_pdi.yaml"], r"bottle_pdi\.yaml' not found"),
+    (["experiment", "experiments/bottle_pid.yaml", "--out", "{tmp}", "--pin-simulator", "99"],
+     r"'--pin-simulator' = 99 .*one of the CPUs"),
 ])
 def test_an_input_mistake_is_one_line_with_exit_code_2_and_debug_shows_the_traceback(
         tmp_path, capsys, argv, says):
