@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 from typing import Any, Iterator
 
 __all__ = ["ConfigError", "param", "validate", "flatten", "from_flat", "ParamInfo", "to_ros_yaml",
-           "live_names", "check_live_change", "flatten_params", "nest_params"]
+           "live_names", "check_live_change", "flatten_params", "nest_params",
+           "is_wildcard_section"]
 
 
 class ConfigError(ValueError):
@@ -264,3 +265,9 @@ def nest_params(dotted: dict[str, Any]) -> dict:
             branch = branch.setdefault(key, {})
         branch[leaf] = list(value) if isinstance(value, tuple) else value
     return tree
+
+
+def is_wildcard_section(name: str) -> bool:
+    """A parameter-file section that names nodes by pattern (``/**``, ``/**/pid_*``): ROS applies
+    it to every node that matches, so a node may not declare all of its keys."""
+    return "*" in str(name)

@@ -18,7 +18,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions, QoSPolicyKind
 
-from tactile_servo.core.config import ConfigError, ParamInfo, flatten, flatten_params, from_flat
+from tactile_servo.core.config import (ConfigError, ParamInfo, flatten, flatten_params, from_flat,
+                                       is_wildcard_section)
 
 __all__ = ["declare_config", "reject_unknown_parameters", "accept_live_parameters", "subscribe",
            "ConfigError"]
@@ -122,7 +123,7 @@ def _wildcard_only_keys(node: Node, argv: list[str]) -> set[str]:
         for section, body in doc.items():
             keys = flatten_params(((body or {}).get("ros__parameters")) or {}) \
                 if isinstance(body, dict) else {}
-            if "*" in str(section):
+            if is_wildcard_section(section):
                 shared.update(keys)
             elif str(section) in names:
                 own.update(keys)

@@ -12,20 +12,15 @@ import functools
 
 import yaml
 
-from tactile_servo.core.config import ConfigError
+from tactile_servo.core.config import ConfigError, is_wildcard_section
 from tactile_servo.paths import config_dir
 
-__all__ = ["declared_parameters", "parameter_defaults", "check_declared", "is_wildcard_section", "ROS_PARAMETERS"]
+__all__ = ["declared_parameters", "parameter_defaults", "check_declared", "is_declared",
+           "is_wildcard_section", "ROS_PARAMETERS"]
 
 # declared by rclpy itself on every node (use_sim_time) or per subscription (qos_overrides)
 ROS_PARAMETERS = ("use_sim_time", "start_type_description_service")
 ROS_PREFIXES = ("qos_overrides.",)
-
-
-def is_wildcard_section(name: str) -> bool:
-    """A parameter-file section that names nodes by pattern (``/**``, ``/**/pid_*``): ROS applies
-    it to every node that matches, so a node may not declare all of its keys."""
-    return "*" in name
 
 
 def declared_parameters(node: str) -> frozenset[str]:
@@ -53,7 +48,8 @@ def parameter_defaults(node: str) -> dict:
     return defaults
 
 
-def _is_declared(node: str, name: str) -> bool:
+def is_declared(node: str, name: str) -> bool:
+    """Whether ``node`` declares parameter ``name`` (its own, or one rclpy declares)."""
     return (name in declared_parameters(node) or name in ROS_PARAMETERS
             or name.startswith(ROS_PREFIXES))
 
@@ -63,7 +59,7 @@ def check_declared(node: str, values: dict, where: str) -> None:
     ``node`` does not declare, with the declared names closest to it; ``where`` says where it
     was given (a file, ``--set``)."""
     for name, value in values.items():
-        if not _is_declared(node, name):
+        if not is_declared(node, name):
             raise ConfigError(f"{where}{node}.{name}", value,
                               f"a parameter of node '{node}' (unknown{_close(node, name)})")
 

@@ -22,7 +22,7 @@ from tactile_servo.core.config import (ConfigError, flatten, flatten_params, fro
                                        nest_params, param)
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.ros import topics
-from tactile_servo.spec.declared import check_declared, is_wildcard_section
+from tactile_servo.spec.declared import check_declared, is_declared, is_wildcard_section
 
 __all__ = ["ExperimentConfig", "ProcessFault", "AnalysisConfig",
            "DatasetCutConfig", "DemonstrationCutConfig", "Experiment", "load_experiment",
@@ -330,16 +330,9 @@ def _experiment(path: Path, section: dict, params: dict, files: list[Path],
         for node in run.nodes:
             mine = params.setdefault(node, {})
             for key, value in shared.items():
-                if _declares(node, key):
+                if is_declared(node, key):
                     mine.setdefault(key, value)  # the node's own section wins
                 else:
                     ignored.append(f"{node}.{key}")
     return Experiment(path, run, params, files, section, shared, ignored)
 
-
-def _declares(node: str, name: str) -> bool:
-    try:
-        check_declared(node, {name: None}, "")
-    except ConfigError:
-        return False
-    return True

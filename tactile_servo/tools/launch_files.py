@@ -27,12 +27,11 @@ from typing import Any
 
 import yaml
 
-from tactile_servo.core.config import ConfigError
+from tactile_servo.core.config import ConfigError, flatten_params, is_wildcard_section
 from tactile_servo.paths import config_dir, resolve_config_path
 from tactile_servo.ros import topics
 from tactile_servo.run.lifecycle import RunPlan, run_overrides
 from tactile_servo.spec.declared import parameter_defaults
-from tactile_servo.spec.experiment import flatten_params
 
 __all__ = ["LAUNCHED", "LaunchedNode", "launch_xml", "read_launch", "add_arguments", "main"]
 
@@ -181,11 +180,12 @@ def read_launch(path: str | Path, arguments: dict[str, str] | None = None) -> li
 
 
 def file_parameters(node: LaunchedNode) -> dict[str, Any]:
-    """What ``node``'s params files give it (its own section over ``/**``), dotted."""
+    """What ``node``'s params files give it (its own section over the wildcard ones), dotted."""
     out: dict[str, Any] = {}
     for f in node.params_files:
         doc = yaml.safe_load(Path(f).read_text()) or {}
-        for section in ("/**", node.name, "/" + node.name):
+        sections = [s for s in doc if is_wildcard_section(s)] + [node.name, "/" + node.name]
+        for section in sections:
             out.update(flatten_params(((doc.get(section) or {}).get("ros__parameters")) or {}))
     return out
 

@@ -179,12 +179,10 @@ class NumericRecord:
     def label(self) -> str:
         return ",".join((STAMP_LABEL, *self.fields))
 
-    def message(self, stamp_s: float, values: dict, msg: Float64MultiArray | None = None
-                ) -> Float64MultiArray:
-        msg = msg or Float64MultiArray()
+    def message(self, stamp_s: float, values: dict) -> Float64MultiArray:
+        msg = Float64MultiArray()
         n = len(self.fields) + 1
-        if not msg.layout.dim:
-            msg.layout.dim = [MultiArrayDimension(label=self.label, size=n, stride=n)]
+        msg.layout.dim = [MultiArrayDimension(label=self.label, size=n, stride=n)]
         msg.data = array.array("d", [stamp_s, *(self._code(f, values[f]) for f in self.fields)])
         return msg
 
