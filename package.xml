@@ -40,7 +40,8 @@
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- No rosdep key exists in ros/rosdistro for these install_requires of setup.py:
        mcap (the bag writer), daqp (a QP solver of the DDMPC), foxglove-sdk (the live view's
-       WebSocket server), dask[distributed] (sweeps on a cluster), optuna (the tuner's search).
+       WebSocket server), dask[distributed] (sweeps on a cluster), optuna (the tuner's search),
+       threadpoolctl (the node processes' BLAS on one thread).
        `pip install .` brings them; `rosdep check` cannot. -->
 
   <test_depend>python3-pytest</test_depend>
@@ -48,7 +49,8 @@
   <test_depend>python3-colcon-common-extensions</test_depend>
   <test_depend>python3-cvxpy-pip</test_depend>
   <!-- No rosdep key: mcap-ros2-support (an independent bag reader) and osqp (an independent
-       QP solver): the pip extra `test`. -->
+       QP solver): the pip extra `test`; py-spy (`tactile-servo bench profile`): the pip extra
+       `profile`. -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -53,6 +53,7 @@ setup(
         "optuna>=3.0",  # sweeps: the Bayesian search (ask-and-tell)
         "foxglove-sdk>=0.30",  # the live view: tactile_foxglove_bridge's WebSocket server
         "rosbags>=0.9.19",  # tf2_msgs/TFMessage serialised by its typestore (/tf, /tf_static)
+        "threadpoolctl>=3.1",  # node processes: BLAS on one thread (ros/node_main.py)
     ],
     extras_require={
         # ROS 2 Jazzy from PyPI wheels; machines with an apt ROS install skip this extra.
@@ -69,6 +70,8 @@ setup(
             "osqp>=1.0",  # an independent QP solver to check the DDMPC's against
             "cvxpy>=1.4",  # the straightforward DDMPC formulation (bench ddmpc, its test)
         ],
+        # tactile-servo bench profile: each node process sampled from outside
+        "profile": ["py-spy>=0.3"],
     },
     zip_safe=True,
     maintainer="tactile_servo developers",

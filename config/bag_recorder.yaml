@@ -12,3 +12,7 @@ bag_recorder:
     discovery_period_s: 0.2
     # longest time between flushes to disk (wall clock) [s]; allowed [0.01, 60] s
     flush_period_s: 1.0
+    # write when each message was sent (its source timestamp) as its publish time; the recorder then
+    # spins a single-threaded executor (the Jazzy EventsExecutor cannot pass message info), which
+    # costs it more CPU; allowed true or false
+    publish_times: false

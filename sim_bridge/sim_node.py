@@ -50,6 +50,7 @@ from sim_bridge.world import SimWorld
 from tactile_servo.core.commands import JointCommandInput, JointLimits
 from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.errors import Rejection
+from tactile_servo.core.timing import DurationWindow
 from tactile_servo.ros import topics
 from tactile_servo.ros.codecs import OK, WARN, from_time, status_array, to_time
 from tactile_servo.ros.node_status import subscription_matches
@@ -99,70 +100,94 @@ class ClockConfig:
 class LoopTiming:
     """Per-frame timing of the closed loop as the simulator sees it (wall clock).
 
-    Counts are over the whole run; the latency percentiles over the last ``window`` answered
-    frames (60 s at 250 Hz by default), so that memory and the once-a-second summary stay
-    bounded however long the run (an hour's soak: ``tactile-servo bench soak``).
+    Frame k **misses its deadline** when no joint command stamped at or after its stamp has
+    arrived by the time frame k + 1 is published. Its **answer latency** (publication to the
+    answering command's arrival) is kept all the same, late answers included, so that the
+    percentiles describe every answered frame and not only the punctual ones. A miss is put
+    down to one of two causes: the answer took longer than the nominal frame period
+    (``missed_slow_answer``: the chain's fault), or it did not, and frame k + 1 came early
+    because frame k was published late (``missed_early_next``: the simulator's pacing; its
+    own lag behind the schedule is ``publish_lag_*``); ``missed_unanswered``: no answer yet.
+
+    Counts are over the whole run; the percentiles over the last ``window`` frames (60 s at
+    250 Hz by default), so that memory and the once-a-second summary stay bounded however long
+    the run (an hour's soak: ``tactile-servo bench soak``).
     """
 
-    WINDOW = 15000  # answered frames the percentiles cover
+    WINDOW = 15000  # frames the percentiles cover
+    PENDING = 64  # unanswered frames kept waiting for a late answer (then given up)
 
-    def __init__(self, window: int = WINDOW):
-        self.e2e_s: deque[float] = deque(maxlen=window)  # per answered frame, the newest
-        self.answer_s: deque[float] = deque(maxlen=window)  # publication to answer arrival
+    def __init__(self, window: int = WINDOW, period_s: float = math.inf):
+        self.period_s = period_s  # nominal frame period (a miss's cause)
+        self.e2e = DurationWindow(window)  # per answered frame, the newest
+        self.answer = DurationWindow(window)  # publication to answer arrival
+        self.publish_lag = DurationWindow(window)  # behind the schedule
         self.answered = 0
         self.first_wall: float | None = None
         self.last_wall = 0.0
         self.frames = 0
         self.missed_deadlines = 0
+        self.missed_slow_answer = 0
         self.late_answers = 0
-        self._last_answered_stamp = -math.inf
+        self.unanswered = 0  # given up (more than PENDING frames behind)
         self.late_frames = 0
-        self._open: tuple[float, float, float] | None = None  # (stamp, publish wall, end sim)
+        # frames not answered yet, oldest first: [stamp, publish wall, end sim, missed]
+        self._pending: deque[list] = deque()
 
-    def published(self, stamp_s: float, frame_end_s: float) -> None:
-        """A frame scanned from ``stamp_s`` to ``frame_end_s`` (sim time) was published now."""
+    def published(self, stamp_s: float, frame_end_s: float, lag_s: float | None = None) -> None:
+        """A frame scanned from ``stamp_s`` to ``frame_end_s`` (sim time) was published now,
+        ``lag_s`` behind its schedule (real time)."""
         self.frames += 1
         now = time.perf_counter()
         self.first_wall = now if self.first_wall is None else self.first_wall
         self.last_wall = now
-        self._open = (stamp_s, now, frame_end_s)
+        if lag_s is not None:
+            self.publish_lag.add(lag_s)
+        if len(self._pending) >= self.PENDING:
+            self._pending.popleft()
+            self.unanswered += 1
+        self._pending.append([stamp_s, now, frame_end_s, False])
 
     def command(self, stamp_s: float) -> None:
-        """A joint command stamped ``stamp_s`` arrived now: the first that reaches the open
-        frame's stamp answers it."""
-        if self._open is not None and stamp_s >= self._open[0] - 1e-9:
-            _, published, end = self._open
-            answer = time.perf_counter() - published
-            self.answered += 1
-            self.answer_s.append(answer)
-            self.e2e_s.append(answer + (end - stamp_s))
-            self._open = None
-        elif stamp_s > self._last_answered_stamp:
-            self.late_answers += 1  # the answer to a frame whose deadline has passed
-        self._last_answered_stamp = max(self._last_answered_stamp, stamp_s)
+        """A joint command stamped ``stamp_s`` arrived now: it answers every waiting frame
+        whose stamp it reaches."""
+        now = time.perf_counter()
+        while self._pending and stamp_s >= self._pending[0][0] - 1e-9:
+            _, published, end, missed = self._pending.popleft()
+            answer = now - published
+            self.answer.add(answer)
+            self.e2e.add(answer + (end - stamp_s))
+            if missed:
+                self.late_answers += 1
+                if answer > self.period_s:
+                    self.missed_slow_answer += 1
+            else:
+                self.answered += 1
 
     def next_frame(self) -> None:
-        """The next frame is about to be published: an unanswered frame missed its deadline."""
-        if self._open is not None:
-            self.missed_deadlines += 1
-            self._open = None
+        """The next frame is about to be published: a waiting frame missed its deadline."""
+        for frame in self._pending:
+            if not frame[3]:
+                frame[3] = True
+                self.missed_deadlines += 1
 
     def summary(self) -> dict[str, float]:
         out = {"frames": self.frames, "answered_frames": self.answered,
-               "latency_window_frames": len(self.e2e_s),
+               "latency_window_frames": len(self.e2e),
                "missed_deadlines": self.missed_deadlines, "late_answers": self.late_answers,
-               "late_frames": self.late_frames,
+               "missed_slow_answer": self.missed_slow_answer,
+               "missed_early_next": self.late_answers - self.missed_slow_answer,
+               # not answered (yet) when the summary is taken, or given up
+               "missed_unanswered": self.missed_deadlines - self.late_answers,
+               "unanswered_frames": self.unanswered, "late_frames": self.late_frames,
                "loop_wall_s": (self.last_wall - self.first_wall) if self.first_wall else 0.0}
-        for name, values in (("e2e", self.e2e_s), ("answer", self.answer_s)):
-            v = np.array(values) * 1e3
-            for label, f in (("p50", np.median), ("p99", lambda x: np.percentile(x, 99)),
-                             ("max", np.max)):
-                out[f"{name}_{label}_ms"] = float(f(v)) if v.size else math.nan
+        for name, window in (("e2e", self.e2e), ("answer", self.answer),
+                             ("publish_lag", self.publish_lag)):
+            out.update(window.summary(name))
         # the end-to-end latency's spread, for the lockstep command delay (sim_bridge.
         # command_delay: its median and 99th percentile)
-        v = np.array(self.e2e_s) * 1e3
         for q in (1, 10, 25, 75, 90):
-            out[f"e2e_p{q:02d}_ms"] = float(np.percentile(v, q)) if v.size else math.nan
+            out[f"e2e_p{q:02d}_ms"] = self.e2e.percentile_ms(q)
         return out
 
 
@@ -181,6 +206,7 @@ class SimNode(Node):
         self.resets = 0  # ~/reset calls applied
         self.reset_requested = False
         self.timing = LoopTiming()
+        self.publish_lag_s: float | None = None  # real time: the frame's lag behind schedule
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, reliable())
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
                                                      reliable())
@@ -190,6 +216,7 @@ class SimNode(Node):
     def attach_world(self, world: SimWorld, initial_command: np.ndarray) -> None:
         """Take the world and start listening for joint commands."""
         self.world = world
+        self.timing.period_s = world.frame_period_s
         self.initial_command = np.asarray(initial_command, dtype=float).copy()
         self.joint_input = JointCommandInput(
             JointLimits(tuple(world.joint_names), world.joint_lower, world.joint_upper),
@@ -255,7 +282,7 @@ class SimNode(Node):
         stamp = self.publish_frame(result)
         if stamp is not None:  # else nothing to answer: the handshake does not wait
             self.last_frame_stamp = stamp
-            self.timing.published(stamp, self.world.time_s)
+            self.timing.published(stamp, self.world.time_s, self.publish_lag_s)
         for event in getattr(result, "events", ()):
             self.publish_fault(event)
 
@@ -398,6 +425,8 @@ def run_sim_node(node: SimNode, executor) -> None:
         nonlocal start_wall, overruns
         serve_until(node.world.time_s)  # the scan ends now
         lag = time.perf_counter() - (start_wall + node.world.time_s / pace)
+        if cfg.mode == "realtime":
+            node.publish_lag_s = lag
         if lag > period and cfg.mode == "realtime":
             overruns += 1
             node.timing.late_frames += 1

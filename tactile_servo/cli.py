@@ -18,6 +18,8 @@ from tactile_servo.analysis import ddmpc_dataset, report
 from tactile_servo.bench import calibration_map as bench_calibration_map
 from tactile_servo.bench import ddmpc as bench_ddmpc
 from tactile_servo.bench import graph as bench_graph
+from tactile_servo.bench import hops as bench_hops
+from tactile_servo.bench import profile as bench_profile
 from tactile_servo.bench import realtime as bench_realtime
 from tactile_servo.bench import skin as bench_skin
 from tactile_servo.bench import skin_noise as bench_skin_noise
@@ -78,6 +80,10 @@ COMMANDS: Table = {
                              "latency, first minutes against last"),
         "graph": (bench_graph, "the node graph: lockstep speed per layout, real-time timing "
                                "(latency, deadlines) idle and loaded"),
+        "hops": (bench_hops, "where a real-time frame's time goes (scan, hops, compute) and "
+                 "what each approach buys: variants run interleaved"),
+        "profile": (bench_profile, "where each node process spends its time in real time "
+                    "(py-spy, sampled from outside)"),
         "realtime": (bench_realtime, "experiments in real time on several seeds: falls, RMS "
                                      "error, the loop's end-to-end latency"),
         "calibration-map": (bench_calibration_map, "where the PID and the DDMPC keep the bottle "

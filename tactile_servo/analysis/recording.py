@@ -19,12 +19,14 @@ __all__ = ["BagInfo", "decoded_messages", "read_description"]
 @dataclass
 class BagInfo:
     """What every bag says besides its paper's series, collected while that is read: message
-    counts, the simulator's last loop status (cumulative; ``final`` once its loop ended) and
+    counts, the simulator's last loop status (cumulative; ``final`` once its loop ended), every
+    other node's last state (its counters and compute times) and
     the runner's process faults. (The run's description is read first, by
     :func:`read_description`: it says which analysis reads the series.)"""
 
     counts: dict[str, int] = field(default_factory=dict)
     loop: dict[str, str] = field(default_factory=dict)
+    node_states: dict[str, dict[str, str]] = field(default_factory=dict)  # node -> last values
     process_faults: list[dict] = field(default_factory=list)
 
     def take(self, topic: str, msg) -> None:
@@ -34,6 +36,8 @@ class BagInfo:
             values = {kv.key: kv.value for kv in status.values}
             if status.name.endswith(topics.LOOP_SUFFIX):
                 self.loop = values
+            elif status.name.endswith(topics.STATE_SUFFIX):
+                self.node_states[status.hardware_id] = values
             elif status.name == topics.RUNNER_FAULTS:
                 self.process_faults.append({"event": values["event"], "node": values["node"],
                                             "sim_time_s": float(values["sim_time_s"])})

@@ -26,13 +26,13 @@ from tactile_servo.analysis.recording import BagInfo, decoded_messages
 from tactile_servo.ros import topics
 from tactile_servo.run import run
 
-__all__ = ["ProcessSampler", "loop_minutes", "measure", "add_arguments", "main"]
+__all__ = ["ProcessSampler", "descendant_pids", "sample_process", "loop_minutes", "measure", "add_arguments", "main"]
 
 TICKS = os.sysconf("SC_CLK_TCK")
 PAGE = os.sysconf("SC_PAGE_SIZE")
 
 
-def _children(parent: int) -> list[int]:
+def descendant_pids(parent: int) -> list[int]:
     """Every descendant process of ``parent`` (the node processes and their children)."""
     ppid = {}
     for entry in Path("/proc").iterdir():
@@ -51,7 +51,7 @@ def _children(parent: int) -> list[int]:
     return out
 
 
-def _sample(pid: int) -> tuple[str, float, float] | None:
+def sample_process(pid: int) -> tuple[str, float, float] | None:
     """(executable name, RSS [MB], CPU time [s]) of a process, None once it is gone."""
     try:
         stat = (Path("/proc") / str(pid) / "stat").read_text()
@@ -83,8 +83,8 @@ class ProcessSampler(threading.Thread):
     def run(self) -> None:
         while not self._halt.wait(self.period_s):
             now = time.monotonic() - self.start_wall
-            for pid in _children(os.getpid()):
-                s = _sample(pid)
+            for pid in descendant_pids(os.getpid()):
+                s = sample_process(pid)
                 if s is not None:
                     self.rows.append((now, s[0], pid, s[1], s[2]))
 

@@ -4,7 +4,10 @@ Discovers topics every ``discovery_period_s`` (wall clock), subscribes to each w
 (no deserialization: the CDR bytes go to disk as received) and a QoS that matches its publishers
 (best effort if any publisher is; transient local if all are, so latched topics arrive), and
 writes them with tactile_servo.ros.bag.BagWriter: a rosbag2 folder (``bag_0.mcap`` +
-``metadata.yaml``). Log times come from the node's clock (sim time with ``use_sim_time``).
+``metadata.yaml``). Log times come from the node's clock (sim time with ``use_sim_time``); with
+``publish_times`` each message's MCAP publish time is when its writer sent it (the DDS source
+timestamp, system clock, as rosbag2 records it), from which the graph's latency per hop is read
+(``tactile-servo bench hops``).
 A chunk is flushed at least every ``flush_period_s``, so a SIGKILL loses at most that much.
 """
 from __future__ import annotations
@@ -14,6 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from tactile_servo.core.config import ConfigError, param
@@ -34,6 +39,10 @@ class BagRecorderParams:
                                       unit="s", low=0.01, high=60.0)
     flush_period_s: float = param(1.0, "longest time between flushes to disk (wall clock)",
                                   unit="s", low=0.01, high=60.0)
+    publish_times: bool = param(
+        False, "write when each message was sent (its source timestamp) as its publish time; "
+        "the recorder then spins a single-threaded executor (the Jazzy EventsExecutor cannot "
+        "pass message info), which costs it more CPU")
 
     def check(self):
         if not self.output_dir:
@@ -41,6 +50,11 @@ class BagRecorderParams:
 
 
 class BagRecorderNode(Node):
+    @classmethod
+    def executor_class(cls, node: "BagRecorderNode") -> type:
+        """The executor this node needs (tactile_servo.ros.node_main)."""
+        return SingleThreadedExecutor if node.params.publish_times else EventsExecutor
+
     def __init__(self, **kwargs):
         super().__init__("bag_recorder", **kwargs)
         self.params: BagRecorderParams = declare_config(self, BagRecorderParams)
@@ -59,13 +73,14 @@ class BagRecorderNode(Node):
     def discover(self) -> None:
         subscribe_to_new_topics(self, self.subscriptions_by_topic, self.params.topics,
                                 self.params.exclude, self.add_topic, self.on_message,
-                                "recording")
+                                "recording", with_info=self.params.publish_times)
 
     def add_topic(self, topic: str, type_name: str, infos: list) -> None:
         self.writer.add_topic(topic, type_name, offered_qos_profiles(infos), type_hash(infos))
 
-    def on_message(self, topic: str, data: bytes) -> None:
-        self.writer.write(topic, data, self.get_clock().now().nanoseconds)
+    def on_message(self, topic: str, data: bytes, info: dict | None = None) -> None:
+        self.writer.write(topic, data, self.get_clock().now().nanoseconds,
+                          info["source_timestamp"] if info else None)
 
     def close(self) -> None:
         self.writer.close()

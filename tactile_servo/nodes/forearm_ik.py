@@ -60,7 +60,7 @@ class ForearmIkNode(Node):
         self.halts = 0
         self.status = NodeStatus(self, values=lambda: {
             "stale_halts": self.halts, "halted": self.halted})
-        subscribe(self, JointState, topics.TILT, self.on_tilt, reliable(),
+        subscribe(self, JointState, topics.TILT, self.status.timed(topics.TILT, self.on_tilt), reliable(),
                   on_matched=self.status.matched)
         subscribe(self, PoseStamped, topics.FOREARM_REFERENCE, self.on_reference, reliable(),
                   on_matched=self.status.matched)

@@ -9,6 +9,11 @@ process ends when the simulation does.
     graph_container --nodes bottle_sim,tactile_features,pid_controller,forearm_ik \\
         --ros-args --params-file config/experiments/bottle_pid.yaml
 
+With ``--intra-process``, messages between its nodes (all but the simulator) are also handed
+over directly, the subscriber's callback called in the publisher's (rclcpp's intra-process
+comms; :mod:`tactile_servo.ros.intra_process`): the controller chain answers a frame in one
+callback. The middleware still carries every message to the other processes (the recorder).
+
 Parameters come from the ``--params-file`` files (sections by node name, later files win), as
 for the separate executables. The experiment runner starts it for ``--layout single-process``.
 """
@@ -19,6 +24,7 @@ import sys
 
 from sim_bridge.sim_node import run_sim_node
 from tactile_servo.nodes.registry import NODES, node_class
+from tactile_servo.ros.intra_process import IntraProcessBus
 from tactile_servo.ros.node_main import spin_nodes, spin_until_shutdown
 
 __all__ = ["main"]
@@ -36,6 +42,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--drain-s", type=float, default=0.5,
                         help="after the loop ends, serve queued messages this long [s] "
                              "(default 0.5)")
+    parser.add_argument("--intra-process", action="store_true",
+                        help="hand messages between these nodes (but the simulator's) over "
+                             "directly, besides the middleware")
     own = parser.parse_args(argv[1:split])
     names = [n for n in own.nodes.split(",") if n]
     unknown = [n for n in names if n not in NODES]
@@ -48,8 +57,17 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"--simulator {simulator} is not among --nodes")
         loop, main_index = run_sim_node, names.index(simulator)
     classes = [node_class(n) for n in names]
+
+    def link(nodes) -> None:
+        # the simulator's loop publishes a frame, then marks it for the answer: an answer
+        # within its publish would come before that, so its topics keep the middleware
+        chain = [node for node in nodes if node.get_name() != simulator]
+        bus = IntraProcessBus(chain)
+        for topic, source, target in bus.linked:
+            chain[0].get_logger().info(f"intra-process: {topic} from {source} to {target}")
+
     return spin_nodes(classes, "graph_container", [argv[0], *argv[split:]], loop, main_index,
-                      drain_s=own.drain_s)
+                      drain_s=own.drain_s, prepare=link if own.intra_process else None)
 
 
 if __name__ == "__main__":

@@ -63,7 +63,8 @@ class TactileFeaturesNode(Node):
         self.status.set(WARN, "waiting for skin/layout")
         subscribe(self, PointCloud2, topics.SKIN_LAYOUT, self.on_layout, latched(),
                   on_matched=self.status.matched)
-        subscribe(self, Image, topics.SKIN_FRAME, self.on_frame, reliable(),
+        subscribe(self, Image, topics.SKIN_FRAME,
+                  self.status.timed(topics.SKIN_FRAME, self.on_frame), reliable(),
                   on_matched=self.status.matched)
 
     def status_values(self) -> dict:

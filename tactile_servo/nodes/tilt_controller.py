@@ -53,7 +53,8 @@ class TiltControllerNode(Node):
         self.status = NodeStatus(self, values=self.controller.counters)
         offer_pause(self, self.controller.pause, self._user_changed)
         offer_trigger(self, topics.RESET_SERVICE, self.controller.reset, self._user_changed)
-        subscribe(self, Odometry, topics.FEATURES, self.on_features, reliable(),
+        subscribe(self, Odometry, topics.FEATURES,
+                  self.status.timed(topics.FEATURES, self.on_features), reliable(),
                   on_matched=self.status.matched)
 
     def _user_changed(self, message: str) -> None:

@@ -172,10 +172,14 @@ class BagWriter:
         channel = self._writer.register_channel(topic, "cdr", self._schemas[type_name], metadata)
         self.topics[topic] = _Topic(type_name, channel, qos, type_hash)
 
-    def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
+    def write(self, topic: str, data: bytes, log_time_ns: int,
+              publish_time_ns: int | None = None) -> None:
+        """One message: ``log_time_ns`` on the recorder's clock, ``publish_time_ns`` when its
+        writer sent it (None: the log time)."""
         t = self.topics[topic]
+        publish = log_time_ns if publish_time_ns is None else publish_time_ns
         self._writer.add_message(t.channel_id, log_time=log_time_ns, data=bytes(data),
-                                 publish_time=log_time_ns, sequence=t.count)
+                                 publish_time=publish, sequence=t.count)
         t.count += 1
         self.first_ns = log_time_ns if self.first_ns is None else min(self.first_ns, log_time_ns)
         self.last_ns = max(self.last_ns, log_time_ns)
@@ -237,6 +241,9 @@ class BagMessage:
     log_time_ns: int
     data: bytes
     channel_metadata: dict  # offered_qos_profiles, topic_type_hash (as written)
+    # when its writer sent it (the DDS source timestamp, system clock) where the recorder had
+    # it, else the log time (MCAP's publish_time, as rosbag2 writes it)
+    publish_time_ns: int = 0
 
 
 def bag_files(folder_or_file: str | Path) -> list[Path]:
@@ -312,7 +319,8 @@ def _read_file(path: Path, log_time_order: bool) -> Iterator[BagMessage]:
             if summary is not None:
                 for schema, channel, message in reader.iter_messages(log_time_order=True):
                     yield BagMessage(channel.topic, schema.name, message.log_time,
-                                     message.data, dict(channel.metadata))
+                                     message.data, dict(channel.metadata),
+                                     message.publish_time)
                 return
             f.seek(0)
         reader = NonSeekingReader(f, validate_crcs=False)
@@ -320,7 +328,7 @@ def _read_file(path: Path, log_time_order: bool) -> Iterator[BagMessage]:
             # file order: log-time order would read to the end before yielding anything
             for schema, channel, message in reader.iter_messages(log_time_order=False):
                 yield BagMessage(channel.topic, schema.name, message.log_time, message.data,
-                                 dict(channel.metadata))
+                                 dict(channel.metadata), message.publish_time)
         except (EndOfFile, McapError, struct.error, ValueError):
             return  # the truncated tail of a killed recording: stop there
 
@@ -338,7 +346,7 @@ def repair_bag(folder: str | Path) -> int:
             writer.add_topic(m.topic, m.type,
                              qos_from_yaml(m.channel_metadata.get("offered_qos_profiles", "")),
                              m.channel_metadata.get("topic_type_hash", ""))
-        writer.write(m.topic, m.data, m.log_time_ns)
+        writer.write(m.topic, m.data, m.log_time_ns, m.publish_time_ns)
         n += 1
     writer.close()
     broken.unlink()

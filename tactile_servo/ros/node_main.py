@@ -1,6 +1,7 @@
 """The entry-point idiom shared by the nodes (ros2/demos style, EventsExecutor-safe)."""
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import time
@@ -12,11 +13,34 @@ from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from threadpoolctl import threadpool_limits
 
 from tactile_servo.core.config import ConfigError
 from tactile_servo.ros.params import reject_unknown_parameters
 
-__all__ = ["spin_node", "spin_nodes", "spin_until_shutdown"]
+__all__ = ["spin_node", "spin_nodes", "spin_until_shutdown", "BLAS_THREAD_VARIABLES",
+           "limit_blas_threads"]
+
+# where a user sets BLAS's threads; any of them set: the user's choice stands
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def limit_blas_threads() -> bool:
+    """BLAS on one thread in a node process, unless the environment says otherwise.
+
+    A node's linear algebra is small (a 7-joint IK step, the DDMPC's QP data): OpenBLAS's
+    worker threads do not speed it up, but after each call they spin, taking the core the other
+    node processes need. Measured here (2 cores): a JointState publish right after three small
+    solves took 288 us of wall time with OpenBLAS's default threads, 73 us with one (its CPU time
+    71-86 us either way), and ``Publisher.publish`` was 27-57 % of each chain node's busy
+    samples under py-spy. Returns whether the limit was applied."""
+    if any(os.environ.get(v) for v in BLAS_THREAD_VARIABLES):
+        return False
+    threadpool_limits(limits=1, user_api="blas")
+    # libraries loaded later (scipy's own OpenBLAS) read these when they load
+    for variable in BLAS_THREAD_VARIABLES[:2]:
+        os.environ[variable] = "1"
+    return True
 
 
 def spin_until_shutdown(node: Node, executor) -> None:
@@ -63,12 +87,14 @@ def spin_node(factory: Callable[[], Node], name: str, args=None,
 
 def spin_nodes(factories: Sequence[Callable[[], Node]], name: str, args=None,
                loop: Callable[[Node, object], None] = spin_until_shutdown, main: int = 0,
-               drain_s: float = 0.0, own_signals: bool = False) -> int:
+               drain_s: float = 0.0, own_signals: bool = False,
+               prepare: Callable[[list[Node]], object] | None = None) -> int:
     """:func:`spin_node` for several nodes in one process and one executor (composition):
     ``loop`` runs on ``factories[main]``'s node and serves every node's callbacks; when it
     returns, the executor serves what is still queued for ``drain_s`` (the last messages of a
     finished simulation reach the recorder beside it), then every node is closed and
-    destroyed, last first."""
+    destroyed, last first. ``prepare(nodes)``, if given, runs once they all exist (the
+    container's intra-process links)."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO if own_signals
                else None)
     nodes: list[Node] = []
@@ -79,7 +105,12 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], name: str, args=None,
             nodes.append(factory())
             reject_unknown_parameters(nodes[-1], qos_declared=True)
         started = True
-        executor = EventsExecutor()
+        limit_blas_threads()  # after the nodes' imports loaded their libraries
+        if prepare is not None:
+            prepare(nodes)
+        # a node that needs another executor says so (the recorder, for message info)
+        choose = getattr(nodes[main], "executor_class", None)
+        executor = (choose(nodes[main]) if choose else EventsExecutor)()
         for node in nodes:
             executor.add_node(node)
         loop(nodes[main], executor)

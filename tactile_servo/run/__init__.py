@@ -30,7 +30,8 @@ DRIVERS = ("graph", "in-process")
 def run(experiment: str | Path, out: str | Path | None = None, *, driver: str = "graph",
         layout: str = "processes", seed: int | None = None, duration_s: float | None = None,
         sets: list[str] = (), realtime: bool = False, progress: bool = False,
-        overwrite: bool = False, figures: bool = True, pin_simulator: int | None = None) -> dict:
+        overwrite: bool = False, figures: bool = True, pin_simulator: int | None = None,
+        intra_process: bool = False) -> dict:
     """Run an experiment file (relative: config/) and return its metrics; with ``out``, the
     run's files go there (the graph needs it: the bag). A collection run the experiment needs
     first runs with the same driver. ``figures=False`` (in process) leaves the plots and the
@@ -45,13 +46,14 @@ def run(experiment: str | Path, out: str | Path | None = None, *, driver: str = 
     if driver == "in-process":
         if realtime:
             raise ValueError("--realtime needs the graph (--driver graph)")
-        if pin_simulator is not None:
-            raise ValueError("--pin-simulator needs the graph (--driver graph)")
+        if pin_simulator is not None or intra_process:
+            raise ValueError("--pin-simulator and --intra-process need the graph (--driver "
+                             "graph)")
         return run_in_process(plan, out, again, sets, progress, overwrite, figures)
     if out is None:
         raise ValueError("the graph driver records a bag: give an output folder")
     return run_graph(plan, out, again, sets, realtime, progress, overwrite, layout,
-                     pin_simulator)
+                     pin_simulator, intra_process)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -69,6 +71,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pin-simulator", type=int, metavar="CPU",
                         help="graph driver: the simulator's process on this CPU alone, every "
                              "other process on the other CPUs")
+    parser.add_argument("--intra-process", action="store_true",
+                        help="layouts chain and single-process: messages between the "
+                             "container's nodes (not the simulator's) handed over directly, "
+                             "besides the middleware")
 
 
 def add_driver_arguments(parser: argparse.ArgumentParser, driver_help: str = "") -> None:
@@ -105,7 +111,7 @@ def main(args: argparse.Namespace) -> int:
         metrics = run(args.experiment, args.out, driver=args.driver, layout=args.layout,
                       seed=args.seed, duration_s=args.duration, sets=args.set,
                       realtime=args.realtime, progress=True, overwrite=args.overwrite,
-                      pin_simulator=args.pin_simulator)
+                      pin_simulator=args.pin_simulator, intra_process=args.intra_process)
     except KeyboardInterrupt:
         print("interrupted: every node was stopped", file=sys.stderr)
         return 130

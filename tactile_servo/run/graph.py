@@ -53,13 +53,16 @@ def overrides_file(overrides: dict[str, dict], path: Path) -> Path:
 
 def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = (),
               realtime: bool = False, progress: bool = True, overwrite: bool = False,
-              layout: str = "processes", pin_simulator: int | None = None) -> dict:
+              layout: str = "processes", pin_simulator: int | None = None,
+              intra_process: bool = False) -> dict:
     """Run the experiment's node graph and score it from its bag. ``layout``: ``processes``
     (every node its own process, what ``ros2 run`` does), ``single-process`` (every node in one
     ``graph_container`` process with one executor) or ``chain`` (every node but the simulator
     and the recorder in one ``graph_container``). ``runner`` makes a collection run's data
     first. ``pin_simulator``: the simulator's process runs on that CPU alone and every other
-    process on the other CPUs (a layout with the simulator in a process of its own)."""
+    process on the other CPUs (a layout with the simulator in a process of its own).
+    ``intra_process``: the containers hand messages between their nodes over directly
+    (``graph_container --intra-process``; layouts ``chain`` and ``single-process``)."""
     if layout not in LAYOUTS:
         raise ValueError(f"layout {layout!r}: one of {LAYOUTS}")
     cpus = sorted(os.sched_getaffinity(0))
@@ -68,6 +71,9 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
         raise ConfigError("--pin-simulator", pin_simulator, f"one of the CPUs {cpus} (two at "
                           f"least), with the simulator in a process of its own (not "
                           f"--layout single-process)")
+    if intra_process and layout == "processes":
+        raise ConfigError("--intra-process", True, "--layout chain or single-process (a "
+                          "process per node has nothing to hand over)")
     isolate_ros_environment()
     # rclpy (the ros extra) only here: the in-process driver and the sweeps import this module
     # on machines without ROS
@@ -96,8 +102,9 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
         try:
             def container(nodes: list[str], log_name: str, *extra_args: str) -> NodeProcess:
                 overrides_path = overrides_file(overrides, out / "logs" / "overrides.yaml")
+                intra = ["--intra-process"] if intra_process else []
                 return NodeProcess("graph_container", [*exp.files, overrides_path],
-                                   extra_args=["--nodes", ",".join(nodes), *extra_args],
+                                   extra_args=["--nodes", ",".join(nodes), *intra, *extra_args],
                                    log_path=out / "logs" / log_name)
 
             if layout == "single-process":

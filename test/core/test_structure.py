@@ -226,7 +226,7 @@ ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "pyyaml": "py
                "pytest": "python3-pytest", "mcap-ros2-support": None,
                "websockets": "python3-websockets",
                "colcon-common-extensions": "python3-colcon-common-extensions", "osqp": None,
-               "cvxpy": "python3-cvxpy-pip"}
+               "cvxpy": "python3-cvxpy-pip", "threadpoolctl": None}
 
 
 def test_every_python_dependency_has_its_rosdep_key_in_package_xml_or_says_it_has_none():

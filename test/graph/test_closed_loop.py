@@ -499,3 +499,19 @@ def test_a_node_that_refuses_its_parameters_ends_the_run_with_its_own_reason(tmp
                               "code 2: pid_controller: invalid parameter: parameter 'pid.kp' = "
                               "-5.0 is invalid: allowed [0, 1000] rad/m"), err
     assert "Traceback" not in "\n".join(err)
+
+
+def test_the_chain_with_intra_process_delivery_equals_in_process(tmp_path):
+    """The controller chain in one container whose nodes hand their messages over directly
+    (features -> DDMPC -> IK in one callback): the same DDMPC run, to the last digit, and the
+    bag still gets every message of the chain through the middleware."""
+    path = "config/experiments/bottle_ddmpc.yaml"
+    chain = run(path, tmp_path / "chain", seed=2, duration_s=3.0, sets=PUSH, layout="chain",
+                intra_process=True)
+    in_process = run(path, None, driver="in-process", seed=2, duration_s=3.0, sets=PUSH)
+    _same(chain, in_process, *TOLERANCE["bottle_ddmpc"])
+    counts = chain["message_counts"]
+    for topic in ("/tactile/features", "/controller/forearm_tilt", "/joint_commands"):
+        assert counts[topic] == 750, (topic, counts)
+    log = (tmp_path / "chain" / "logs" / "chain.log").read_text()
+    assert "intra-process: /tactile/features from tactile_features to ddmpc_controller" in log

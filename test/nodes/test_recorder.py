@@ -68,3 +68,36 @@ def test_sigkill_keeps_everything_the_recorder_had_flushed(tmp_path):
     assert stamps == sorted(stamps)
     # every frame from the first to the last: 300 Hz, none missing
     assert len(frames) == round((stamps[-1] - stamps[0]) * 300e-9) + 1
+
+
+def test_publish_times_are_when_each_message_was_sent(tmp_path):
+    """With ``publish_times`` the recorder writes each message's source timestamp (the system
+    clock when its writer sent it, as rosbag2 does) as the MCAP publish time, beside the log
+    time on sim time; read back with the mcap library itself."""
+    import time
+
+    from mcap.reader import make_reader
+
+    before = time.time_ns()
+    with SkinListener() as listener:
+        rec = NodeProcess("bag_recorder", overrides={
+            "output_dir": str(tmp_path / "sent"), "use_sim_time": True, "publish_times": True,
+            "topics": ["/skin/frame", "/clock"]}, log_path=tmp_path / "sent_recorder.log")
+        sim = NodeProcess("bottle_sim", [resolve_config_path("bottle_sim.yaml")],
+                          {"clock.duration_s": 0.5, "clock.max_realtime_factor": 1.0,
+                           "clock.start_when_subscribed": ["skin/frame:2", "/clock"]},
+                          log_path=tmp_path / "sent_sim.log")
+        assert wait_until(lambda: listener.spin_once(0.01) or sim.poll() is not None, 60,
+                          poll_s=0.0)
+        assert sim.stop() == 0, sim.output()
+        assert rec.stop() == 0, rec.output()
+    after = time.time_ns()
+    with open(tmp_path / "sent" / "bag_0.mcap", "rb") as f:
+        frames = [(m.log_time, m.publish_time) for _, c, m in make_reader(f).iter_messages()
+                  if c.topic == "/skin/frame"]
+    assert len(frames) == 150, len(frames)
+    logs, sent = zip(*frames)
+    assert logs[0] < 10**9 < before  # sim time
+    assert all(before < t < after for t in sent) and list(sent) == sorted(sent)
+    # paced at real time: 150 frames of 4 ms take about 0.6 s of sending, not 0
+    assert sent[-1] - sent[0] > 0.3e9

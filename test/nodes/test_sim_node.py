@@ -187,4 +187,30 @@ def test_the_loop_timing_keeps_a_bounded_window_and_counts_the_whole_run():
     summary = timing.summary()
     assert summary["frames"] == 20 and summary["answered_frames"] == 19
     assert summary["missed_deadlines"] == 1
-    assert summary["latency_window_frames"] == 5 and len(timing.e2e_s) == 5
+    assert summary["latency_window_frames"] == 5 and len(timing.e2e) == 5
+
+
+def test_a_late_answer_counts_in_the_latency_and_its_miss_is_put_down_to_its_cause(monkeypatch):
+    """The answer latency covers late answers too (not only the punctual ones), and each miss
+    is attributed: an answer slower than the frame period, or a next frame that came early."""
+    import sim_bridge.sim_node as sim_node
+
+    wall = [0.0]
+    monkeypatch.setattr(sim_node.time, "perf_counter", lambda: wall[0])
+    timing = sim_node.LoopTiming(period_s=0.004)
+    # frame 0 on time, answered after 1 ms
+    timing.next_frame(); timing.published(0.000, 0.004, 0.0)
+    wall[0] = 0.001; timing.command(0.000)
+    # frame 1 published 3 ms late; frame 2 on schedule 1 ms later, before the answer to 1
+    wall[0] = 0.007; timing.next_frame(); timing.published(0.004, 0.008, 0.003)
+    wall[0] = 0.008; timing.next_frame(); timing.published(0.008, 0.012, 0.0)
+    wall[0] = 0.0095; timing.command(0.004)  # answers frame 1 after 2.5 ms: within the period
+    # frame 2's answer takes 5 ms: after frame 3, and slower than the period
+    wall[0] = 0.012; timing.next_frame(); timing.published(0.012, 0.016, 0.0)
+    wall[0] = 0.013; timing.command(0.012)  # one command answers frames 2 and 3
+    s = timing.summary()
+    assert s["frames"] == 4 and s["missed_deadlines"] == 2 and s["answered_frames"] == 2
+    assert s["late_answers"] == 2 and s["missed_slow_answer"] == 1
+    assert s["missed_early_next"] == 1 and s["missed_unanswered"] == 0
+    assert sorted(round(a * 1e3, 6) for a in timing.answer.values) == [1.0, 1.0, 2.5, 5.0]
+    assert s["publish_lag_max_ms"] == 3.0
