@@ -101,11 +101,13 @@ def _lockstep_rows(experiment: str, duration: float, out: Path) -> list[dict]:
     rows.append({"mode": "lockstep", "layout": "in-process", "duration_s": duration,
                  "x_real_time": duration / (time.perf_counter() - t),
                  "loop_x_real_time": m["realtime_factor"]})
-    for layout in LAYOUTS:
-        m = run(experiment, out / f"lockstep-{layout}", layout=layout, duration_s=duration,
-                overwrite=True)
-        loop = sim_loop_status(out / f"lockstep-{layout}" / "bag")
-        rows.append({"mode": "lockstep", "layout": layout, "duration_s": duration,
+    # the containers' layouts also with intra-process delivery
+    for layout, intra in [(layout, False) for layout in LAYOUTS] + [("chain", True)]:
+        name = layout + ("+intra-process" if intra else "")
+        m = run(experiment, out / f"lockstep-{name}", layout=layout, duration_s=duration,
+                overwrite=True, intra_process=intra)
+        loop = sim_loop_status(out / f"lockstep-{name}" / "bag")
+        rows.append({"mode": "lockstep", "layout": name, "duration_s": duration,
                      "x_real_time": m["realtime_factor"],
                      "e2e_p50_ms": float(loop.get("e2e_p50_ms", "nan")),
                      "e2e_p99_ms": float(loop.get("e2e_p99_ms", "nan"))})
@@ -114,11 +116,12 @@ def _lockstep_rows(experiment: str, duration: float, out: Path) -> list[dict]:
 
 def measure(experiment: str, duration: float, lockstep_duration: float,
             layouts=LAYOUTS, loads=("idle", "loaded")) -> list[dict]:
+    """Lockstep rows, then (``duration`` > 0) real-time rows per layout and load."""
     out = Path(tempfile.mkdtemp(prefix="bench_graph_"))
     rows = _lockstep_rows(experiment, lockstep_duration, out)
     for r in rows:
-        print(f"lockstep  {r['layout']:>15}: {r['x_real_time']:.2f}x real time", flush=True)
-    for layout in layouts:
+        print(f"lockstep  {r['layout']:>20}: {r['x_real_time']:.2f}x real time", flush=True)
+    for layout in layouts if duration > 0 else ():
         for load in loads:
             r = _realtime_row(experiment, layout, load, duration, out / f"rt-{layout}-{load}")
             r["mode"] = "realtime"
@@ -136,7 +139,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", help="write the rows to this JSON file")
     parser.add_argument("--experiment", default="config/experiments/bottle_ddmpc.yaml")
     parser.add_argument("--duration", type=float, default=60.0,
-                        help="sim seconds per real-time run (default 60)")
+                        help="sim seconds per real-time run (default 60; 0: lockstep rows "
+                             "only)")
     parser.add_argument("--lockstep-duration", type=float, default=20.0,
                         help="sim seconds per lockstep run (default 20)")
 
