@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from tactile_servo.analysis.recording import BagInfo
+from tactile_servo.core.errors import InputError
 from tactile_servo.ros import topics
 from tactile_servo.ros.bag import message_class, read_messages, stamp_ns
 
@@ -93,8 +94,8 @@ def hop_split(bag: str | Path) -> HopSplit:
         if topic == topics.SKIN_FRAME:
             ends.setdefault(stamp, m.log_time_ns)
     if same_clock or not sent[topics.SKIN_FRAME]:
-        raise ValueError(f"{bag}: no publish times (record with bag_recorder.publish_times: "
-                         "true, in real time)")
+        raise InputError("publish_time", f"{bag} has none (record with "
+                         "bag_recorder.publish_times: true, in real time)")
     frames = sorted(sent[topics.SKIN_FRAME])
     hops = {f"{a} -> {b}": [] for a, b in zip(CHAIN, CHAIN[1:])}
     scans = []

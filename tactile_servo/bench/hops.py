@@ -18,7 +18,9 @@ The ``baseline`` is the experiment as shipped (a process per node, the recorder 
 EventsExecutor reading every topic). Only the ``hop-split`` variant records publish times: the
 Jazzy EventsExecutor cannot pass message info, and the single-threaded executor that can costs
 the recorder two to three times the CPU, so that variant measures the split of a loaded loop.
-``--variants`` picks some; ``--json`` writes every row.
+``--variants`` picks some; ``--json`` writes every row. The ``recorder-minimal`` and
+``hop-split`` variants set the start-up gate of ``bottle_sim``: they are for the bottle
+experiments.
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tactile_servo.analysis.hops import CHAIN, hop_split
+from tactile_servo.core.config import ConfigError
 from tactile_servo.bench.graph import sim_loop_status
 from tactile_servo.bench.soak import ProcessSampler
 from tactile_servo.ros import topics
@@ -84,6 +87,8 @@ VARIANTS: dict[str, Variant] = {
                            layout="chain", intra_process=True),
     "single-process": Variant("every node in one process and executor",
                               layout="single-process"),
+    "single-intra": Variant("the same, the chain's messages handed over directly",
+                            layout="single-process", intra_process=True),
     "pinned": Variant("the simulator alone on CPU 0, the rest on CPU 1", pin_simulator=0),
     HOP_SPLIT: Variant("publish times recorded (the recorder single-threaded): the latency "
                        "split", sets=tuple(_HOP_TIMES)),
@@ -198,7 +203,7 @@ def main(args: argparse.Namespace) -> int:
     names = [v for v in args.variants.split(",") if v]
     unknown = [v for v in names if v not in VARIANTS]
     if unknown:
-        raise ValueError(f"--variants: unknown {unknown}; known: {', '.join(VARIANTS)}")
+        raise ConfigError("--variants", args.variants, f"names of {', '.join(VARIANTS)}")
     isolate_ros_environment()
     rows = measure(args.experiment, names, args.rounds, args.duration)
     summary = table(rows)

@@ -8,7 +8,7 @@ import time
 from typing import Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
@@ -66,6 +66,14 @@ class _StopOnSignal:
             executor.spin_once(timeout_sec=0.1)
 
 
+def _executor_for(nodes: list[Node]):
+    """The EventsExecutor, unless a node needs the single-threaded one (a node says so with
+    ``executor_class(node)``: the recorder, for message info, which the Jazzy EventsExecutor
+    cannot pass); one executor serves every node of the process."""
+    wanted = {getattr(n, "executor_class", lambda _: EventsExecutor)(n) for n in nodes}
+    return (SingleThreadedExecutor if SingleThreadedExecutor in wanted else EventsExecutor)()
+
+
 def spin_node(factory: Callable[[], Node], name: str, args=None,
               loop: Callable[[Node, object], None] = spin_until_shutdown,
               drain_on_stop_s: float = 0.0) -> int:
@@ -108,9 +116,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], name: str, args=None,
         limit_blas_threads()  # after the nodes' imports loaded their libraries
         if prepare is not None:
             prepare(nodes)
-        # a node that needs another executor says so (the recorder, for message info)
-        choose = getattr(nodes[main], "executor_class", None)
-        executor = (choose(nodes[main]) if choose else EventsExecutor)()
+        executor = _executor_for(nodes)
         for node in nodes:
             executor.add_node(node)
         loop(nodes[main], executor)

@@ -8,6 +8,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image, JointState
 
 from tactile_servo.analysis.hops import CHAIN, hop_split
+from tactile_servo.core.errors import InputError
 from tactile_servo.ros import topics
 from tactile_servo.ros.bag import BagWriter
 
@@ -72,5 +73,23 @@ def test_a_bag_without_publish_times_is_refused(tmp_path):
     w.add_topic(topics.absolute(topics.SKIN_FRAME), "sensor_msgs/msg/Image")
     w.write(topics.absolute(topics.SKIN_FRAME), _stamped(Image, 0), 4 * MS)
     w.close()
-    with pytest.raises(ValueError, match="publish_times"):
+    with pytest.raises(InputError, match="publish_times"):
         hop_split(tmp_path / "bag")
+
+
+def test_the_table_takes_each_variants_median_over_its_rounds():
+    from tactile_servo.bench.hops import table
+
+    def row(variant, missed, fell=False):
+        return {"variant": variant, "missed_percent": missed, "missed_slow_percent": missed / 2,
+                "missed_early_percent": 1.0, "answer_p50_ms": 2.0, "answer_p99_ms": missed,
+                "publish_lag_p99_ms": 1.0, "bottle_fell": fell,
+                "cpu_percent": {"a": 50.0, "b": missed}}
+
+    rows = [row("base", 40.0), row("intra", 10.0), row("base", 60.0, True), row("intra", 30.0),
+            row("base", 50.0)]
+    base, intra = table(rows)
+    assert base["variant"] == "base" and base["rounds"] == 3 and base["falls"] == 1
+    assert base["missed_percent"] == 50.0 and base["missed_range"] == (40.0, 60.0)
+    assert base["cpu_total_percent"] == 100.0
+    assert intra["missed_percent"] == 20.0 and intra["answer_p99_ms"] == 20.0

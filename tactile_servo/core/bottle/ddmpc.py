@@ -40,10 +40,10 @@ past outputs' targets) and the equality right-hand side (past inputs), and the s
 from the previous solution (:mod:`tactile_servo.core.bottle.qp_solvers`: DAQP or proxsuite). Inputs
 ``U``: box ``|u| <= u_max`` and rate ``|u_k - u_k-1| <= du_max``.
 
-**Choices on the bottle** (README "DDMPC"): the paper's L = 50 and N = 200 are kept, the rate
-is 150 Hz instead of 250 Hz (at 300 Hz, L = 50 is 0.17 s and the loop oscillated and dropped the
-bottle after the pushes), outputs are normalised (``y_scale``) and ``lambda_h`` is large: with
-weak regularisation ``h`` fits the data's noise and the plans swing from sample to sample.
+**Choices on the bottle** (README "DDMPC"): the paper's L = 50, N = 200 and 250 Hz (every
+frame) are kept (``config/experiments/bottle_ddmpc.yaml``), outputs are normalised
+(``y_scale``) and ``lambda_h`` is large: with weak regularisation ``h`` fits the data's noise
+and the plans swing from sample to sample.
 """
 from __future__ import annotations
 
