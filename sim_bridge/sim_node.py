@@ -427,10 +427,10 @@ def run_sim_node(node: SimNode, executor) -> None:
         lag = time.perf_counter() - (start_wall + node.world.time_s / pace)
         if cfg.mode == "realtime":
             node.publish_lag_s = lag
-        if lag > period and cfg.mode == "realtime":
-            overruns += 1
-            node.timing.late_frames += 1
-            start_wall += lag  # do not burst to catch up; count it instead
+            if lag > period:
+                overruns += 1
+                node.timing.late_frames += 1
+                start_wall += lag  # do not burst to catch up; count it instead
 
     paced = (serve_until, publish_when_scanned) if pace > 0.0 else (None, None)
     try:

@@ -26,10 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from tactile_servo.analysis.recording import BagInfo
+from tactile_servo.analysis.recording import BagInfo, decoded_messages
 from tactile_servo.core.errors import InputError
 from tactile_servo.ros import topics
-from tactile_servo.ros.bag import message_class, read_messages, stamp_ns
+from tactile_servo.ros.bag import BagMessage, stamp_ns
 
 __all__ = ["CHAIN", "HopSplit", "hop_split"]
 
@@ -76,23 +76,22 @@ def hop_split(bag: str | Path) -> HopSplit:
     sent: dict[str, dict[int, int]] = {t: {} for t in CHAIN}  # topic -> stamp -> publish ns
     ends: dict[int, int] = {}  # frame stamp -> its log time (the frame's end, sim time)
     info = BagInfo()
-    from rclpy.serialization import deserialize_message  # the ros extra: only to read bags
-
-    status_class = None
     same_clock = False
-    for m in read_messages(bag):
-        if m.topic == topics.absolute(topics.DIAGNOSTICS):
-            status_class = status_class or message_class(m.type)
-            info.take(topics.DIAGNOSTICS, deserialize_message(m.data, status_class))
-            continue
+
+    def collect(m: BagMessage) -> None:
+        nonlocal same_clock
         topic = wanted.get(m.topic)
         if topic is None:
-            continue
+            return
         stamp = stamp_ns(m.data)
         sent[topic].setdefault(stamp, m.publish_time_ns)
         same_clock = same_clock or m.publish_time_ns == m.log_time_ns
         if topic == topics.SKIN_FRAME:
             ends.setdefault(stamp, m.log_time_ns)
+
+    # the chain's raw messages by stamp; the nodes' and simulator's statuses into ``info``
+    for _ in decoded_messages(bag, set(), info, raw=collect):
+        pass
     if same_clock or not sent[topics.SKIN_FRAME]:
         raise InputError("publish_time", f"{bag} has none (record with "
                          "bag_recorder.publish_times: true, in real time)")

@@ -8,9 +8,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from tactile_servo.ros import topics
-from tactile_servo.ros.bag import message_class, read_messages
+from tactile_servo.ros.bag import BagMessage, message_class, read_messages
 from tactile_servo.spec.run_description import DescriptionError, RunDescription
 
 __all__ = ["BagInfo", "decoded_messages", "read_description"]
@@ -43,15 +44,19 @@ class BagInfo:
                                             "sim_time_s": float(values["sim_time_s"])})
 
 
-def decoded_messages(bag: str | Path, wanted: set[str], info: BagInfo):
+def decoded_messages(bag: str | Path, wanted: set[str], info: BagInfo,
+                     raw: Callable[[BagMessage], None] | None = None):
     """``(topic, message)`` of every message on a ``wanted`` topic (absolute names) of a bag,
     deserialised with the installed message classes, in bag order; ``info`` gets every topic's
-    message count and what :class:`BagInfo` collects. One pass."""
+    message count and what :class:`BagInfo` collects; ``raw(message)``, if given, sees every
+    message as stored (bytes, log and publish times). One pass."""
     from rclpy.serialization import deserialize_message  # the ros extra: only to read bags
 
     classes: dict[str, type] = {}
     for m in read_messages(bag):
         info.counts[m.topic] = info.counts.get(m.topic, 0) + 1
+        if raw is not None:
+            raw(m)
         if m.topic not in wanted and m.topic != topics.DIAGNOSTICS:
             continue
         if m.type not in classes:

@@ -50,10 +50,9 @@ class BagRecorderParams:
 
 
 class BagRecorderNode(Node):
-    @classmethod
-    def executor_class(cls, node: "BagRecorderNode") -> type:
+    def executor_class(self) -> type:
         """The executor this node needs (tactile_servo.ros.node_main)."""
-        return SingleThreadedExecutor if node.params.publish_times else EventsExecutor
+        return SingleThreadedExecutor if self.params.publish_times else EventsExecutor
 
     def __init__(self, **kwargs):
         super().__init__("bag_recorder", **kwargs)

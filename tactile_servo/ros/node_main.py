@@ -29,11 +29,13 @@ def limit_blas_threads() -> bool:
     """BLAS on one thread in a node process, unless the environment says otherwise.
 
     A node's linear algebra is small (a 7-joint IK step, the DDMPC's QP data): OpenBLAS's
-    worker threads do not speed it up, but after each call they spin, taking the core the other
-    node processes need. Measured here (2 cores): a JointState publish right after three small
-    solves took 288 us of wall time with OpenBLAS's default threads, 73 us with one (its CPU time
-    71-86 us either way), and ``Publisher.publish`` was 27-57 % of each chain node's busy
-    samples under py-spy. Returns whether the limit was applied."""
+    worker threads cannot speed it up, and where a call is large enough to start them they spin
+    afterwards, taking the core the other node processes need. Measured here (2 cores): a
+    JointState publish right after three 120 x 120 solves took 288 us of wall time with
+    OpenBLAS's default threads, 73 us with one (its CPU time 71-86 us either way). In the graph
+    itself the limit changed nothing measurable (``bench hops`` variant ``blas-threads``): the
+    nodes' matrices stay below OpenBLAS's threading threshold. Returns whether the limit was
+    applied."""
     if any(os.environ.get(v) for v in BLAS_THREAD_VARIABLES):
         return False
     threadpool_limits(limits=1, user_api="blas")
@@ -68,9 +70,9 @@ class _StopOnSignal:
 
 def _executor_for(nodes: list[Node]):
     """The EventsExecutor, unless a node needs the single-threaded one (a node says so with
-    ``executor_class(node)``: the recorder, for message info, which the Jazzy EventsExecutor
+    its ``executor_class()``: the recorder, for message info, which the Jazzy EventsExecutor
     cannot pass); one executor serves every node of the process."""
-    wanted = {getattr(n, "executor_class", lambda _: EventsExecutor)(n) for n in nodes}
+    wanted = {getattr(n, "executor_class", lambda: EventsExecutor)() for n in nodes}
     return (SingleThreadedExecutor if SingleThreadedExecutor in wanted else EventsExecutor)()
 
 

@@ -3,11 +3,12 @@
 A node keeps one :class:`NodeStatus`: a level and message for its state ("ok", "stale: levelling
 the forearm", ...), counters (messages in, per-topic rejections from its
 :class:`~tactile_servo.ros.reject_log.RejectLog`, the publishers each of its subscriptions is
-matched with), the wall time its timed callbacks take (:meth:`NodeStatus.timed`: p50, p99 and
-max over the last minute at 250 Hz, ``compute.<topic>_*_ms``) and extra values it supplies. It is published once per wall second, and at once
-whenever the level or message changes or a subscription is matched with a publisher (pass
-:meth:`NodeStatus.matched` to :func:`~tactile_servo.ros.params.subscribe`), as one status named
-``<node>: state`` with ``hardware_id`` the node's name.
+matched with), the wall and CPU time its timed callbacks take (:meth:`NodeStatus.timed`: p50,
+p99 and max over the last minute at 250 Hz, ``compute.<topic>_*_ms`` and
+``compute.<topic>.cpu_*_ms``) and extra values it supplies. It is published once per wall
+second, and at once whenever the level or message changes or a subscription is matched with a
+publisher (pass :meth:`NodeStatus.matched` to :func:`~tactile_servo.ros.params.subscribe`), as
+one status named ``<node>: state`` with ``hardware_id`` the node's name.
 """
 from __future__ import annotations
 
