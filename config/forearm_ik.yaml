@@ -5,6 +5,8 @@ forearm_ik:
     ik:
       # largest |alpha| accepted [rad]; allowed [0, 1.5] rad
       alpha_limit_rad: 0.35
+      # largest |roll| accepted (two-axis commands) [rad]; allowed [0, 1.5] rad
+      roll_limit_rad: 0.35
       # damping lambda of the least-squares step; allowed [0, 1]
       damping: 1e-06
       # most DLS iterations per solve; allowed [1, 1000]

@@ -8,6 +8,9 @@ tactile_features:
     # frames kept while skin/layout has not arrived (older ones are dropped and counted); allowed
     # [0, 100000]
     max_frames_before_layout: 300
+    # 1: the contact along the skin and its velocity (paper 000); 2: also its velocity across
+    # (twist.twist.linear.y), the lateral position held without contact; allowed one of 1, 2
+    dimensions: 1
     features:
       # tactel force below which a tactel is not in contact [N]; allowed [0, 100] N
       threshold_n: 0.02

@@ -105,6 +105,7 @@ class ContactTruth:
     bottle's pose: the foot of its axis on the skin plane; ``velocity_m_s`` its rate relative to
     the forearm; ``gap_m`` the bottle surface's height above the skin (0 in contact, large once
     the bottle has fallen).
+    ``lateral_velocity_m_s`` is the rate of ``lateral_m``.
     """
 
     stamp_s: float
@@ -112,10 +113,16 @@ class ContactTruth:
     velocity_m_s: float
     lateral_m: float
     gap_m: float
+    lateral_velocity_m_s: float = 0.0
 
 
 class BottleWorld:
-    """The arm, its skinned forearm and a rolling bottle, stepped at a fixed rate."""
+    """The arm, its skinned forearm and a rolling bottle, stepped at a fixed rate.
+
+    The rolling body is made by three methods a world with another body overrides
+    (:class:`sim_bridge.ball.world.BallWorld`): :meth:`_make_bottle`, :meth:`_body_orientation`
+    and :meth:`_push_world` (a scheduled push in the world frame), with ``body_radius_m``.
+    """
 
     def __init__(self, config: WorldConfig):
         self.config = config
@@ -148,8 +155,9 @@ class BottleWorld:
                               f"[{self.lower[i]:g}, {self.upper[i]:g}] rad ({JOINT_NAMES[i]})")
         self._reset_arm()
         self.foam_bounds_m = self._foam_bounds()
-        self.bottle = self._make_bottle(config.bottle)
-        self._schedule = sorted(zip(config.disturbance.times_s, config.disturbance.impulses_n_s))
+        self.body_radius_m = self._body_config().radius_m
+        self.bottle = self._make_bottle(self._body_config())
+        self._schedule = self._push_schedule()
         self._next_push = 0
         self._pending_impulse: np.ndarray | None = None
         self._lifted: tuple[float, float, float] | None = None  # (c, lateral, height) of a lift
@@ -165,13 +173,31 @@ class BottleWorld:
         """The arm at its initial joints, the bottle at its initial position at rest; the
         clock and the push schedule go on."""
         self._reset_arm()
-        centre, orn = self._bottle_start_pose(self.config.bottle)
+        centre, orn = self._bottle_start_pose(self._body_config())
         self.sim.resetBasePositionAndOrientation(self.bottle, centre, orn)
         self.sim.resetBaseVelocity(self.bottle, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
         self._pending_impulse = None
         self._lifted = None
 
     # -- construction -----------------------------------------------------------------------------
+    def _body_config(self):
+        """The rolling body's configuration (radius_m, initial position)."""
+        return self.config.bottle
+
+    def _push_schedule(self) -> list[tuple[float, float]]:
+        """(time, push) pairs in time order, ``push`` as :meth:`_push_world` takes it."""
+        return sorted(zip(self.config.disturbance.times_s, self.config.disturbance.impulses_n_s))
+
+    def _push_world(self, push) -> np.ndarray:
+        """A scheduled push (N s along the skin's x) as a world-frame impulse."""
+        return push * self.skin_axis_world(0)
+
+    def _body_orientation(self, orn_skin) -> tuple:
+        """The body's world orientation on a skin of orientation ``orn_skin``: the bottle
+        lies across the forearm (a pybullet cylinder's axis is its z, turned to skin y)."""
+        across = self.sim.getQuaternionFromEuler([math.pi / 2, 0, 0])
+        return self.sim.multiplyTransforms([0, 0, 0], orn_skin, [0, 0, 0], across)[1]
+
     def _foam_bounds(self) -> tuple[float, float, float, float]:
         """(x_lo, x_hi, y_lo, y_hi) of the forearm's top face in the skin frame, from the URDF."""
         p = self.sim
@@ -185,8 +211,6 @@ class BottleWorld:
 
     def _make_bottle(self, cfg: BottleConfig) -> int:
         p = self.sim
-        # A pybullet cylinder's axis is its z: turn it to lie across the forearm (skin y).
-        across = p.getQuaternionFromEuler([math.pi / 2, 0, 0])
         shape = p.createCollisionShape(pybullet.GEOM_CYLINDER, radius=cfg.radius_m,
                                        height=cfg.length_m)
         visual = p.createVisualShape(pybullet.GEOM_CYLINDER, radius=cfg.radius_m,
@@ -200,16 +224,18 @@ class BottleWorld:
                          restitution=0.0)
         return body
 
-    def _bottle_start_pose(self, cfg: BottleConfig) -> tuple[list[float], tuple]:
-        """World pose of the bottle lying across the skin at its initial position."""
+    def _start_point(self, cfg) -> tuple[float, float]:
+        """(along, across) of the body's start contact in the skin frame [m]."""
+        return cfg.initial_position_m, 0.0
+
+    def _bottle_start_pose(self, cfg) -> tuple[list[float], tuple]:
+        """World pose of the body resting on the skin at its initial position."""
         p = self.sim
-        across = p.getQuaternionFromEuler([math.pi / 2, 0, 0])
         pos_skin, orn_skin = self.skin_pose()
         rot = np.array(p.getMatrixFromQuaternion(orn_skin)).reshape(3, 3)
-        centre = np.asarray(pos_skin) + rot @ np.array([cfg.initial_position_m, 0.0,
-                                                         cfg.radius_m])
-        _, orn = p.multiplyTransforms([0, 0, 0], orn_skin, [0, 0, 0], across)
-        return centre.tolist(), orn
+        x, y = self._start_point(cfg)
+        centre = np.asarray(pos_skin) + rot @ np.array([x, y, cfg.radius_m])
+        return centre.tolist(), self._body_orientation(orn_skin)
 
     # -- state ------------------------------------------------------------------------------------
     def skin_pose(self):
@@ -260,11 +286,9 @@ class BottleWorld:
         pos_s, orn_s = self.skin_pose()
         p = self.sim
         rot = np.array(p.getMatrixFromQuaternion(orn_s)).reshape(3, 3)
-        centre = np.asarray(pos_s) + rot @ np.array([c, lateral,
-                                                     self.config.bottle.radius_m + height])
-        across = p.getQuaternionFromEuler([math.pi / 2, 0, 0])
-        _, orn = p.multiplyTransforms([0, 0, 0], orn_s, [0, 0, 0], across)
-        p.resetBasePositionAndOrientation(self.bottle, centre.tolist(), orn)
+        centre = np.asarray(pos_s) + rot @ np.array([c, lateral, self.body_radius_m + height])
+        p.resetBasePositionAndOrientation(self.bottle, centre.tolist(),
+                                          self._body_orientation(orn_s))
         p.resetBaseVelocity(self.bottle, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
 
     def put_bottle_back(self) -> None:
@@ -285,7 +309,7 @@ class BottleWorld:
             self.hold_bottle()
         while (self._next_push < len(self._schedule)
                and self._schedule[self._next_push][0] <= self.time_s + 1e-12):
-            self.apply_impulse(self._schedule[self._next_push][1] * self.skin_axis_world(0))
+            self.apply_impulse(self._push_world(self._schedule[self._next_push][1]))
             self._next_push += 1
         if self._pending_impulse is not None:
             pos, _ = p.getBasePositionAndOrientation(self.bottle)
@@ -345,7 +369,7 @@ class BottleWorld:
             return vec[0] * m[axis] + vec[1] * m[3 + axis] + vec[2] * m[6 + axis]
 
         return ContactTruth(self.time_s, along(r, 0), along(v, 0), along(r, 1),
-                            along(r, 2) - self.config.bottle.radius_m)
+                            along(r, 2) - self.body_radius_m, along(v, 1))
 
     def close(self) -> None:
         if self.sim is not None:

@@ -10,7 +10,8 @@ Publishes (relative names; remap as usual):
 * ``joint_states`` (sensor_msgs/JointState): measured positions [rad], velocities [rad/s].
 * ``sim/contact_truth`` (nav_msgs/Odometry, frame ``forearm_skin``): ground truth for evaluation
   only: ``pose.position.x`` = contact position c [m], ``.y`` = lateral position [m], ``.z`` = gap
-  between bottle and skin [m] (0 in contact); ``twist.linear.x`` = dc/dt [m/s].
+  between bottle and skin [m] (0 in contact); ``twist.linear.x`` = dc/dt [m/s], ``.y`` = the
+  lateral rate [m/s].
 * ``/clock`` (rosgraph_msgs/Clock): the simulation time, in both clock modes.
 
 Subscribes: ``joint_commands`` (sensor_msgs/JointState, names + positions, partial allowed) and
@@ -48,12 +49,18 @@ class BottleSimParams:
 
 
 class BottleSimNode(SimNode):
-    """Thin node around :class:`sim_bridge.bottle.simulation.BottleSimulation`."""
+    """Thin node around :class:`sim_bridge.bottle.simulation.BottleSimulation` (another body on
+    the same forearm: a subclass names its node, parameters and simulation, as
+    :class:`sim_bridge.ball.node.BallSimNode`)."""
+
+    node_name = "bottle_sim"
+    params_type: type = BottleSimParams
+    simulation_type: type = BottleSimulation
 
     def __init__(self, **kwargs):
-        super().__init__("bottle_sim", BottleSimParams, **kwargs)
+        super().__init__(self.node_name, self.params_type, **kwargs)
         try:
-            self.sim = BottleSimulation(self.params.sim)
+            self.sim = self.simulation_type(self.params.sim)
         except ConfigError as exc:
             raise exc.with_prefix("sim.") from exc
         self.pub_frame = self.create_publisher(Image, topics.SKIN_FRAME, reliable())
@@ -71,7 +78,7 @@ class BottleSimNode(SimNode):
         self._frame_msg = Image()
         self._frame_msg.header.frame_id = SKIN_FRAME_ID
         self.get_logger().info(
-            f"bottle world up: {cal.layout.count} tactels ({cal.layout.rows}x{cal.layout.cols}), "
+            f"{self.node_name} world up: {cal.layout.count} tactels ({cal.layout.rows}x{cal.layout.cols}), "
             f"physics {self.params.sim.world.physics.rate_hz:g} Hz, scan "
             f"{self.params.sim.skin.scan.frame_rate_hz:g} Hz, clock {self.params.clock.mode}")
 
@@ -100,7 +107,7 @@ class BottleSimNode(SimNode):
                                                     result.joint_velocities))
         t = result.truth
         self.pub_truth.publish(truth_message(now, t.position_m, t.lateral_m, t.gap_m,
-                                             t.velocity_m_s))
+                                             t.velocity_m_s, t.lateral_velocity_m_s))
         return result.frame.stamp_s if result.delivered else None
 
 

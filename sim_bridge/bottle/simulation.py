@@ -53,8 +53,11 @@ class BottleSimulation(SimWorld):
     """Steps physics ``steps_per_frame`` times per scan and reads one frame out.
 
     Keeps the wall time spent in physics and in the skin model (``physics_time_s``,
-    ``skin_time_s``) for the benchmark.
+    ``skin_time_s``) for the benchmark. ``world_type`` is the physics world (another rolling
+    body on the same arm and skin: :class:`sim_bridge.ball.simulation.BallSimulation`).
     """
+
+    world_type = BottleWorld
 
     def __init__(self, config: BottleSimulationConfig, calibration: SkinCalibration | None = None):
         self.config = config
@@ -64,7 +67,7 @@ class BottleSimulation(SimWorld):
                 resolve_config_path(config.skin_files.calibration_file), layout)
         self.calibration = calibration
         try:
-            self.world = BottleWorld(config.world)
+            self.world = self.world_type(config.world)
         except ConfigError as exc:
             raise exc.with_prefix("world.") from exc
         try:

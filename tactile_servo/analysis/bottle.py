@@ -52,6 +52,12 @@ class BottleSeries:
     ddmpc_status: list[dict] = field(default_factory=list)  # per control instant, with "t"
     message_counts: dict[str, int] = field(default_factory=dict)
     fault_events: list[tuple[float, str, str]] = field(default_factory=list)  # (t, kind, edge)
+    # across the skin (the ball's second axis; recorded for the bottle too), on the same stamps
+    l_true: np.ndarray = field(default_factory=lambda: np.zeros(0))  # lateral position [m]
+    vl_true: np.ndarray = field(default_factory=lambda: np.zeros(0))  # its rate [m/s]
+    l_meas: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    vl_meas: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    roll: np.ndarray = field(default_factory=lambda: np.zeros(0))  # roll command, NaN: none
 
     @property
     def end_s(self) -> float:
@@ -96,15 +102,16 @@ class SeriesRecorder:
             rows = sorted(rows, key=lambda r: r[0])  # stable: ties keep arrival order
             return [np.array([r[i] for r in rows]) for i in range(n)]
 
-        t_truth, c, v, gap = cols(self.truth, 4)
-        t_feat, c_m, v_m, contact = cols(self.features, 4)
-        t_tilt, alpha = cols(self.tilt, 2)
+        t_truth, c, v, gap, l_true, vl_true = cols(self.truth, 6)
+        t_feat, c_m, v_m, contact, l_m, vl_m = cols(self.features, 6)
+        t_tilt, alpha, roll = cols(self.tilt, 3)
         rows = sorted(self.command, key=lambda r: r[0])
         t_cmd = np.array([r[0] for r in rows])
         q = np.array([r[1] for r in rows]) if rows else np.zeros((0, 0))
         return BottleSeries(t_truth, c, v, gap, t_feat, c_m, v_m, contact.astype(bool), t_tilt,
                             alpha, t_cmd, q, sorted(self.ddmpc_status, key=lambda r: r["t"]),
-                            dict(self.counts), sorted(self.fault_events))
+                            dict(self.counts), sorted(self.fault_events), l_true, vl_true, l_m,
+                            vl_m, roll.astype(float))
 
 
 def series_from_bag(bag: str | Path, info: BagInfo | None = None) -> BottleSeries:
@@ -122,12 +129,15 @@ def series_from_bag(bag: str | Path, info: BagInfo | None = None) -> BottleSerie
     for topic, msg in decoded_messages(bag, wanted, info):
         if topic == FEATURES_TOPIC:
             f = read_features_message(msg)
-            rec.features.append((f.stamp_s, f.position_m, f.velocity_m_s, f.in_contact))
+            rec.features.append((f.stamp_s, f.position_m, f.velocity_m_s, f.in_contact,
+                                 f.lateral_m, f.lateral_velocity_m_s))
         elif topic == TRUTH_TOPIC:
             t = read_truth_message(msg)
-            rec.truth.append((t.stamp_s, t.position_m, t.velocity_m_s, t.gap_m))
+            rec.truth.append((t.stamp_s, t.position_m, t.velocity_m_s, t.gap_m, t.lateral_m,
+                              t.lateral_velocity_m_s))
         elif topic == TILT_TOPIC:
-            rec.tilt.append((from_time(msg.header.stamp), msg.position[0]))
+            roll = msg.position[1] if len(msg.position) > 1 else math.nan
+            rec.tilt.append((from_time(msg.header.stamp), msg.position[0], roll))
         elif topic == COMMAND_TOPIC:
             rec.command.append((from_time(msg.header.stamp), list(msg.position)))
         elif topic == DIAGNOSTICS_TOPIC:

@@ -3,7 +3,8 @@
 The collection run (``config/experiments/bottle_ddmpc_collect.yaml``) has the PID hold the bottle
 at the DDMPC's control rate with a PRBS added to its command. From its bag this module takes,
 at every control instant, the measured features ``y = (c - c_ref, c_dot)`` and the tilt command in
-force before the instant (the :class:`tactile_servo.core.bottle.ddmpc.Dataset` convention),
+force before the instant (the :class:`tactile_servo.core.bottle.ddmpc.Dataset` convention); for
+the ball (two inputs) ``y = (c - c_ref, c_dot, l - l_ref, l_dot)`` and ``u = (pitch, roll)``,
 estimates the noise bound ``eps_bar`` and checks persistency of excitation. No ROS import
 (reading a bag needs the ROS message packages). ``tactile-servo dataset BAG --out FILE`` cuts one
 from a bag.
@@ -35,6 +36,8 @@ class DatasetSpec:
     reference_m: float = 0.13
     start_s: float = 0.0  # window of the run used, sim time
     end_s: float = float("inf")
+    inputs: int = 1  # m: 1 = the tilt; 2 = pitch and roll (outputs then 4)
+    reference_lateral_m: float = 0.0
 
 
 def estimate_noise_bound(y: np.ndarray) -> np.ndarray:
@@ -46,15 +49,19 @@ def estimate_noise_bound(y: np.ndarray) -> np.ndarray:
 
 
 def pairs_from_series(stamps: np.ndarray, position: np.ndarray, velocity: np.ndarray,
-                      contact: np.ndarray, command: np.ndarray, spec: DatasetSpec):
-    """(u (N, 1), y (N, p), instant stamps (N,)) from per-frame series: feature stamp, position,
-    velocity, in-contact flag, and the tilt command answering that frame.
+                      contact: np.ndarray, command: np.ndarray, spec: DatasetSpec,
+                      lateral: np.ndarray | None = None,
+                      lateral_velocity: np.ndarray | None = None):
+    """(u (N, m), y (N, p), instant stamps (N,)) from per-frame series: feature stamp, position,
+    velocity, in-contact flag, and the command answering that frame ((k,) tilt or (k, 2) pitch
+    and roll, with the lateral position and velocity for the second pair of outputs).
 
     The control instants are every ``sample_every``-th frame, in the phase where the command
     changes (a controller at a reduced rate holds its command in between).
     """
     d = spec.sample_every
-    changes = np.abs(np.diff(command)) > 0
+    command = np.asarray(command, dtype=float).reshape(len(command), -1)
+    changes = np.any(np.abs(np.diff(command, axis=0)) > 0, axis=1)
     phase = int(np.argmax([changes[(np.arange(len(changes)) + 1) % d == k].sum()
                            for k in range(d)])) if d > 1 else 0
     idx = np.arange(phase, len(stamps), d)
@@ -64,7 +71,11 @@ def pairs_from_series(stamps: np.ndarray, position: np.ndarray, velocity: np.nda
         lost = stamps[idx][~contact[idx].astype(bool)]
         raise DatasetError(f"the bottle was not in contact at {len(lost)} control instants "
                            f"(first at t = {lost[0]:.3f} s): choose a window without them")
-    u = command[idx - d][:, None]
+    u = command[idx - d]
+    if spec.inputs == 2:
+        y = np.stack([position[idx] - spec.reference_m, velocity[idx],
+                      lateral[idx] - spec.reference_lateral_m, lateral_velocity[idx]], axis=1)
+        return u, y, stamps[idx]
     y = np.stack([position[idx] - spec.reference_m, velocity[idx]], axis=1)[:, :spec.outputs]
     return u, y, stamps[idx]
 
@@ -79,12 +90,16 @@ def pairs_from_run(s: BottleSeries, spec: DatasetSpec, source: str):
     :func:`pairs_from_series` on its features and tilt commands (joined by stamp)."""
     if len(s.t_features) == 0 or len(s.t_tilt) == 0:
         raise DatasetError(f"{source}: no /tactile/features or /controller/forearm_tilt messages")
-    command_by_stamp = dict(zip(np.round(s.t_tilt, 9), s.alpha))
+    commands = s.alpha if spec.inputs == 1 else np.column_stack([s.alpha, s.roll])
+    if spec.inputs == 2 and not np.all(np.isfinite(s.roll)):
+        raise DatasetError(f"{source}: two inputs asked, but the tilt commands carry no roll")
+    command_by_stamp = dict(zip(np.round(s.t_tilt, 9), commands))
     keep = np.array([round(t, 9) in command_by_stamp for t in s.t_features])
     stamps = s.t_features[keep]
     command = np.array([command_by_stamp[round(t, 9)] for t in stamps])
+    lateral = (s.l_meas[keep], s.vl_meas[keep]) if spec.inputs == 2 else (None, None)
     return pairs_from_series(stamps, s.c_meas[keep], s.v_meas[keep], s.in_contact[keep],
-                             command, spec)
+                             command, spec, *lateral)
 
 
 def dataset_from_bag(bag: str | Path, spec: DatasetSpec, horizon: int) -> Dataset:
@@ -112,9 +127,11 @@ def dataset_from_run(series: BottleSeries, spec: DatasetSpec, horizon: int,
         raise DatasetError(f"{source}: inputs not persistently exciting of order "
                            f"{horizon + 2 * order}: Hankel rank {rank}, needed {needed}")
     rate = round(1.0 / float(np.median(np.diff(stamps))), 2)  # stamps are whole ns
+    refs = f"c_ref {spec.reference_m} m" + (f", l_ref {spec.reference_lateral_m} m"
+                                             if spec.inputs == 2 else "")
     return Dataset(u, y, rate, order, eps_bar,
                    f"{source} t = {stamps[0]:.3f}..{stamps[-1]:.3f} s, "
-                   f"every {spec.sample_every} feature samples, c_ref {spec.reference_m} m, "
+                   f"every {spec.sample_every} feature samples, {refs}, "
                    f"order {order} {how}")
 
 
@@ -125,17 +142,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "control instant (the controller's sample_every)")
     parser.add_argument("--order", type=int, default=0,
                         help="system order n (0: from the data's Hankel singular values)")
-    parser.add_argument("--outputs", type=int, default=2, choices=(1, 2),
-                        help="p: 2 = (c, c_dot)")
+    parser.add_argument("--outputs", type=int, default=2, choices=(1, 2, 4),
+                        help="p: 2 = (c, c_dot); 4 = (c, c_dot, l, l_dot) with --inputs 2")
+    parser.add_argument("--inputs", type=int, default=1, choices=(1, 2),
+                        help="m: 1 = the tilt, 2 = pitch and roll (the ball)")
     parser.add_argument("--reference", type=float, default=0.13, help="c_ref [m]")
+    parser.add_argument("--reference-lateral", type=float, default=0.0,
+                        help="l_ref [m] (two inputs)")
     parser.add_argument("--start", type=float, default=0.0, help="window start, sim time [s]")
     parser.add_argument("--end", type=float, default=float("inf"), help="window end [s]")
     parser.add_argument("--horizon", type=int, default=50, help="L, for the excitation check")
 
 
 def main(args: argparse.Namespace) -> int:
+    if (args.inputs == 2) != (args.outputs == 4):
+        print("error: --outputs 4 goes with --inputs 2", file=sys.stderr)
+        return 2
     spec = DatasetSpec(args.sample_every, args.order, args.outputs, args.reference,
-                       args.start, args.end)
+                       args.start, args.end, args.inputs, args.reference_lateral)
     try:
         data = dataset_from_bag(args.bag, spec, args.horizon)
     except DatasetError as e:

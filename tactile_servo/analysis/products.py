@@ -32,7 +32,8 @@ def cut_dataset(exp: Experiment, series, source: str, target: Path) -> dict:
     """A collection run's dataset (experiment.dataset) from its series, written to ``target``."""
     cut = exp.run.dataset
     spec = DatasetSpec(cut.sample_every, cut.order, cut.outputs, cut.reference_m, cut.start_s,
-                       cut.end_s if cut.end_s > 0 else float("inf"))
+                       cut.end_s if cut.end_s > 0 else float("inf"), cut.inputs,
+                       cut.reference_lateral_m)
     data = dataset_from_run(series, spec, cut.horizon, source)
     data.save(target)
     return {"file": str(target.resolve()), "samples": len(data.u), "rate_hz": data.rate_hz,

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from tactile_servo.analysis import bottle, bottle_plots, pad, pad_plots
+from tactile_servo.analysis import ball, ball_plots, bottle, bottle_plots, pad, pad_plots
 from tactile_servo.spec.experiment import Experiment
 
 __all__ = ["Analysis", "ANALYSES", "analysis_of", "analyse_series"]
@@ -41,6 +41,8 @@ class Analysis:
 ANALYSES: dict[str, Analysis] = {
     "bottle": Analysis(bottle.series_from_bag, bottle.score, bottle_plots.plot,
                        bottle_plots.report_figures, bottle.save_series),
+    "ball": Analysis(ball.series_from_bag, ball.score, ball_plots.plot,
+                     save_series=ball.save_series),
     "pad": Analysis(pad.series_from_bag, pad.score, pad_plots.plot),
 }
 

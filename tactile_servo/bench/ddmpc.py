@@ -21,7 +21,13 @@ so proxsuite never meets eps_abs and used to run its 100 000 iterations (9.4 s p
 N = 200, L = 50, 31 s at N = 400, L = 100), while its first input agrees with the final one to
 4e-16 rad after 50. Times are wall clock per step on this
 machine: median, p99, max. Rows go to ``--json`` as a list of dicts with fields ``solver``,
-``N``, ``L``, ``p50_ms``, ``p99_ms``, ``max_ms``, ``max_abs_du0`` (and ``failures``).
+``N``, ``L``, ``m``, ``p``, ``p50_ms``, ``p99_ms``, ``max_ms``, ``max_abs_du0`` (and
+``failures``).
+
+Cases (``--case``): ``bottle`` (m = 1, p = 2: the shipped bottle dataset, N 200/400/800 x L
+25/50/100) and ``ball`` (m = 2, p = 4: the ball's two-input dataset at its N = 400, L = 50; the
+cvxpy formulation is written for one input and is left out, OSQP stays the independent check).
+With several inputs ``max_abs_du0`` is the largest deviation over the first input's channels.
 """
 from __future__ import annotations
 
@@ -41,13 +47,22 @@ from tactile_servo.paths import resolve_config_path
 __all__ = ["measure", "add_arguments", "main"]
 
 
+CASES = {  # case -> (dataset, default sizes, solvers)
+    "bottle": ("datasets/bottle_ddmpc.npz",
+               ",".join(f"{n}x{l}" for n in (200, 400, 800) for l in (25, 50, 100)),
+               ("proxsuite", "daqp", "osqp", "cvxpy")),
+    "ball": ("datasets/ball_ddmpc.npz", "400x50", ("proxsuite", "daqp", "osqp")),
+}
+
+
 def _problems(data: Dataset, n: int, steps: int):
-    """(u_past, y_past) of consecutive windows of the dataset (closed-loop initial conditions)."""
-    return [(data.u[k:k + n, 0], data.y[k:k + n]) for k in range(steps)]
+    """(u_past (n, m), y_past) of consecutive windows of the dataset (closed-loop initial
+    conditions)."""
+    return [(data.u[k:k + n], data.y[k:k + n]) for k in range(steps)]
 
 
 def _reference_u0(mpc: Ddmpc, u_past, y_past, settled_rad: float = 1e-14,
-                  max_iter: int = 100000) -> float:
+                  max_iter: int = 100000) -> np.ndarray:
     import proxsuite
 
     P, g, A, b, C, lo, up = mpc.qp_matrices(u_past, y_past)
@@ -58,39 +73,40 @@ def _reference_u0(mpc: Ddmpc, u_past, y_past, settled_rad: float = 1e-14,
         qp.settings.max_iter = iterations
         qp.init(P, g, A, b, C, lo, up)
         qp.solve()
-        u0 = float(mpc.Hu[mpc.n] @ qp.results.x)
+        u0 = mpc._u_rows(mpc.n) @ qp.results.x
         solved = str(qp.results.info.status).endswith("PROXQP_SOLVED")
         if solved or iterations >= max_iter or (
-                previous is not None and abs(u0 - previous) <= settled_rad):
+                previous is not None and np.abs(u0 - previous).max() <= settled_rad):
             return u0
         previous, iterations = u0, 2 * iterations
 
 
-def _stats(times, du0, solver, N, L, failures):
+def _stats(times, du0, solver, N, L, failures, m=1, p=2):
     t = np.array(times) * 1e3
-    return {"solver": solver, "N": N, "L": L, "p50_ms": float(np.median(t)),
+    return {"solver": solver, "N": N, "L": L, "m": m, "p": p, "p50_ms": float(np.median(t)),
             "p99_ms": float(np.percentile(t, 99)), "max_ms": float(t.max()),
             "max_abs_du0": float(max(d for d in du0 if d is not None)),
             "failures": int(failures)}
 
 
-def _deviation(u0: float, r: float | None) -> float | None:
-    """|u0 - reference| where a reference was solved (None: none at this step)."""
+def _deviation(u0, r) -> float | None:
+    """max |u0 - reference| where a reference was solved (None: none at this step)."""
     if r is None:
         return None
-    return abs(u0 - r) if np.isfinite(u0) else np.inf
+    u0 = np.asarray(u0, dtype=float)
+    return float(np.abs(u0 - r).max()) if np.all(np.isfinite(u0)) else np.inf
 
 
 def _ours(mpc_factory, problems, ref, solver="proxsuite"):
     mpc = mpc_factory(solver)
     times, du0, fails = [], [], 0
     for (u_past, y_past), r in zip(problems, ref):
-        mpc.set_last_input(float(u_past[-1]))
+        mpc.set_last_input(u_past[-1])
         start = time.perf_counter()
         step = mpc.step(u_past, y_past)
         times.append(time.perf_counter() - start)
         fails += not step.ok
-        du0.append(_deviation(float(step.planned_u[0]) if step.ok else np.nan, r))
+        du0.append(_deviation(step.planned_u[0] if step.ok else np.nan, r))
     return times, du0, fails
 
 
@@ -105,22 +121,23 @@ def _osqp(mpc, problems, ref):
                  np.concatenate([b, up]), eps_abs=1e-7, eps_rel=0.0, max_iter=20000,
                  verbose=False, polishing=False, warm_starting=True)
     times, du0, fails = [], [], 0
-    row0 = mpc.Hu[mpc.n]
+    rows0 = mpc._u_rows(mpc.n)
     for (u_past, y_past), r in zip(problems, ref):
         start = time.perf_counter()
         _, g, _, b, _, lo, up = mpc.qp_matrices(u_past, y_past)
         solver.update(q=g, l=np.concatenate([b, lo]), u=np.concatenate([b, up]))
         res = solver.solve(raise_error=False)
-        u0 = float(row0 @ res.x) if res.x is not None else np.nan
+        u0 = rows0 @ res.x if res.x is not None else np.nan
         times.append(time.perf_counter() - start)
-        ok = res.info.status_val in (1, 2) and np.isfinite(u0)
+        ok = res.info.status_val in (1, 2) and np.all(np.isfinite(u0))
         fails += not ok
         du0.append(_deviation(u0 if ok else np.nan, r))
     return times, du0, fails
 
 
 def _cvxpy(mpc: Ddmpc, problems, ref):
-    """Eq. (6)-(9) as written: variables h and sigma, parameters for the initial condition."""
+    """Eq. (6)-(9) as written: variables h and sigma, parameters for the initial condition
+    (one input)."""
     import cvxpy as cp
 
     cfg, n, L, p = mpc.config, mpc.n, mpc.L, mpc.p
@@ -147,7 +164,7 @@ def _cvxpy(mpc: Ddmpc, problems, ref):
     times, du0, fails = [], [], 0
     for (u_past, y_past), r in zip(problems, ref):
         start = time.perf_counter()
-        u_init.value = np.asarray(u_past, dtype=float)
+        u_init.value = np.asarray(u_past, dtype=float).ravel()
         y_init.value = (np.asarray(y_past) / mpc.y_scale).ravel()
         try:
             prob.solve(warm_start=True)
@@ -165,7 +182,9 @@ def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
             ) -> list[dict]:
     data = Dataset.load(resolve_config_path(dataset_path))
     base = DdmpcServoConfig()
-    y_scale = np.array([base.position_scale_m, base.velocity_scale_m_s][:data.y.shape[1]])
+    m, p = data.u.shape[1], data.y.shape[1]
+    # (position, velocity) per pair of outputs, as the servos scale them
+    y_scale = np.array(([base.position_scale_m, base.velocity_scale_m_s] * p)[:p])
     rows = []
     for N, L in sizes:
         if N > len(data.u) - steps:
@@ -177,8 +196,7 @@ def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
         cfg = replace(base.ddmpc, horizon=L, data_length=N, steps_per_solve=1,
                       time_budget_s=10.0)
         def factory(solver="proxsuite"):
-            return Ddmpc(data, replace(cfg, solver=solver), np.zeros(1),
-                         np.zeros(data.y.shape[1]), y_scale)
+            return Ddmpc(data, replace(cfg, solver=solver), np.zeros(m), np.zeros(p), y_scale)
 
         try:
             mpc = factory()
@@ -197,9 +215,9 @@ def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
                 t, d, f = _osqp(mpc, problems, ref)
             else:
                 t, d, f = _cvxpy(mpc, problems[:max(20, steps // 5)], ref)
-            rows.append(_stats(t[1:], d, solver, N, L, f))  # the first (cold) solve apart
+            rows.append(_stats(t[1:], d, solver, N, L, f, m, p))  # the first (cold) apart
             r = rows[-1]
-            print(f"{solver:>9} N={N:4d} L={L:3d}  p50 {r['p50_ms']:8.3f} ms  p99 "
+            print(f"{solver:>9} m={m} p={p} N={N:4d} L={L:3d}  p50 {r['p50_ms']:8.3f} ms  p99 "
                   f"{r['p99_ms']:8.3f} ms  max {r['max_ms']:8.3f} ms  max|du0| "
                   f"{r['max_abs_du0']:.2e}  failures {r['failures']}", flush=True)
     return rows
@@ -208,18 +226,23 @@ def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", help="write the rows to this JSON file")
     parser.add_argument("--steps", type=int, default=300, help="control steps per configuration")
-    parser.add_argument("--sizes", default=",".join(f"{n}x{l}" for n in (200, 400, 800)
-                                                    for l in (25, 50, 100)),
-                        help="NxL configurations (default: N 200/400/800 x L 25/50/100)")
-    parser.add_argument("--dataset", default="datasets/bottle_ddmpc.npz")
+    parser.add_argument("--case", choices=sorted(CASES), default="bottle",
+                        help="bottle (m = 1, p = 2) or ball (m = 2, p = 4): the dataset, "
+                             "sizes and solvers below default to the case's")
+    parser.add_argument("--sizes", default=None,
+                        help="NxL configurations (default: the case's; bottle: N 200/400/800 x "
+                             "L 25/50/100, ball: 400x50)")
+    parser.add_argument("--dataset", default=None, help="default: the case's")
     parser.add_argument("--reference-every", type=int, default=10,
                         help="compare the first input with the tight reference on every k-th "
                              "step (default 10)")
 
 
 def main(args: argparse.Namespace) -> int:
-    sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",")]
-    rows = measure(args.dataset, sizes, args.steps, reference_every=args.reference_every)
+    dataset, default_sizes, solvers = CASES[args.case]
+    sizes = [tuple(int(v) for v in s.split("x")) for s in (args.sizes or default_sizes).split(",")]
+    rows = measure(args.dataset or dataset, sizes, args.steps, solvers,
+                   reference_every=args.reference_every)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=2)

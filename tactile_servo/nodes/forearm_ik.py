@@ -97,7 +97,8 @@ class ForearmIkNode(Node):
     def on_tilt(self, msg: JointState) -> None:
         self.status.count(topics.TILT)
         try:
-            answer = self.commander.answer(*read_tilt_message(msg))
+            alpha, roll, stamp_s = read_tilt_message(msg)
+            answer = self.commander.answer(alpha, stamp_s, roll)
         except InputError as exc:  # not one forearm_tilt position: the rule of a rejected tilt
             answer = CommandAnswer(self.commander.q, Rejection(exc, LAST_VALID_REPEATED))
         if answer.rejected is not None:

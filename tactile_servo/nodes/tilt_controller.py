@@ -1,4 +1,5 @@
-"""What the controller nodes share: ``tactile/features`` in, ``controller/forearm_tilt`` out.
+"""What the controller nodes share: ``tactile/features`` in, ``controller/forearm_tilt`` out
+(one virtual joint, or two from a two-axis controller: pitch and roll).
 
 The node translates each feature message into the feature record
 (:func:`~tactile_servo.ros.codecs.read_features_message`) and hands it to the core
@@ -81,4 +82,5 @@ class TiltControllerNode(Node):
             self.on_answer(msg, answer)
         degraded, message = answer.state()
         self.status.set(WARN if degraded else OK, message)
-        self.pub.publish(tilt_message(msg.header.stamp, answer.alpha, answer.rate_rad_s))
+        self.pub.publish(tilt_message(msg.header.stamp, answer.alpha, answer.rate_rad_s,
+                                      answer.roll, answer.roll_rate_rad_s))

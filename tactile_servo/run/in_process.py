@@ -24,6 +24,7 @@ from typing import Iterator
 import numpy as np
 from tqdm import tqdm
 
+from sim_bridge.ball.simulation import BallSimulation, BallSimulationConfig
 from sim_bridge.bottle.simulation import BottleFrame, BottleSimulation, BottleSimulationConfig
 from sim_bridge.pad.simulation import PadSimulation, PadSimulationConfig
 from tactile_servo.analysis.bottle import SeriesRecorder
@@ -39,6 +40,7 @@ from tactile_servo.core.pad.teach_motion import TeachMotion
 from tactile_servo.core.skin_layout import pack_layout_points, unpack_layout_points
 from tactile_servo.core.stamps import wire_stamp
 from tactile_servo.run.lifecycle import Runner, RunPlan, collected_data_sets, run_overrides
+from tactile_servo.spec.ball_nodes import BALL_TILT_CONTROLLERS
 from tactile_servo.spec.bottle_nodes import (TILT_CONTROLLERS, ForearmIkParams,
                                              TactileFeaturesParams, calibration_from_points,
                                              feature_pipeline, tilt_controller)
@@ -49,17 +51,24 @@ from tactile_servo.spec.pad_nodes import (JacobianServoParams, PadIkParams, PadT
 __all__ = ["run_in_process", "BottleChain", "run_bottle_loop", "run_pad_loop", "LOOPS"]
 
 FEATURES, IK = "tactile_features", "forearm_ik"
+# the forearm's worlds: simulator node -> (its simulation's configuration, the simulation)
+FOREARM_WORLDS = {"bottle_sim": (BottleSimulationConfig, BottleSimulation),
+                  "ball_sim": (BallSimulationConfig, BallSimulation)}
+# every tilt controller of the forearm, one axis (the bottle) or two (the ball)
+FOREARM_CONTROLLERS = {**TILT_CONTROLLERS, **BALL_TILT_CONTROLLERS}
 
 
 class BottleChain:
     """The bottle graph's world, features and IK in one process, each input passed as its
     message would carry it: :meth:`sense` a frame, then :meth:`act` on a tilt command. What
-    decides the tilt is the caller's (the experiment's controller; a study's own law)."""
+    decides the tilt is the caller's (the experiment's controller; a study's own law).
+    ``simulation`` is the world (the bottle's, or the ball's with a ``BallSimulationConfig``)."""
 
-    def __init__(self, sim: BottleSimulationConfig, features: TactileFeaturesParams,
-                 ik: ForearmIkParams):
+    def __init__(self, sim: BottleSimulationConfig | BallSimulationConfig,
+                 features: TactileFeaturesParams, ik: ForearmIkParams,
+                 simulation: type[BottleSimulation] = BottleSimulation):
         self.commander = ForearmCommander(ik)
-        self.world = BottleSimulation(sim)
+        self.world = simulation(sim)
         cal = self.world.calibration
         rows, cols = cal.layout.cell_index
         # what the latched skin/layout message carries (float32 table), as the node reads it
@@ -77,8 +86,9 @@ class BottleChain:
         no frame went out, a skin pause, or the features node rejected it)."""
         world, rec = self.world, self.recorder
         r = world.step_frame()
-        rec.truth.append((wire_stamp(world.time_s), r.truth.position_m, r.truth.velocity_m_s,
-                          r.truth.gap_m))
+        t = r.truth
+        rec.truth.append((wire_stamp(world.time_s), t.position_m, t.velocity_m_s, t.gap_m,
+                          t.lateral_m, t.lateral_velocity_m_s))
         rec.fault_events.extend((e.time_s, e.kind, e.edge) for e in r.events)
         if not r.delivered:
             return r, None  # a skin pause (fault): no frame, so nothing downstream runs
@@ -87,14 +97,16 @@ class BottleChain:
         if f is None:
             return r, None
         f = replace(f, stamp_s=wire_stamp(f.stamp_s))
-        rec.features.append((f.stamp_s, f.position_m, f.velocity_m_s, f.in_contact))
+        rec.features.append((f.stamp_s, f.position_m, f.velocity_m_s, f.in_contact,
+                             f.lateral_m, f.lateral_velocity_m_s))
         return r, f
 
-    def act(self, alpha: float, stamp_s: float, delayed: bool = True) -> None:
-        """The tilt command ``alpha`` stamped ``stamp_s`` through the IK to the world (acting
-        after the world's command delay unless not ``delayed``)."""
-        self.recorder.tilt.append((stamp_s, alpha))
-        q = self.commander.answer(alpha, stamp_s).positions
+    def act(self, alpha: float, stamp_s: float, delayed: bool = True,
+            roll: float | None = None) -> None:
+        """The tilt command ``alpha`` (and ``roll``, two axes) stamped ``stamp_s`` through the
+        IK to the world (acting after the world's command delay unless not ``delayed``)."""
+        self.recorder.tilt.append((stamp_s, alpha, np.nan if roll is None else roll))
+        q = self.commander.answer(alpha, stamp_s, roll).positions
         self.recorder.command.append((stamp_s, q.tolist()))
         command = self.joint_input.accept(self.world.joint_names, q)
         if command.rejected is None:
@@ -105,10 +117,10 @@ class BottleChain:
 
 
 def _controller_node(exp: Experiment) -> str:
-    found = [n for n in exp.nodes if n in TILT_CONTROLLERS]
+    found = [n for n in exp.nodes if n in FOREARM_CONTROLLERS]
     if len(found) != 1:
         raise ValueError(f"{exp.path}: in process needs exactly one tilt controller among "
-                         f"{exp.nodes} (one of {sorted(TILT_CONTROLLERS)})")
+                         f"{exp.nodes} (one of {sorted(FOREARM_CONTROLLERS)})")
     return found[0]
 
 
@@ -124,15 +136,15 @@ def frames(duration_s: float, period_s: float, progress: bool) -> Iterator[int]:
 
 def run_bottle_loop(exp: Experiment, overrides: dict[str, dict], duration_s: float,
                     progress: bool = False):
-    """The bottle graph in one process; returns (series, wall time [s])."""
+    """The bottle (or ball) graph in one process; returns (series, wall time [s])."""
     node = _controller_node(exp)
-    params_type, build = TILT_CONTROLLERS[node]
+    params_type, build = FOREARM_CONTROLLERS[node]
     params = exp.config(node, params_type, sets=overrides)
     controller: TiltController = tilt_controller(params, build(params))
-    chain = BottleChain(exp.config(exp.run.simulator, BottleSimulationConfig, "sim.",
-                                   sets=overrides),
+    config_type, simulation = FOREARM_WORLDS[exp.run.simulator]
+    chain = BottleChain(exp.config(exp.run.simulator, config_type, "sim.", sets=overrides),
                         exp.config(FEATURES, TactileFeaturesParams, sets=overrides),
-                        exp.config(IK, ForearmIkParams, sets=overrides))
+                        exp.config(IK, ForearmIkParams, sets=overrides), simulation)
     try:
         start = time.perf_counter()
         for _ in frames(duration_s, chain.world.frame_period_s, progress):
@@ -142,7 +154,7 @@ def run_bottle_loop(exp: Experiment, overrides: dict[str, dict], duration_s: flo
             tilt = controller.answer(f)
             if tilt.status is not None:  # what the controller's status topic would carry
                 chain.recorder.ddmpc_status.append({**tilt.status, "t": f.stamp_s})
-            chain.act(tilt.alpha, f.stamp_s)
+            chain.act(tilt.alpha, f.stamp_s, roll=tilt.roll)
         return chain.recorder.series(), time.perf_counter() - start
     finally:
         chain.close()
@@ -198,7 +210,7 @@ def run_pad_loop(exp: Experiment, overrides: dict[str, dict], duration_s: float,
 
 
 # simulator node -> its in-process loop
-LOOPS = {"bottle_sim": run_bottle_loop, "pad_sim": run_pad_loop}
+LOOPS = {"bottle_sim": run_bottle_loop, "ball_sim": run_bottle_loop, "pad_sim": run_pad_loop}
 
 
 def run_in_process(plan: RunPlan, out: str | Path | None, runner: Runner, sets: list[str] = (),

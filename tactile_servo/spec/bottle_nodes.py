@@ -45,6 +45,9 @@ class TactileFeaturesParams:
     max_frames_before_layout: int = param(300, "frames kept while skin/layout has not arrived "
                                           "(older ones are dropped and counted)", low=0,
                                           high=100000, integer=True)
+    dimensions: int = param(1, "1: the contact along the skin and its velocity (paper 000); 2: "
+                            "also its velocity across (twist.twist.linear.y), the lateral "
+                            "position held without contact", choices=(1, 2), integer=True)
     features: FeatureConfig = field(default_factory=FeatureConfig)
     velocity: VelocityFilterConfig = field(default_factory=VelocityFilterConfig)
 
@@ -101,7 +104,7 @@ def feature_pipeline(params: TactileFeaturesParams, calibration: SkinCalibration
     """The features of a skin whose calibration and row sample offsets are known (from the
     ``skin/layout`` message in the node, from the simulator in process)."""
     return FeaturePipeline(ContactExtractor(calibration, params.features, sample_offsets_s),
-                           params.velocity)
+                           params.velocity, params.dimensions)
 
 
 def feature_gate(params: PidControllerParams | DdmpcControllerParams) -> FeatureGate:

@@ -33,10 +33,13 @@ __all__ = ["ExperimentConfig", "ProcessFault", "AnalysisConfig",
 @dataclass
 class AnalysisConfig:
     module: str = param("bottle", "the scenario's analysis (tactile_servo.analysis.<module>): "
-                        "reads the run back, scores it, plots it", choices=("bottle", "pad"))
+                        "reads the run back, scores it, plots it",
+                        choices=("bottle", "ball", "pad"))
     reference_param: str = param("", "the node parameter holding the set point the run is "
                                  "scored against, as node.param (one source of truth: the "
                                  "controller's own)")
+    reference_lateral_param: str = param("", "the same for the set point across the skin (the "
+                                         "ball; '' = 0)")
     settling_band_m: float = param(0.005, "band the error must stay within to count as settled",
                                    unit="m", low=0.0, high=1.0)
 
@@ -52,13 +55,22 @@ class DatasetCutConfig:
     order: int = param(0, "system order n; 0: from the data (the singular values of their "
                        "Hankel matrices, tactile_servo.core.bottle.system_order)", low=0, high=100,
                        integer=True)
-    outputs: int = param(2, "p: 2 = (c, c_dot), 1 = c", choices=(1, 2), integer=True)
+    outputs: int = param(2, "p: 2 = (c, c_dot), 1 = c; with two inputs 4 = (c, c_dot, l, "
+                         "l_dot)", choices=(1, 2, 4), integer=True)
+    inputs: int = param(1, "m: 1 = the tilt (the bottle), 2 = pitch and roll (the ball)",
+                        choices=(1, 2), integer=True)
     reference_m: float = param(0.13, "c_ref subtracted from c", unit="m", low=0.0, high=1.0)
+    reference_lateral_m: float = param(0.0, "l_ref subtracted from the lateral position l (two "
+                                       "inputs)", unit="m", low=-0.1, high=0.1)
     start_s: float = param(0.0, "window start (sim time)", unit="s", low=0.0)
     end_s: float = param(0.0, "window end (sim time; 0 = the end of the run)", unit="s",
                          low=0.0)
     horizon: int = param(50, "L, for the persistency-of-excitation check", low=1, high=2000,
                          integer=True)
+
+    def check(self):
+        if (self.inputs == 2) != (self.outputs == 4):
+            raise ConfigError("outputs", self.outputs, "4 with inputs 2, 1 or 2 with inputs 1")
 
 
 @dataclass

@@ -20,6 +20,8 @@ drawn again on its own (and on any machine) from the file alone. Every scenario 
         window_s: [3.0, 17.0]        # when they may come
         min_gap_s: 4.0               # apart at least this
         impulse_n_s: [0.01, 0.045]   # size, either sign
+        directions: along            # along (the bottle: +-x) or plane (the ball: any way on
+                                     # the skin, <param>.impulses_x_n_s / _y_n_s are set)
 
 **Disjoint sets by construction**: each set draws its scenarios' simulation seeds from its own
 range (``sim_seeds``); two sets whose ranges do not overlap can share no scenario, whatever
@@ -62,6 +64,9 @@ class Draw:
         return self.values[int(rng.integers(len(self.values)))]
 
 
+PUSH_DIRECTIONS = ("along", "plane")
+
+
 @dataclass(frozen=True)
 class PushDraws:
     param: str  # the disturbance config: <param>.times_s and <param>.impulses_n_s are set
@@ -69,6 +74,26 @@ class PushDraws:
     window_s: tuple[float, float]
     min_gap_s: float
     impulse_n_s: tuple[float, float]
+    directions: str = "along"  # along: +-x (impulses_n_s); plane: any way (impulses_x/y_n_s)
+
+    def values(self, rng: np.random.Generator) -> dict[str, list[float]]:
+        """The drawn pushes as the disturbance config's parameters (``<param>.<field>``)."""
+        if self.directions == "along":
+            times, impulses = self.sample(rng)
+            return {f"{self.param}.times_s": times, f"{self.param}.impulses_n_s": impulses}
+        times, sizes = self.sample(rng)
+        n = len(times)
+        # directions spread round the circle from a random start, each within a quarter of
+        # its share of it: n >= 2 pushes point in different directions
+        share = 2.0 * math.pi / max(n, 1)
+        angles = rng.uniform(0.0, 2.0 * math.pi) + share * np.arange(n) + \
+            rng.uniform(-0.25 * share, 0.25 * share, n)
+        size = np.abs(sizes)
+        return {f"{self.param}.times_s": times,
+                f"{self.param}.impulses_x_n_s": [round(float(v), 6)
+                                                 for v in size * np.cos(angles)],
+                f"{self.param}.impulses_y_n_s": [round(float(v), 6)
+                                                 for v in size * np.sin(angles)]}
 
     def sample(self, rng: np.random.Generator) -> tuple[list[float], list[float]]:
         """Push times (sorted, at least ``min_gap_s`` apart, in the window) and impulses (sizes
@@ -117,9 +142,7 @@ class ScenarioSet:
         sim_seed = int(rng.integers(self.sim_seeds[0], self.sim_seeds[1] + 1))
         values: dict[str, Any] = {d.param: d.sample(rng) for d in self.draws}
         if self.pushes is not None:
-            times, impulses = self.pushes.sample(rng)
-            values[f"{self.pushes.param}.times_s"] = times
-            values[f"{self.pushes.param}.impulses_n_s"] = impulses
+            values.update(self.pushes.values(rng))
         return Scenario(self.name, index, sim_seed, values)
 
     def scenarios(self, count: int | None = None) -> list[Scenario]:
@@ -204,6 +227,10 @@ def load_scenario_set(path: str | Path) -> ScenarioSet:
         if c[0] < 0 or (c[1] - 1) * gap > window[1] - window[0]:
             raise ConfigError(f"{w}.count", p.get("count"), f"counts >= 0 whose pushes fit "
                                                             f"{gap} s apart in the window")
+        directions = p.get("directions", "along")
+        if directions not in PUSH_DIRECTIONS:
+            raise ConfigError(f"{w}.directions", directions, f"one of {list(PUSH_DIRECTIONS)}")
         pushes = PushDraws(_node_param(f"{w}.param", p.get("param", "")), c, window,
-                           float(gap), _pair(f"{w}.impulse_n_s", p.get("impulse_n_s")))
+                           float(gap), _pair(f"{w}.impulse_n_s", p.get("impulse_n_s")),
+                           directions)
     return ScenarioSet(name, seed, sim_seeds, count, draws, pushes, path)

@@ -3,8 +3,11 @@
 Bottle experiments (paper 000, section IV; below); pad experiments (paper 001: the experiments'
 ``analysis.module`` is ``pad``) get a table with one row per run (steps matched, failed step, time
 to complete, NCC at the switches, path error, contact force; ``DIR/comparison.md``) and the
-desired step over time of every run (``DIR/steps.png``). The experiments compared must share
-their analysis module.
+desired step over time of every run (``DIR/steps.png``). Ball experiments (two-dimensional
+servoing, ``analysis.module: ball``) get the ball's table (runs kept, distance from the set
+point, both commands' total variation) and ``DIR/trajectory_<experiment>.png``, the contact
+point's path of every run on the skin's outline. The experiments compared must share their
+analysis module.
 
 Runs every experiment on every seed (same noise, same pushes: the seed and the experiment files'
 scenario are the same), keeps each run in ``DIR/<experiment name>/seed-<k>/`` (metrics.json, bag,
@@ -23,7 +26,11 @@ from tactile_servo.paths import resolve_config_path
 from tactile_servo.run import add_driver_arguments, add_seeds_argument, run
 from tactile_servo.spec.experiment import load_experiment
 from tactile_servo.spec.scenarios import load_scenario_set
-from tactile_servo.studies.comparison import (aggregate, bottle_figures, bottle_markdown,
+from tactile_servo.analysis.ball import reference_lateral
+from tactile_servo.analysis.ball_plots import LAYOUT_PARAM
+from tactile_servo.core.skin_layout import SkinLayout
+from tactile_servo.studies.comparison import (BALL_METRICS, aggregate, ball_figures,
+                                              ball_markdown, bottle_figures, bottle_markdown,
                                               metrics_figure, pad_figures, pad_markdown,
                                               scenario_figure)
 from tactile_servo.studies.sweep import run_sweep
@@ -64,6 +71,11 @@ def compare(experiments: list[str], seeds: list[int], out: str | Path,
         (out / "comparison.md").write_text(pad_markdown(names, runs, seeds, sets))
         result["figures"] = pad_figures(out, names, seeds, runs)
         return result
+    if modules == {"ball"}:
+        folders = {n: [(f"seed {s}", out / n / f"seed-{s}") for s in seeds] for n in names}
+        return _ball_result(out, names, experiments, exps, runs, folders,
+                            f"Seeds {', '.join(map(str, seeds))}; mean (min .. max) over seeds.",
+                            sets, {"seeds": seeds})
     summary = {n: aggregate(runs[n]) for n in names}
     result = {"seeds": seeds, "experiments": {n: str(p) for n, p in zip(names, experiments)},
               "sets": list(sets),
@@ -91,17 +103,30 @@ def compare_on_scenarios(experiments: list[str], scenarios: str, count: int | No
     if len(set(names)) != len(names) or len(modules) != 1:
         raise ValueError(f"--scenarios compares experiments of one kind (bottle or pad) and "
                          f"different names, got {names} ({sorted(modules)})")
-    runs, failed, ids = {}, {}, []
+    runs, failed, ids, rows = {}, {}, [], {}
     for path, exp in zip(experiments, exps):
         mine = [s for s in sets if s.partition(".")[0] in exp.nodes]
         result = run_sweep(path, scenario_set, out / exp.name, count=count, grid={},
                            driver=driver, workers=workers, scheduler=scheduler, sets=mine)
+        rows[exp.name] = result.rows
         runs[exp.name] = [r["metrics"] for r in result.rows if r["status"] == "ok"]
         failed[exp.name] = [r["run_id"] for r in result.rows if r["status"] != "ok"]
         ids = [r["task"].scenario["index"] for r in result.rows]
     if modules == {"pad"}:
         return _pad_scenarios_result(out, scenarios, scenario_set.name, names, experiments,
                                      runs, failed, ids, sets)
+    if modules == {"ball"}:
+        label = (f"{len(ids)} scenarios of {scenario_set.name} ({scenarios}); mean (min .. max) "
+                 f"over scenarios." + "".join(f" {n}: {len(f)} runs failed ({', '.join(f[:5])})."
+                                              for n, f in failed.items() if f))
+        folders = {n: [(r["run_id"], out / n / "runs" / r["run_id"]) for r in rows[n]
+                       if r["status"] == "ok"] for n in names}
+        result = _ball_result(out, names, experiments, exps, runs, folders, label, sets,
+                              {"scenarios": scenarios, "count": len(ids),
+                               "failed_runs": failed})
+        scenario_figure(out, names, runs)
+        result["figures"].append("scenarios.png")
+        return result
     summary = {n: aggregate(runs[n]) for n in names if runs[n]}
     n_cases = len(ids)
     label = (f"{n_cases} scenarios of {scenario_set.name} ({scenarios}); mean (min .. max) over "
@@ -116,6 +141,26 @@ def compare_on_scenarios(experiments: list[str], scenarios: str, count: int | No
                                                  [], sets, label))
     scenario_figure(out, names, runs)
     result["figures"] = ["scenarios.png"]
+    return result
+
+
+def _ball_result(out: Path, names: list[str], experiments: list[str], exps: list, runs: dict,
+                 folders: dict, cases: str, sets, extra: dict) -> dict:
+    """The ball's table and figures, over seeds or scenarios."""
+    summary = {n: aggregate(runs[n], BALL_METRICS) for n in names if runs[n]}
+    result = {**extra, "experiments": dict(zip(names, map(str, experiments))),
+              "sets": list(sets), "summary": summary, "runs": runs}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "comparison.json").write_text(json.dumps(result, indent=2))
+    (out / "comparison.md").write_text(ball_markdown([n for n in names if n in summary],
+                                                     summary, cases, sets))
+    first = exps[0]
+    layout = SkinLayout.load(resolve_config_path(first.param(LAYOUT_PARAM,
+                                                             "skin/forearm_layout.yaml")))
+    reference = {n: runs[n][0]["reference_m"] for n in names if runs[n]}
+    lateral = {e.name: reference_lateral(e) for e in exps}
+    result["figures"] = ball_figures(out, {n: folders[n] for n in reference}, layout,
+                                     reference, lateral)
     return result
 
 

@@ -7,21 +7,30 @@ from pathlib import Path
 
 import numpy as np
 
+from tactile_servo.analysis.ball_plots import plot_trajectory
 from tactile_servo.analysis.bottle import run_series
 from tactile_servo.analysis.pad import STEPS_FILE
+from tactile_servo.studies.objective import fell
 
-__all__ = ["METRICS", "aggregate", "bottle_markdown", "bottle_figures", "metrics_figure",
-           "scenario_figure", "pad_markdown", "pad_figures"]
+__all__ = ["METRICS", "BALL_METRICS", "aggregate", "bottle_markdown", "bottle_figures",
+           "metrics_figure", "scenario_figure", "ball_markdown", "ball_figures", "pad_markdown",
+           "pad_figures"]
 
 METRICS = ("bottle_fell", "time_on_skin_s", "rms_position_error_m", "max_abs_position_error_m",
            "oscillation_rms_m", "steady_error_m", "command_total_variation_rad",
            "command_total_variation_common_rate_rad", "realtime_factor")
+# the ball's (tactile_servo.core.ball.metrics): the error is the distance in the skin plane
+BALL_METRICS = ("fell", "time_on_skin_s", "rms_position_error_m", "max_abs_position_error_m",
+                "rms_along_m", "rms_across_m", "command_total_variation_rad",
+                "pitch_total_variation_rad", "roll_total_variation_rad",
+                "command_total_variation_common_rate_rad", "realtime_factor")
 
 
-def aggregate(runs: list[dict]) -> dict:
-    """A bottle experiment's runs summed up: falls, and per metric mean, min and max."""
-    out = {"runs": len(runs), "falls": int(sum(bool(r["bottle_fell"]) for r in runs))}
-    for key in METRICS[1:]:
+def aggregate(runs: list[dict], keys: tuple[str, ...] = METRICS) -> dict:
+    """A balancing experiment's runs summed up: falls, and per metric (``keys`` after the
+    first, the fall flag) mean, min and max."""
+    out = {"runs": len(runs), "falls": int(sum(fell(r) for r in runs))}
+    for key in keys[1:]:
         # older metrics files lack the newer keys; a run without quiet samples has NaN
         v = np.array([r.get(key, math.nan) for r in runs], dtype=float)
         v = v[np.isfinite(v)]
@@ -37,6 +46,23 @@ def aggregate(runs: list[dict]) -> dict:
                               "settled": len(settle),
                               "pushes": sum(len(r.get("settling_time_s", [])) for r in runs)}
     return out
+
+
+def _metric_rows(names: list[str], summary: dict, units: dict[str, tuple[str, float]],
+                 settling_label: str) -> list[str]:
+    """Table rows: each metric's mean (min .. max) in its unit, then the settling after pushes."""
+    lines = []
+    for key, (label, k) in units.items():
+        cells = [f"{k * summary[n][key]['mean']:.3g} ({k * summary[n][key]['min']:.3g} .. "
+                 f"{k * summary[n][key]['max']:.3g})" for n in names]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    cells = []
+    for n in names:
+        st = summary[n]["settling_time_s"]
+        cells.append(f"{st['mean']:.3g} s (max {st['max']:.3g}; {st['settled']}/{st['pushes']} "
+                     f"settled)" if st["settled"] else f"none of {st['pushes']} settled")
+    lines.append(f"| {settling_label} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def bottle_markdown(names: list[str], summary: dict, seeds: list[int], sets=(),
@@ -56,16 +82,7 @@ def bottle_markdown(names: list[str], summary: dict, seeds: list[int], sets=(),
              "command_total_variation_common_rate_rad": ("command TV at 50 Hz [rad]", 1.0),
              "time_on_skin_s": ("time on the skin [s]", 1.0),
              "realtime_factor": ("real-time factor", 1.0)}
-    for key, (label, k) in units.items():
-        cells = [f"{k * summary[n][key]['mean']:.3g} ({k * summary[n][key]['min']:.3g} .. "
-                 f"{k * summary[n][key]['max']:.3g})" for n in names]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    cells = []
-    for n in names:
-        st = summary[n]["settling_time_s"]
-        cells.append(f"{st['mean']:.3g} s (max {st['max']:.3g}; {st['settled']}/{st['pushes']} "
-                     f"settled)" if st["settled"] else f"none of {st['pushes']} settled")
-    lines.append("| settling after a push | " + " | ".join(cells) + " |")
+    lines += _metric_rows(names, summary, units, "settling after a push")
     cells = [f"{1e3 * summary[n]['overshoot_m']['mean']:.3g} mm (max "
              f"{1e3 * summary[n]['overshoot_m']['max']:.3g})" if summary[n]["overshoot_m"]["pushes"]
              else "-" for n in names]
@@ -144,7 +161,7 @@ def scenario_figure(out: Path, names: list[str], runs: dict) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
     for n in names:
-        ok = [r for r in runs[n] if not r["bottle_fell"]]
+        ok = [r for r in runs[n] if not fell(r)]
         axes[0].scatter([1e3 * r["rms_position_error_m"] for r in ok],
                         [r["command_total_variation_rad"] for r in ok], s=14,
                         label=f"{n} ({len(runs[n]) - len(ok)} falls)")
@@ -152,13 +169,49 @@ def scenario_figure(out: Path, names: list[str], runs: dict) -> None:
     axes[0].set_ylabel("command total variation [rad]")
     axes[0].set_title("each scenario (falls left out)")
     axes[0].legend(fontsize=8)
-    axes[1].boxplot([[1e3 * r["rms_position_error_m"] for r in runs[n] if not r["bottle_fell"]]
+    axes[1].boxplot([[1e3 * r["rms_position_error_m"] for r in runs[n] if not fell(r)]
                      or [np.nan] for n in names], tick_labels=names)
     axes[1].set_ylabel("RMS position error [mm]")
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.savefig(out / "scenarios.png", dpi=100)
     plt.close(fig)
+
+
+def ball_markdown(names: list[str], summary: dict, cases: str, sets=()) -> str:
+    """The table of a ball comparison: falls, the distance from the set point, both commands'
+    total variation, settling after the pushes."""
+    lines = [cases + (f" Overrides: {', '.join(sets)}." if sets else ""), "",
+             "| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    lines.append("| kept 20 s (no fall) | " + " | ".join(
+        f"{summary[n]['runs'] - summary[n]['falls']} / {summary[n]['runs']} "
+        f"({100.0 * (summary[n]['runs'] - summary[n]['falls']) / max(summary[n]['runs'], 1):.0f} %)"
+        for n in names) + " |")
+    units = {"time_on_skin_s": ("time on the skin [s]", 1.0),
+             "rms_position_error_m": ("RMS distance from the set point [mm]", 1e3),
+             "max_abs_position_error_m": ("max distance [mm]", 1e3),
+             "rms_along_m": ("RMS error along [mm]", 1e3),
+             "rms_across_m": ("RMS error across [mm]", 1e3),
+             "command_total_variation_rad": ("command total variation, pitch + roll [rad]", 1.0),
+             "pitch_total_variation_rad": ("pitch total variation [rad]", 1.0),
+             "roll_total_variation_rad": ("roll total variation [rad]", 1.0),
+             "command_total_variation_common_rate_rad": ("command TV at 50 Hz [rad]", 1.0),
+             "realtime_factor": ("real-time factor", 1.0)}
+    lines += _metric_rows(names, summary, units, "settling after a push (distance)")
+    return "\n".join(lines) + "\n"
+
+
+def ball_figures(out: Path, runs: dict[str, list[tuple[str, Path]]], layout, reference: dict,
+                 reference_lateral: dict) -> list[str]:
+    """``trajectory_<experiment>.png`` per experiment: the contact point's path of its runs on
+    the skin's outline (from each run folder's bag or series file)."""
+    names = []
+    for n, folders in runs.items():
+        series = [(label, run_series(folder)) for label, folder in folders]
+        name = f"trajectory_{n}.png"
+        plot_trajectory(series, layout, reference[n], reference_lateral[n], out / name)
+        names.append(name)
+    return names
 
 
 COMPARE_KEYS = ("steps_matched", "steps_total", "tracked_y_m", "failed_step",

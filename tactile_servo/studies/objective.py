@@ -3,7 +3,13 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["objective", "pad_objective"]
+__all__ = ["objective", "pad_objective", "fell"]
+
+
+def fell(metrics: dict) -> bool:
+    """Whether a balancing run lost its body: the bottle's ``bottle_fell``, the ball's
+    ``fell``."""
+    return bool(metrics.get("bottle_fell", metrics.get("fell")))
 
 
 def objective(rows: list[dict]) -> float:
@@ -16,14 +22,14 @@ def objective(rows: list[dict]) -> float:
     if any(r["status"] == "ok" and "steps_total" in r["metrics"] for r in rows):
         return pad_objective(rows)
 
-    def fell(r):
-        return r["status"] != "ok" or r["metrics"].get("bottle_fell")
+    def lost(r):
+        return r["status"] != "ok" or fell(r["metrics"])
 
-    falls = [r for r in rows if fell(r)]
+    falls = [r for r in rows if lost(r)]
     off = [1.0 if r["status"] != "ok" else
            1.0 - r["metrics"]["time_on_skin_s"] / max(r["metrics"]["duration_s"], 1e-9)
            for r in falls]
-    rms = [r["metrics"]["rms_position_error_m"] for r in rows if not fell(r)]
+    rms = [r["metrics"]["rms_position_error_m"] for r in rows if not lost(r)]
     soon = float(np.mean(off)) if off else 0.0
     error = min(float(np.mean(rms)) / 0.1, 1.0) if rms else 1.0
     return len(falls) + 0.5 * soon + 0.4999 * error

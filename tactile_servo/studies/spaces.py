@@ -18,7 +18,9 @@ class Space:
     """A dimension of a random or Bayesian search: a float range (``log``: uniform in its
     logarithm), ``integer``: the whole numbers of the range, or ``choices``: one of these values.
     ``linked`` (choices only): other parameters set with the choice, one value per choice, e.g.
-    the dataset that goes with a control rate."""
+    the dataset that goes with a control rate. A ``param`` of several names joined by ``+``
+    (``a.x+a.y``) is one dimension that sets all of them to its value (the ball's two loops
+    tuned with one set of gains)."""
 
     param: str
     low: float = 0.0
@@ -35,8 +37,8 @@ class Space:
                                  f"choice ({len(self.choices)})")
 
     def point_values(self, value) -> dict:
-        """``{param: value}`` and the linked parameters' values for it."""
-        out = {self.param: value}
+        """``{param: value}`` (each of a ``+``-joined param) and the linked parameters' values."""
+        out = {name: value for name in self.param.split("+")}
         if self.choices:
             k = self.choices.index(value)
             out.update({param: values[k] for param, values in self.linked})
@@ -70,7 +72,7 @@ def _split_values(text: str) -> list[str]:
 
 def parse_space(items: Iterable[str]) -> list[Space]:
     """``node.param=low:high`` with an optional ``:log`` or ``:int``, or
-    ``node.param=choice:v1,v2,...`` (values in YAML)."""
+    ``node.param=choice:v1,v2,...`` (values in YAML); ``node.a+node.b=...`` sets both."""
     out = []
     for item in items:
         key, sep, rng = item.partition("=")

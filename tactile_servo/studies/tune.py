@@ -29,13 +29,18 @@ import yaml
 
 from tactile_servo.paths import config_dir, resolve_config_path
 from tactile_servo.spec.scenarios import load_scenario_set
-from tactile_servo.studies.objective import objective
+from tactile_servo.studies.objective import fell, objective
 from tactile_servo.studies.spaces import Space, parse_space
 from tactile_servo.studies.sweep import run_sweep
 
 __all__ = ["SPACES", "EXPERIMENTS", "tune", "main"]
 
-EXPERIMENTS = {"pid": "experiments/bottle_pid.yaml", "ddmpc": "experiments/bottle_ddmpc.yaml"}
+EXPERIMENTS = {"pid": "experiments/bottle_pid.yaml", "ddmpc": "experiments/bottle_ddmpc.yaml",
+               "ball_pid": "experiments/ball_pid.yaml",
+               "ball_ddmpc": "experiments/ball_ddmpc.yaml"}
+# each controller's training set (the first --count of it)
+TRAINING = {"pid": "scenarios/bottle_train.yaml", "ddmpc": "scenarios/bottle_train.yaml",
+            "ball_pid": "scenarios/ball_train.yaml", "ball_ddmpc": "scenarios/ball_train.yaml"}
 
 # What is searched, on the same budget for both; neither searches the features (one tactile
 # velocity for both, the paper's FIR: config/experiments/base/bottle_250hz.yaml). The PID as paper
@@ -59,6 +64,21 @@ SPACES: dict[str, list[Space]] = {
                           # per step at 250 Hz: 0.25 to 2 rad/s, the PID's rate limit range
                           "ddmpc_controller.controller.ddmpc.du_max_rad=0.001:0.008:log"]),
 }
+# The ball (two axes): the same spaces, each value shared by both axes (the DDMPC's weights
+# act on both position / velocity pairs alike; the PID's two loops get one set of gains).
+_BALL_PID = "ball_pid_controller.pid"
+SPACES["ball_pid"] = parse_space(
+    [f"{_BALL_PID}.along.{k}+{_BALL_PID}.across.{k}={r}" for k, r in (
+        ("kp", "1.0:12.0"), ("ki", "0.0:6.0"), ("kd", "0.1:3.0:log"), ("limit_rad", "0.05:0.25"),
+        ("rate_limit_rad_s", "0.25:2.0:log"))])
+SPACES["ball_ddmpc"] = parse_space(
+    [s.replace("ddmpc_controller.", "ball_ddmpc_controller.", 1)
+     for s in ("ddmpc_controller.controller.ddmpc.q_velocity=0.01:1.0:log",
+               "ddmpc_controller.controller.ddmpc.r_input=1.0:300.0:log",
+               "ddmpc_controller.controller.ddmpc.lambda_h=100.0:10000.0:log",
+               "ddmpc_controller.controller.ddmpc.lambda_sigma=100.0:100000.0:log",
+               "ddmpc_controller.controller.ddmpc.u_max_rad=0.05:0.25",
+               "ddmpc_controller.controller.ddmpc.du_max_rad=0.001:0.008:log")])
 
 
 def _pareto(points: np.ndarray) -> np.ndarray:
@@ -73,7 +93,7 @@ def point_summary(rows: list[dict], j: int) -> dict:
     mine = [r for r in rows if r["task"].point["point"] == j]
     ok = [r["metrics"] for r in mine if r["status"] == "ok"]
     return {"point": j, "runs": len(mine), "failed_runs": len(mine) - len(ok),
-            "falls": sum(bool(m["bottle_fell"]) for m in ok),
+            "falls": sum(fell(m) for m in ok),
             "mean_time_on_skin_s": float(np.mean([m["time_on_skin_s"] for m in ok]))
             if ok else None,
             "mean_rms_position_error_m": float(np.mean([m["rms_position_error_m"] for m in ok]))
@@ -125,11 +145,12 @@ def plot_pareto(summaries: list[dict], best: int, title: str, path: Path) -> Non
 
 
 def tune(controller: str, out: str | Path, *, budget: int, count: int, search_seed: int = 0,
-         scenarios: str = "scenarios/bottle_train.yaml", workers: int | None = None,
+         scenarios: str | None = None, workers: int | None = None,
          scheduler: str | None = None, write: bool = False, progress: bool = True,
          sets: list[str] = ()) -> dict:
     out = Path(out)
     experiment = EXPERIMENTS[controller]
+    scenarios = scenarios or TRAINING[controller]
     train = load_scenario_set(resolve_config_path(scenarios))
     result = run_sweep(experiment, train, out, count=count, space=SPACES[controller],
                        search="bayes", budget=budget, search_seed=search_seed, workers=workers,
@@ -185,10 +206,13 @@ def write_tuned(path: Path, experiment: str, values: dict, record: dict) -> None
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("controller", choices=sorted(EXPERIMENTS),
-                        help="the controller to tune (its experiment: bottle_<controller>.yaml)")
+                        help="the controller to tune (its experiment: bottle_<controller>.yaml, "
+                             "ball_pid.yaml, ball_ddmpc.yaml)")
     parser.add_argument("--budget", type=int, default=200, help="runs the search may spend")
     parser.add_argument("--count", type=int, default=10, help="training scenarios per point")
-    parser.add_argument("--scenarios", default="scenarios/bottle_train.yaml")
+    parser.add_argument("--scenarios", default=None,
+                        help="training set (default: bottle_train.yaml, ball_train.yaml for "
+                             "the ball)")
     parser.add_argument("--search-seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS")

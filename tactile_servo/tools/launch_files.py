@@ -41,6 +41,8 @@ SHARE = f"$(find-pkg-share {PACKAGE})"
 LAUNCHED = {
     "experiments/bottle_pid.yaml": "lockstep",
     "experiments/bottle_ddmpc.yaml": "lockstep",
+    "experiments/ball_pid.yaml": "lockstep",
+    "experiments/ball_ddmpc.yaml": "lockstep",
     "experiments/jacobian_object1.yaml": "lockstep",
     "experiments/jacobian_object2.yaml": "lockstep",
     "experiments/live/bottle_ddmpc_live.yaml": "realtime",

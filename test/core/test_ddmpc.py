@@ -106,9 +106,10 @@ def test_steps_are_within_limits_and_fall_back_without_nan():
         u_past = np.full(3, last)
         y_past = np.full((3, 2), 0.5 if k < 11 else np.nan)
         step = ctrl.step(u_past, y_past)
-        assert np.isfinite(step.u) and abs(step.u) <= 0.1 + 1e-12
-        assert abs(step.u - last) <= 0.02 + 1e-12
-        last = step.u
+        u = float(step.u[0])
+        assert np.isfinite(u) and abs(u) <= 0.1 + 1e-12
+        assert abs(u - last) <= 0.02 + 1e-12
+        last = u
         statuses.append(step.status)
     # a solve every 3rd step, its plan in between; step 11 would replay the plan of step 9,
     # but its input is NaN: that is caught first, never passed off as a planned input
@@ -142,20 +143,20 @@ def test_solver_failure_and_time_budget_fall_back_to_the_last_plan(solver):
     first = ctrl.step(u_past, y_past)
     assert first.ok and first.status is StepStatus.SOLVED
     assert first.solver_status == SOLVED[solver]
-    plan = list(first.planned_u)
+    plan = first.planned_u[:, 0]
     ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5)  # no solve is that fast
-    late = ctrl.step(np.full(3, first.u), y_past)
+    late = ctrl.step(np.full(3, first.u[0]), y_past)
     assert not late.ok and late.status is StepStatus.FALLBACK_OVER_TIME_BUDGET
     assert late.solver_status == SOLVED[solver]  # solved, but too late
-    assert late.u == pytest.approx(np.clip(plan[1], first.u - 0.02, first.u + 0.02))
+    assert late.u[0] == pytest.approx(np.clip(plan[1], first.u[0] - 0.02, first.u[0] + 0.02))
     ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5, enforce_time_budget=False)
-    used = ctrl.step(np.full(3, late.u), y_past)
+    used = ctrl.step(np.full(3, late.u[0]), y_past)
     assert used.ok and used.status is StepStatus.SOLVED_OVER_TIME_BUDGET
     failing = Ddmpc(data, DdmpcConfig(**base, max_iter=1), [0.0], [0.0, 0.0])
     step = failing.step(u_past, y_past)
     assert not step.ok and step.status is StepStatus.FALLBACK_SOLVER_FAILED
-    assert step.solver_status != SOLVED[solver] and np.isfinite(step.u)
-    assert abs(step.u) <= 0.02 + 1e-12  # no plan yet: towards u^s at the rate limit
+    assert step.solver_status != SOLVED[solver] and np.all(np.isfinite(step.u))
+    assert abs(step.u[0]) <= 0.02 + 1e-12  # no plan yet: towards u^s at the rate limit
 
 
 def test_daqp_solves_the_same_qp_as_proxsuite():
@@ -176,10 +177,10 @@ def test_daqp_solves_the_same_qp_as_proxsuite():
         # solved, possibly over the time budget on a loaded machine (not enforced here)
         assert a.ok and b.ok and b.solver_status == "DAQP_SOLVED"
         assert b.status in (StepStatus.SOLVED, StepStatus.SOLVED_OVER_TIME_BUDGET)
-        assert b.u == pytest.approx(a.u, abs=1e-6)
+        assert b.u[0] == pytest.approx(a.u[0], abs=1e-6)
         assert np.abs(b.planned_u - a.planned_u).max() < 1e-5
         active += np.isclose(np.abs(a.planned_u), 0.1).any()
-        u = np.r_[u[1:], a.u]
+        u = np.r_[u[1:], a.u[0]]
     assert active > 0  # some plans rest on the input bound
 
 
@@ -203,3 +204,70 @@ def test_daqp_runs_are_reproducible_from_process_to_process():
     digests = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                               check=True).stdout for _ in range(3)}
     assert len(digests) == 1, digests
+
+
+def two_input_dataset(rng, N=300, n=4, eps=0.005):
+    """A random stable system with m = 2 inputs and p = 4 outputs (the ball's shape)."""
+    system = random_lti(rng, n=n, m=2, p=4)
+    u = rng.uniform(-0.2, 0.2, size=(N, 2))
+    y = simulate(system, u, np.zeros(n)) + rng.uniform(-eps, eps, size=(N, 4))
+    return Dataset(u, y, 250.0, n, eps, "test m=2"), system
+
+
+@pytest.mark.parametrize("solver", sorted(SOLVED))
+def test_two_inputs_solve_the_same_qp_as_osqp_and_keep_each_channel_in_its_limits(solver):
+    """m = 2: the stacked Hankel rows, per-channel box and rate limits and the terminal input
+    constraint, against OSQP on the same matrices; then a closed loop on the system itself."""
+    rng = np.random.default_rng(21)
+    data, system = two_input_dataset(rng)
+    cfg = DdmpcConfig(horizon=12, data_length=300, du_max_rad=0.03, u_max_rad=0.15,
+                      lambda_h=1.0, lambda_sigma=1e3, eps_abs=1e-9, solver=solver,
+                      enforce_time_budget=False)
+    ctrl = Ddmpc(data, cfg, [0.0, 0.0], np.zeros(4))
+    assert ctrl.m == 2 and ctrl.A.shape[0] == 2 * 2 * 4 and ctrl.C.shape[0] == 2 * 2 * 12
+    u_past = rng.uniform(-0.1, 0.1, (4, 2))
+    y_past = simulate(system, u_past, rng.normal(size=4) * 0.3)
+    h, status, _, _ = ctrl.solve(u_past, y_past)
+    assert status == SOLVED[solver]
+    P, g, A, b, C, lo, hi = ctrl.qp_matrices(u_past, y_past)
+    ref_solver = osqp.OSQP()
+    ref_solver.setup(sparse.csc_matrix(P), g, sparse.csc_matrix(np.vstack([A, C])),
+                     np.concatenate([b, lo]), np.concatenate([b, hi]), eps_abs=1e-10,
+                     eps_rel=1e-10, max_iter=200000, polishing=True, verbose=False)
+    ref = ref_solver.solve(raise_error=False)
+    assert ref.info.status == "solved"
+    assert np.abs(ctrl.Hu @ h - ctrl.Hu @ ref.x).max() < 1e-5
+    planned, _, _ = ctrl.predict(h, y_past)
+    assert planned.shape == (12, 2)
+    assert np.abs(planned[-4:]).max() < 1e-6  # terminal constraint (9): u = u^s = 0
+    # closed loop from a disturbed state: bounded, rate-limited, back towards y^s = 0
+    A_, B_, C_, D_ = system
+    x = rng.normal(size=4) * 0.5
+    us, ys = list(u_past), []
+    for _ in range(4):
+        ys.append(C_ @ x + D_ @ np.zeros(2))
+        x = A_ @ x
+    us = [np.zeros(2)] * 4
+    last = np.zeros(2)
+    first_norm = np.linalg.norm(ys[-1])
+    for _ in range(60):
+        step = ctrl.step(np.array(us[-4:]), np.array(ys[-4:]))
+        assert step.u.shape == (2,) and np.all(np.isfinite(step.u))
+        assert np.all(np.abs(step.u) <= 0.15 + 1e-12)
+        assert np.all(np.abs(step.u - last) <= 0.03 + 1e-12)
+        last = step.u
+        ys.append(C_ @ x + D_ @ step.u)
+        x = A_ @ x + B_ @ step.u
+        us.append(step.u)
+    assert np.linalg.norm(ys[-1]) < 0.1 * first_norm
+
+
+def test_two_inputs_fall_back_per_channel_towards_the_equilibrium():
+    rng = np.random.default_rng(22)
+    data, _ = two_input_dataset(rng)
+    cfg = DdmpcConfig(horizon=12, data_length=300, du_max_rad=0.02, u_max_rad=0.15)
+    ctrl = Ddmpc(data, cfg, [0.05, -0.05], np.zeros(4))
+    ctrl.set_last_input([0.0, 0.0])
+    step = ctrl.step(np.zeros((4, 2)), np.full((4, 4), np.nan))
+    assert step.status is StepStatus.FALLBACK_BAD_INPUT
+    assert step.u.tolist() == pytest.approx([0.02, -0.02])  # each at its rate limit

@@ -515,3 +515,30 @@ def test_the_chain_with_intra_process_delivery_equals_in_process(tmp_path):
         assert counts[topic] == 750, (topic, counts)
     log = (tmp_path / "chain" / "logs" / "chain.log").read_text()
     assert "intra-process: /tactile/features from tactile_features to ddmpc_controller" in log
+
+
+BALL_PUSH = ["ball_sim.sim.world.disturbance.times_s=[1.0]",
+             "ball_sim.sim.world.disturbance.impulses_x_n_s=[0.003]",
+             "ball_sim.sim.world.disturbance.impulses_y_n_s=[-0.003]"]
+
+
+@pytest.mark.parametrize("name", ["ball_pid", "ball_ddmpc"])
+def test_the_ball_through_the_graph_equals_in_process(tmp_path, name):
+    """The two-dimensional servo, one pipeline, two drivers: the graph's metrics equal the
+    in-process loop's to the last digit on a run with a push across and along; the bag (with
+    the roll command and the lateral velocity in it) reads with rosbags and mcap_ros2."""
+    from tactile_servo.analysis.bottle import series_from_bag
+
+    path = f"config/experiments/{name}.yaml"
+    graph = run(path, tmp_path / "graph", seed=2, duration_s=3.0, sets=BALL_PUSH)
+    in_process = run(path, tmp_path / "in_process", driver="in-process", seed=2,
+                     duration_s=3.0, sets=BALL_PUSH)
+    assert graph["layout"] == "processes" and in_process["layout"] == "in-process"
+    assert not graph["fell"] and graph["max_abs_position_error_m"] > 0.002  # pushed
+    _same(graph, in_process, 0.0, 0.0)
+    bag = tmp_path / "graph" / "bag"
+    _bag_reads_with_rosbags_and_mcap_ros2(bag)
+    s = series_from_bag(bag)
+    assert len(s.roll) == len(s.alpha) > 700 and np.all(np.isfinite(s.roll))
+    assert np.abs(s.roll).max() > 0.0 and np.abs(s.vl_meas).max() > 0.0
+    assert np.abs(s.l_true).max() > 0.001  # the push across moved it

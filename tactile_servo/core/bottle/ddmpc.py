@@ -38,7 +38,13 @@ What remains is a dense QP in ``h`` (or ``z``) alone: Hessian, equality matrix a
 only on the data and the weights and are built once; each step only changes the linear term (the
 past outputs' targets) and the equality right-hand side (past inputs), and the solver warm-starts
 from the previous solution (:mod:`tactile_servo.core.bottle.qp_solvers`: DAQP or proxsuite). Inputs
-``U``: box ``|u| <= u_max`` and rate ``|u_k - u_k-1| <= du_max``.
+``U``: box ``|u| <= u_max`` and rate ``|u_k - u_k-1| <= du_max``, per input channel.
+
+**Several inputs** (``m > 1``, beyond the paper's experiment: its section V says the method extends
+to more dimensions with the same theory): the Hankel matrices stack the ``m`` channels per sample
+(block rows, as eq. 5 writes them), ``R = r_input I``, the box and rate limits hold on every
+channel and the outputs are ``m`` (position, velocity) pairs weighted ``q_position`` /
+``q_velocity`` in turn.
 
 **Choices on the bottle** (README "DDMPC"): the paper's L = 50, N = 200 and 250 Hz (every
 frame) are kept (``config/experiments/bottle_ddmpc.yaml``), outputs are normalised
@@ -159,14 +165,14 @@ class StepStatus(enum.Enum):
 class DdmpcStep:
     """One control step's result and diagnostics."""
 
-    u: float  # the input to apply now
+    u: np.ndarray  # (m,) the input to apply now
     ok: bool  # solved in time; False: the previous plan (or u^s) is applied (fallback)
     status: StepStatus
     solver_status: str  # proxsuite's own status of this step's solve ("" without a solve)
     iterations: int
     solve_time_s: float
     predicted_y: np.ndarray  # (L, p) predicted outputs (empty on fallback)
-    planned_u: np.ndarray  # (L,) planned inputs
+    planned_u: np.ndarray  # (L, m) planned inputs
     max_abs_sigma: float
     slack_ratio: float  # max|sigma| / (eps_bar (1 + ||h||_1)): > 1 violates bound (10)
 
@@ -190,8 +196,6 @@ class Ddmpc:
         u_p = np.asarray(dataset.u[-N:], dtype=float).reshape(N, -1)
         y_p = np.asarray(dataset.y[-N:], dtype=float).reshape(N, -1)
         self.m, self.p, self.n, self.L = u_p.shape[1], y_p.shape[1], n, L
-        if self.m != 1:
-            raise DatasetError(f"this controller handles one input, the data has {self.m}")
         if config.steps_per_solve > n:
             raise ConfigError("steps_per_solve", config.steps_per_solve,
                               f"at most the order n = {n}")
@@ -206,7 +210,7 @@ class Ddmpc:
             raise ConfigError("y_scale", list(self.y_scale), "every scale must be > 0")
         self.eps_bar = float(np.max(dataset.eps_bar / self.y_scale))  # normalised noise bound
         D = L + n
-        self.Hu = hankel(u_p, D)  # (D, c)
+        self.Hu = hankel(u_p, D)  # (m D, c)
         self.Hy = hankel(y_p / self.y_scale, D)  # (p D, c), normalised
         self.data_columns = self.Hu.shape[1]
         # h enters the problem only through H h and ||h||^2, so its component outside the row
@@ -220,26 +224,31 @@ class Ddmpc:
             self.basis = Vt[sv > sv[0] * 1e-12].T  # (c, r)
             self.Hu, self.Hy = self.Hu @ self.basis, self.Hy @ self.basis
         self.cols = self.Hu.shape[1]  # QP variables (z, or h itself without the basis)
-        self.u_s = np.atleast_1d(np.asarray(u_s, dtype=float))
+        self.u_s = np.broadcast_to(np.asarray(u_s, dtype=float), (self.m,)).copy()
         self.y_s = np.atleast_1d(np.asarray(y_s, dtype=float)) / self.y_scale
         self._build()
-        self._plan: list[float] = []  # inputs still to apply from the last solve (multi-step)
-        self._safe_plan: list[float] = []  # the last solved plan, for the fallback
-        self._last_u = float(self.u_s[0])
+        self._plan: list[np.ndarray] = []  # inputs still to apply from the last solve
+        self._safe_plan: list[np.ndarray] = []  # the last solved plan, for the fallback
+        self._last_u = self.u_s.copy()
 
     # -- problem structure, built once ----------------------------------------------------------
     def _y_rows(self, j: int) -> np.ndarray:
         return self.Hy[j * self.p:(j + 1) * self.p]
 
+    def _u_rows(self, first: int, count: int = 1) -> np.ndarray:
+        """The rows of H_u for samples ``first .. first + count - 1`` (all channels)."""
+        return self.Hu[first * self.m:(first + count) * self.m]
+
     def _build(self) -> None:
-        cfg, n, L, p, c = self.config, self.n, self.L, self.p, self.cols
+        cfg, n, L, m, p, c = self.config, self.n, self.L, self.m, self.p, self.cols
         lam = cfg.lambda_sigma
-        q = np.array([cfg.q_position, cfg.q_velocity][:p] + [cfg.q_position] * max(0, p - 2))
+        # (position, velocity) per output pair; a lone output is a position
+        q = np.array(([cfg.q_position, cfg.q_velocity] * p)[:p])
         self._q_weights = q
         w_free = q * lam / (q + lam) if lam > 0 else np.zeros(p)
         P = 2.0 * cfg.lambda_h * self.eps_bar * np.eye(c)
         g0 = np.zeros(c)
-        g_input = np.zeros(c)  # the linear term's coefficient of u^s
+        g_input = np.zeros((c, m))  # the linear term's coefficients of u^s
         self._init_y_rows = []  # (row, p-vector weight) for the per-step linear term
         for j in range(n + L):
             k = j - n
@@ -248,25 +257,27 @@ class Ddmpc:
                 P += 2.0 * lam * Y.T @ Y
                 self._init_y_rows.append(Y)
                 continue
-            a_u = self.Hu[j]
-            P += 2.0 * cfg.r_input * np.outer(a_u, a_u)
-            g_input += -2.0 * cfg.r_input * a_u
+            a_u = self._u_rows(j)  # (m, c)
+            P += 2.0 * cfg.r_input * a_u.T @ a_u
+            g_input += -2.0 * cfg.r_input * a_u.T
             weight = np.full(p, lam) if k >= L - n else w_free
             P += 2.0 * (Y.T * weight) @ Y
             g0 += -2.0 * (Y.T * weight) @ self.y_s
         self.P = 0.5 * (P + P.T)
         self._g0_outputs, self._g_input = g0, g_input
-        self.g0 = g0 + g_input * self.u_s[0]
+        self.g0 = g0 + g_input @ self.u_s
         self._init_gain = -2.0 * lam * np.vstack(self._init_y_rows).T  # (c, n p)
-        # equalities: past inputs (n rows, rhs changes each step), terminal inputs = u^s
-        self.A = np.vstack([self.Hu[:n], self.Hu[L:L + n]])
-        self.b = np.concatenate([np.zeros(n), np.full(n, self.u_s[0])])
+        # equalities: past inputs (n m rows, rhs changes each step), terminal inputs = u^s
+        self.A = np.vstack([self._u_rows(0, n), self._u_rows(L, n)])
+        self.b = np.concatenate([np.zeros(n * m), np.tile(self.u_s, n)])
         # inequalities: box on u_0..u_L-1, rate between consecutive samples from u_-1
-        box = self.Hu[n:n + L]
-        rate = self.Hu[n:n + L] - self.Hu[n - 1:n + L - 1]
+        box = self._u_rows(n, L)
+        rate = box - self._u_rows(n - 1, L)
         self.C = np.vstack([box, rate])
-        self.l = np.concatenate([np.full(L, -cfg.u_max_rad), np.full(L, -cfg.du_max_rad)])
-        self.u_ub = np.concatenate([np.full(L, cfg.u_max_rad), np.full(L, cfg.du_max_rad)])
+        self.l = np.concatenate([np.full(L * m, -cfg.u_max_rad),
+                                 np.full(L * m, -cfg.du_max_rad)])
+        self.u_ub = np.concatenate([np.full(L * m, cfg.u_max_rad),
+                                    np.full(L * m, cfg.du_max_rad)])
         self.backend = SOLVERS[cfg.solver](self.P, self.A, self.C, self.l, self.u_ub,
                                            eps_abs=cfg.eps_abs, max_iter=cfg.max_iter)
 
@@ -279,12 +290,12 @@ class Ddmpc:
     def qp_matrices(self, u_past: np.ndarray, y_past: np.ndarray):
         """(P, g, A, b, C, l, u) of the step's QP ``min 1/2 h'Ph + g'h``: for cross-checks."""
         b = self.b.copy()
-        b[:self.n] = np.asarray(u_past, dtype=float).ravel()
+        b[:self.n * self.m] = np.asarray(u_past, dtype=float).ravel()
         return self.P, self.linear_term(y_past), self.A, b, self.C, self.l, self.u_ub
 
     # -- per step -----------------------------------------------------------------------------
     def solve(self, u_past: np.ndarray, y_past: np.ndarray):
-        """Solve for past inputs ``u_past`` (n,) and outputs ``y_past`` (n, p); returns
+        """Solve for past inputs ``u_past`` (n, m) and outputs ``y_past`` (n, p); returns
         (h or None, status, iterations, seconds)."""
         _, g, _, b, _, _, _ = self.qp_matrices(u_past, y_past)
         start = time.perf_counter()
@@ -293,7 +304,7 @@ class Ddmpc:
         return h, status, iterations, seconds
 
     def predict(self, h: np.ndarray, y_past: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(planned u (L,), predicted y (L, p), sigma (n + L, p)) for a solution ``h``; outputs
+        """(planned u (L, m), predicted y (L, p), sigma (n + L, p)) for a solution ``h``; outputs
         in their units, sigma normalised by ``y_scale``."""
         n, L, p = self.n, self.L, self.p
         lam = self.config.lambda_sigma
@@ -304,7 +315,8 @@ class Ddmpc:
         free = yh[n:n + L - n] - self.y_s
         sigma[n:n + L - n] = q * free / (q + lam) if lam > 0 else free
         sigma[n + L - n:] = yh[n + L - n:] - self.y_s
-        return self.Hu[n:n + L] @ h, (yh - sigma)[n:] * self.y_scale, sigma
+        planned = (self._u_rows(n, L) @ h).reshape(L, self.m)
+        return planned, (yh - sigma)[n:] * self.y_scale, sigma
 
     def step(self, u_past: np.ndarray, y_past: np.ndarray,
              forced_fault: StepStatus | None = None) -> DdmpcStep:
@@ -318,7 +330,7 @@ class Ddmpc:
         solved, then treated as too late whatever ``enforce_time_budget`` says).
         """
         cfg = self.config
-        u_past = np.asarray(u_past, dtype=float).ravel()
+        u_past = np.asarray(u_past, dtype=float).reshape(self.n, self.m)
         y_past = np.asarray(y_past, dtype=float).reshape(self.n, self.p)
         # checked before a queued input is taken: bad input never passes as "PLAN"
         if not (np.all(np.isfinite(u_past)) and np.all(np.isfinite(y_past))):
@@ -326,7 +338,7 @@ class Ddmpc:
         if self._plan:
             u = self._plan.pop(0)
             return self._result(u, True, StepStatus.PLAN, "", 0, 0.0, np.zeros((0, self.p)),
-                                np.zeros(0), math.nan, math.nan)
+                                np.zeros((0, self.m)), math.nan, math.nan)
         if forced_fault is StepStatus.FALLBACK_SOLVER_FAILED:
             return self._fallback(forced_fault, "forced", 0, 0.0)
         h, solver_status, iters, seconds = self.solve(u_past, y_past)
@@ -347,7 +359,7 @@ class Ddmpc:
         max_sigma = float(np.abs(sigma).max())
         self._safe_plan = list(planned)
         self._plan = list(planned[1:cfg.steps_per_solve])
-        return self._result(float(planned[0]), True, status, solver_status, iters, seconds,
+        return self._result(planned[0], True, status, solver_status, iters, seconds,
                             predicted, planned, max_sigma,
                             max_sigma / bound if bound > 0 else math.inf)
 
@@ -356,27 +368,27 @@ class Ddmpc:
         warm start is kept: it only speeds up the next solve)."""
         self.clear_plan()
         self._safe_plan = []
-        self._last_u = float(self.u_s[0])
+        self._last_u = self.u_s.copy()
 
     def clear_plan(self) -> None:
         """Drop the inputs still queued from the last solve (their initial condition is gone,
         e.g. after a lost contact); the next step solves afresh."""
         self._plan = []
 
-    def set_equilibrium_input(self, u_s: float) -> None:
-        """Move the equilibrium input ``u^s`` (stage cost and terminal constraint (9)); the
-        Hessian and the constraint matrices do not depend on it, so nothing is refactored."""
-        self.u_s = np.array([float(u_s)])
-        self.g0 = self._g0_outputs + self._g_input * self.u_s[0]
-        self.b[self.n:] = self.u_s[0]
+    def set_equilibrium_input(self, u_s) -> None:
+        """Move the equilibrium input ``u^s`` (m,) (stage cost and terminal constraint (9));
+        the Hessian and the constraint matrices do not depend on it, so nothing is refactored."""
+        self.u_s = np.broadcast_to(np.asarray(u_s, dtype=float), (self.m,)).copy()
+        self.g0 = self._g0_outputs + self._g_input @ self.u_s
+        self.b[self.n * self.m:] = np.tile(self.u_s, self.n)
 
-    def set_last_input(self, u: float) -> None:
-        """Tell the controller the input actually in force (rate limits start from it)."""
-        self._last_u = float(u)
+    def set_last_input(self, u) -> None:
+        """Tell the controller the input (m,) actually in force (rate limits start from it)."""
+        self._last_u = np.broadcast_to(np.asarray(u, dtype=float), (self.m,)).copy()
 
     def take_over_from(self, other: "Ddmpc") -> None:
         """Continue where ``other`` (the same loop, older data) left off: last input, safe plan."""
-        self._last_u = other._last_u
+        self._last_u = other._last_u.copy()
         self._safe_plan = list(other._safe_plan)
 
     def _fallback(self, status: StepStatus, solver_status: str, iters: int,
@@ -387,17 +399,18 @@ class Ddmpc:
             u = plan[0]
         else:
             du = self.config.du_max_rad
-            u = self._last_u + float(np.clip(self.u_s[0] - self._last_u, -du, du))
+            u = self._last_u + np.clip(self.u_s - self._last_u, -du, du)
         self._plan = []
         return self._result(u, False, status, solver_status, iters, seconds,
-                            np.zeros((0, self.p)), np.zeros(0), math.nan, math.nan)
+                            np.zeros((0, self.p)), np.zeros((0, self.m)), math.nan, math.nan)
 
     def _result(self, u, ok, status, solver_status, iters, seconds, predicted, planned,
                 max_sigma, ratio):
         cfg = self.config
         # never beyond the limits, whatever happened upstream
-        u = min(max(float(u), self._last_u - cfg.du_max_rad), self._last_u + cfg.du_max_rad)
-        u = min(max(u, -cfg.u_max_rad), cfg.u_max_rad)
+        u = np.minimum(np.maximum(np.asarray(u, dtype=float), self._last_u - cfg.du_max_rad),
+                       self._last_u + cfg.du_max_rad)
+        u = np.minimum(np.maximum(u, -cfg.u_max_rad), cfg.u_max_rad)
         self._last_u = u
         return DdmpcStep(u, ok, status, solver_status, iters, seconds, predicted, planned,
                          max_sigma, ratio)

@@ -45,7 +45,8 @@ from tactile_servo.core.bottle.hankel import hankel
 from tactile_servo.core.bottle.servo import FeatureSample, ServoOutput, TiltServo
 from tactile_servo.core.config import ConfigError, check_live_change, param
 
-__all__ = ["OnlineDataConfig", "SolverFaultConfig", "DdmpcServoConfig", "DdmpcServo", "input_excitation"]
+__all__ = ["OnlineDataConfig", "SolverFaultConfig", "DdmpcServoConfig", "DdmpcServo",
+           "input_excitation", "step_status", "check_control_rate"]
 
 
 @dataclass
@@ -107,6 +108,29 @@ class DdmpcServoConfig:
             raise ConfigError("equilibrium_gain", self.equilibrium_gain,
                               "0 with input_form incremental (already offset-free)")
     solver_faults: SolverFaultConfig = field(default_factory=SolverFaultConfig)
+
+
+def step_status(step, alpha: float, data_swaps: int = 0) -> dict:
+    """A control instant's QP step as ``controller/ddmpc_status`` carries it, typed (one
+    writer: the node publishes it, the in-process driver records it; the solver's own status
+    text goes to the node's state on /diagnostics)."""
+    return {"status": step.status.value, "ok": bool(step.ok),
+            "iterations": int(step.iterations), "solve_time_ms": step.solve_time_s * 1e3,
+            "max_abs_sigma": float(step.max_abs_sigma),
+            "slack_ratio": float(step.slack_ratio), "alpha_rad": float(alpha),
+            "data_swaps": int(data_swaps)}
+
+
+def check_control_rate(feature_period_s: float, sample_every: int, dataset_rate_hz: float,
+                       param: str = "controller.sample_every") -> None:
+    """Data sampled at another rate than the control describe another discrete-time system
+    (eq. 5): DatasetError if the control rate is more than 20 % off the dataset's."""
+    rate = 1.0 / (feature_period_s * sample_every)
+    if abs(rate / dataset_rate_hz - 1.0) > 0.2:
+        raise DatasetError(
+            f"the controller runs at {rate:.1f} Hz (features every {1e3 * feature_period_s:.2f}"
+            f" ms, {param} = {sample_every}) but its dataset was sampled at "
+            f"{dataset_rate_hz:.1f} Hz: set {param} or dataset_file to match")
 
 
 def input_excitation(u: np.ndarray, depth: int) -> float:
@@ -233,26 +257,17 @@ class DdmpcServo(TiltServo):
         step = self.mpc.step(u_past, y_past, cfg.solver_faults.forced(f.stamp_s))
         if self.incremental:
             lim = cfg.ddmpc.u_max_rad
-            alpha = float(np.clip(self.alpha + step.u, -lim, lim))
+            alpha = float(np.clip(self.alpha + step.u[0], -lim, lim))
         else:
-            alpha = step.u
+            alpha = float(step.u[0])
         if cfg.online.enabled and cfg.online.dither.amplitude_rad > 0:
             alpha = self._dithered(alpha)
         self._hold(alpha)
         return ServoOutput(alpha, True, step, self.swaps, "" if step.ok else step.status.value)
 
     def status_values(self, out: ServoOutput) -> dict | None:
-        """The status of a control instant with a QP step, typed, as ``controller/ddmpc_status``
-        carries it (one writer: the node publishes it, the in-process driver records it; the
-        solver's own status text goes to the node's state on /diagnostics)."""
-        step = out.step
-        if step is None:
-            return None
-        return {"status": step.status.value, "ok": bool(step.ok),
-                "iterations": int(step.iterations), "solve_time_ms": step.solve_time_s * 1e3,
-                "max_abs_sigma": float(step.max_abs_sigma),
-                "slack_ratio": float(step.slack_ratio), "alpha_rad": float(out.alpha),
-                "data_swaps": int(out.data_swaps)}
+        """The status of a control instant with a QP step (:func:`step_status`)."""
+        return None if out.step is None else step_status(out.step, out.alpha, out.data_swaps)
 
     def _hold(self, alpha: float) -> None:
         """``alpha`` is the input from now until the next control instant."""
@@ -263,13 +278,7 @@ class DdmpcServo(TiltServo):
         """Data sampled at another rate than the control describe another discrete-time system
         (eq. 5): refuse them, once, from the first regular feature period."""
         self._rate_checked = True
-        rate = 1.0 / (feature_period_s * self.config.sample_every)
-        if abs(rate / self._offline.rate_hz - 1.0) > 0.2:
-            raise DatasetError(
-                f"the controller runs at {rate:.1f} Hz (features every {1e3 * feature_period_s:.2f}"
-                f" ms, controller.sample_every = {self.config.sample_every}) but its dataset was "
-                f"sampled at {self._offline.rate_hz:.1f} Hz: set controller.sample_every or "
-                f"dataset_file to match")
+        check_control_rate(feature_period_s, self.config.sample_every, self._offline.rate_hz)
 
     def _dithered(self, alpha: float) -> float:
         d = self._dither.value(self._instants / self.rate_hz)

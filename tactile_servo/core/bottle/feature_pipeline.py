@@ -1,5 +1,7 @@
 """Frame -> y = [c, c_dot] (paper 000, eq. 3): what the ``tactile_features`` node runs, and the
-in-process driver with it (no ROS).
+in-process driver with it (no ROS). With ``dimensions = 2`` (beyond the paper: the ball) the
+same in two coordinates, eq. (1)-(3) along and across the skin: the lateral centre of pressure
+gets its own velocity estimator, with the same filter.
 """
 from __future__ import annotations
 
@@ -53,9 +55,12 @@ class FeaturePipeline:
     the velocity reset on a lost contact. The features node and the in-process loop both run it.
     """
 
-    def __init__(self, extractor: ContactExtractor, velocity: VelocityFilterConfig):
+    def __init__(self, extractor: ContactExtractor, velocity: VelocityFilterConfig,
+                 dimensions: int = 1):
         self.extractor = extractor
+        self.dimensions = dimensions
         self.velocity = VelocityEstimator(velocity)
+        self.lateral_velocity = VelocityEstimator(velocity) if dimensions == 2 else None
         self.dead_monitor = (DeadTactelMonitor(extractor, extractor.config)
                              if extractor.config.dead_detect_checks > 0 else None)
         self.health = FeatureHealth()
@@ -63,7 +68,10 @@ class FeaturePipeline:
 
     def reset(self) -> None:
         self.velocity.reset()
+        if self.lateral_velocity is not None:
+            self.lateral_velocity.reset()
         self._held_position = 0.0
+        self._held_lateral = 0.0
 
     def update(self, stamp_s: float, image: np.ndarray) -> TactileFeatures:
         """Features of one frame (rows x cols, N per tactel); FrameError on a bad frame."""
@@ -71,12 +79,20 @@ class FeaturePipeline:
         if self.dead_monitor is not None:
             self.health.dead_tactels_found += len(self.dead_monitor.observe(np.asarray(image)))
         self.health.frame(f, self.extractor.config.max_stray_tactels)
+        lateral = self.lateral_velocity
         if f.in_contact:
             c_dot = self.velocity.update(f.stamp_s, f.position_m)
             self._held_position = f.position_m
-            return replace(f, velocity_m_s=c_dot)
+            if lateral is None:
+                return replace(f, velocity_m_s=c_dot)
+            self._held_lateral = f.lateral_m
+            return replace(f, velocity_m_s=c_dot,
+                           lateral_velocity_m_s=lateral.update(f.stamp_s, f.lateral_m))
         self.velocity.reset()
-        return replace(f, position_m=self._held_position, lateral_m=0.0)
+        if lateral is None:
+            return replace(f, position_m=self._held_position, lateral_m=0.0)
+        lateral.reset()
+        return replace(f, position_m=self._held_position, lateral_m=self._held_lateral)
 
     def answer(self, stamp_s: float, image: np.ndarray) -> FeatureAnswer:
         """The node's rule for one frame: its features, or for a frame that cannot be used

@@ -54,7 +54,9 @@ class TactileFeatures:
     velocity, eq. (2), the ``tactile/features`` codec carries it, and the controllers' gate
     admits it. ``stamp_s`` is the effective sample time (see the module doc). Without contact
     the pipeline's record holds the last contact's ``position_m`` (0 before any) and
-    ``velocity_m_s`` and ``lateral_m`` are 0.
+    ``velocity_m_s`` and ``lateral_m`` are 0 (two-dimensional output: ``lateral_m`` is held
+    too). ``lateral_velocity_m_s`` is eq. (2) across the skin, in the two-dimensional output
+    only (0 otherwise).
     """
 
     stamp_s: float
@@ -66,6 +68,7 @@ class TactileFeatures:
     area_m2: float = 0.0
     region_tactels: int = 0
     stray_tactels: int = 0  # above threshold, usable, outside the contact region
+    lateral_velocity_m_s: float = 0.0  # d(lateral)/dt (two-dimensional output)
 
 
 @dataclass

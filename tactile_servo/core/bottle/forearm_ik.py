@@ -4,7 +4,9 @@ The controllers command ``alpha``, the forearm's tilt (paper 000, Fig. 6: positi
 wrist end). The task frame is ``forearm_link`` (origin on the elbow axis, x along the forearm):
 
 * orientation: ``R_des = R_y(-alpha) R_ref``, the reference orientation (level, skin up) pitched
-  about the world y axis by ``alpha``;
+  about the world y axis by ``alpha``; a two-axis command also rolls the forearm about its own
+  x axis by ``beta`` first, ``R_des = R_y(-alpha) R_ref R_x(beta)`` (positive: the skin's +y
+  edge up, which rolls a ball back towards -y);
 * position: the origin stays at ``p_ref`` (by default where it starts; a reference trajectory can
   move it, e.g. to carry the forearm level while balancing, Fig. 9).
 
@@ -49,6 +51,8 @@ class IkError(InputError):
 class IkConfig:
     alpha_limit_rad: float = param(0.35, "largest |alpha| accepted", unit="rad", low=0.0,
                                    high=1.5)
+    roll_limit_rad: float = param(0.35, "largest |roll| accepted (two-axis commands)",
+                                  unit="rad", low=0.0, high=1.5)
     damping: float = param(1e-6, "damping lambda of the least-squares step", low=0.0, high=1.0)
     iterations: int = param(20, "most DLS iterations per solve", low=1, high=1000, integer=True)
     tolerance: float = param(1e-9, "stop iterating below this task error", low=0.0, high=1.0)
@@ -112,32 +116,49 @@ class ForearmIk:
         placement = self.data.oMf[self.model.getFrameId(frame)]
         return placement.translation.copy(), placement.rotation.copy()
 
-    def target_rotation(self, alpha_rad: float) -> np.ndarray:
+    def target_rotation(self, alpha_rad: float, roll_rad: float | None = None) -> np.ndarray:
         c, s = math.cos(-alpha_rad), math.sin(-alpha_rad)
         pitch = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-        return pitch @ self.reference_rotation
+        if roll_rad is None:
+            return pitch @ self.reference_rotation
+        c, s = math.cos(roll_rad), math.sin(roll_rad)
+        roll = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+        return pitch @ self.reference_rotation @ roll
 
     def tilt(self, q: np.ndarray) -> float:
         """alpha of joint vector ``q``: the forearm x axis' elevation above the horizontal."""
         _, R = self.forward(q)
         return math.asin(max(-1.0, min(1.0, R[2, 0])))
 
+    def roll(self, q: np.ndarray) -> float:
+        """beta of joint vector ``q``: the forearm's roll about its x axis, relative to the
+        reference orientation with the pitch taken out."""
+        _, R = self.forward(q)
+        relative = self.target_rotation(self.tilt(q)).T @ R  # R_x(beta) when only pitch + roll
+        return math.atan2(relative[2, 1], relative[1, 1])
+
     def solve(self, alpha_rad: float, q_previous: np.ndarray, dt_s: float,
-              position: np.ndarray | None = None) -> np.ndarray:
-        """Joint command for tilt ``alpha_rad`` (and task-frame ``position``), starting from and
-        velocity-limited against ``q_previous`` over ``dt_s``. Raises IkError if unreachable."""
+              position: np.ndarray | None = None, roll_rad: float | None = None) -> np.ndarray:
+        """Joint command for tilt ``alpha_rad`` (and roll ``roll_rad``, and task-frame
+        ``position``), starting from and velocity-limited against ``q_previous`` over ``dt_s``.
+        Raises IkError if unreachable."""
         cfg = self.config
-        key = (alpha_rad, dt_s, None if position is None else tuple(np.asarray(position, float)),
+        key = (alpha_rad, roll_rad, dt_s,
+               None if position is None else tuple(np.asarray(position, float)),
                np.asarray(q_previous, dtype=float).tobytes())
         if key == self._last_key:  # the same question as last time: the same answer (held input)
             return self._last_q.copy()
         if not math.isfinite(alpha_rad) or abs(alpha_rad) > cfg.alpha_limit_rad:
             raise IkError("position[0]", f"alpha {alpha_rad} rad is not finite or beyond "
                                          f"+-{cfg.alpha_limit_rad} rad")
+        if roll_rad is not None and not (math.isfinite(roll_rad)
+                                         and abs(roll_rad) <= cfg.roll_limit_rad):
+            raise IkError("position[1]", f"roll {roll_rad} rad is not finite or beyond "
+                                         f"+-{cfg.roll_limit_rad} rad")
         p_ref = self.reference_position if position is None else np.asarray(position, float)
         if not np.all(np.isfinite(p_ref)):
             raise IkError("pose.position", "is not finite")
-        R_des = self.target_rotation(alpha_rad)
+        R_des = self.target_rotation(alpha_rad, roll_rad)
         q = np.array(q_previous, dtype=float)
         err = self._task_error(q, p_ref, R_des)
         with np.errstate(over="ignore", invalid="ignore"):  # a huge target: NaN, refused below
@@ -272,22 +293,26 @@ class ForearmCommander:
         self.ik.solve(0.0, self.q, math.inf, position)
         self.reference = position
 
-    def command(self, alpha_rad: float, stamp_s: float) -> np.ndarray:
-        """The joint command for tilt ``alpha_rad`` at ``stamp_s``; on IkError (not finite,
-        beyond the limit, out of reach) the last valid command is kept and the error raised."""
+    def command(self, alpha_rad: float, stamp_s: float,
+                roll_rad: float | None = None) -> np.ndarray:
+        """The joint command for tilt ``alpha_rad`` (and roll ``roll_rad``) at ``stamp_s``; on
+        IkError (not finite, beyond the limit, out of reach) the last valid command is kept and
+        the error raised."""
         reference = self.reference
         if reference is None and self.config.trajectory.active:
             reference = self.ik.reference_position + reference_offset(self.config.trajectory,
                                                                       stamp_s)
-        self.q = self.ik.solve(alpha_rad, self.q, self.config.command_period_s, reference)
+        self.q = self.ik.solve(alpha_rad, self.q, self.config.command_period_s, reference,
+                               roll_rad)
         self.last_stamp_s = float(stamp_s)
         self._stale_from = self._last_level_s = None  # a fresh command ends a stale spell
         return self.q
 
-    def answer(self, alpha_rad: float, stamp_s: float) -> CommandAnswer:
+    def answer(self, alpha_rad: float, stamp_s: float,
+               roll_rad: float | None = None) -> CommandAnswer:
         """The node's rule for one tilt command: the new joint command, or for one that is
         rejected (not finite, beyond the limit, out of reach) the last valid one again."""
         try:
-            return CommandAnswer(self.command(alpha_rad, stamp_s))
+            return CommandAnswer(self.command(alpha_rad, stamp_s, roll_rad))
         except InputError as exc:
             return CommandAnswer(self.q, Rejection(exc, LAST_VALID_REPEATED))

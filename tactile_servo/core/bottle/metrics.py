@@ -32,7 +32,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["RunMetrics", "compute_metrics", "total_variation_at_rate"]
+__all__ = ["RunMetrics", "compute_metrics", "total_variation_at_rate", "settling_times"]
 
 
 @dataclass
@@ -89,22 +89,9 @@ def compute_metrics(*, controller: str, seed: int, t: np.ndarray, c_true: np.nda
     ok = dt > 0
     tv = float(np.abs(d_alpha).sum())
     rate = float(np.sqrt(np.mean((d_alpha[ok] / dt[ok]) ** 2))) if ok.any() else 0.0
-    settling: list[float | None] = []
+    settling = settling_times(t, np.abs(c_true - reference_m), disturbance_times_s, first_off,
+                              settling_band_m, settling_dwell_s, duration_s)
     ends = list(disturbance_times_s[1:]) + [t[-1] if len(t) else duration_s]
-    for start, end in zip(disturbance_times_s, ends):
-        window = (t >= start) & (t <= end) & (np.arange(len(t)) < first_off)
-        if not window.any() or (fell and t[first_off] <= end):
-            settling.append(None)
-            continue
-        tw, ew = t[window], np.abs(c_true[window] - reference_m)
-        outside = np.flatnonzero(ew > settling_band_m)
-        if len(outside) == 0:
-            settling.append(0.0)
-        elif tw[-1] - tw[outside[-1]] < settling_dwell_s:
-            # still outside at the end of the window, or back inside only for its last moments
-            settling.append(None)
-        else:
-            settling.append(float(tw[outside[-1] + 1] - start))
     kept = np.arange(len(t)) < first_off
     quiet = kept & ~excused & (t >= quiet_start_s)
     for push in disturbance_times_s:
@@ -124,6 +111,33 @@ def compute_metrics(*, controller: str, seed: int, t: np.ndarray, c_true: np.nda
                       settling, list(disturbance_times_s),
                       total_variation_at_rate(t_cmd, alpha, common_rate_hz), oscillation,
                       overshoot, steady)
+
+
+def settling_times(t: np.ndarray, error: np.ndarray, disturbance_times_s: list[float],
+                   first_off: int, band: float, dwell_s: float,
+                   duration_s: float) -> list[float | None]:
+    """Per push: the time until ``error`` (a magnitude, per sample of ``t``) enters and stays
+    within ``band`` up to the next push (or the end); None if it never settles, is inside for
+    less than ``dwell_s`` at the end of that window, or the run fell (sample ``first_off``
+    off the skin; ``len(t)``: never) before the window ended."""
+    fell = first_off < len(t)
+    settling: list[float | None] = []
+    ends = list(disturbance_times_s[1:]) + [t[-1] if len(t) else duration_s]
+    for start, end in zip(disturbance_times_s, ends):
+        window = (t >= start) & (t <= end) & (np.arange(len(t)) < first_off)
+        if not window.any() or (fell and t[first_off] <= end):
+            settling.append(None)
+            continue
+        tw, ew = t[window], error[window]
+        outside = np.flatnonzero(ew > band)
+        if len(outside) == 0:
+            settling.append(0.0)
+        elif tw[-1] - tw[outside[-1]] < dwell_s:
+            # still outside at the end of the window, or back inside only for its last moments
+            settling.append(None)
+        else:
+            settling.append(float(tw[outside[-1] + 1] - start))
+    return settling
 
 
 def _overshoot(e: np.ndarray) -> float:

@@ -66,7 +66,9 @@ class FeatureGate:
     def admit(self, features: TactileFeatures) -> FeatureSample:
         stamp_s = features.stamp_s
         for name, value in (("pose.pose.position.x", features.position_m),
+                            ("pose.pose.position.y", features.lateral_m),
                             ("twist.twist.linear.x", features.velocity_m_s),
+                            ("twist.twist.linear.y", features.lateral_velocity_m_s),
                             ("header.stamp", stamp_s)):
             if not math.isfinite(value):
                 raise InputError(name, f"is {value}, not finite")
@@ -90,12 +92,15 @@ class ServoOutput:
     step: Any = None  # the controller's own result at a control instant (e.g. a DdmpcStep)
     data_swaps: int = 0  # DDMPC online data: how often the window has replaced the data
     fallback: str = ""  # why this command is a fallback and not the law's answer ("": it is)
+    roll: float | None = None  # a two-axis servo's roll command [rad] (None: one axis)
 
 
 class TiltServo(ABC):
-    """A tilt controller: feature samples in, forearm tilt out (``alpha`` is the last command)."""
+    """A tilt controller: feature samples in, forearm tilt out (``alpha`` is the last command;
+    a two-axis servo also commands the forearm's ``roll``, None for one axis)."""
 
     alpha: float
+    roll: float | None = None
 
     @abstractmethod
     def update(self, sample: FeatureSample) -> ServoOutput:
@@ -136,6 +141,8 @@ class TiltAnswer:
     status: dict | None = None  # the servo's own status here, typed (TiltServo.status_values)
     rejected: Rejection | None = None
     paused: bool = False  # the controller is paused: the last command, held
+    roll: float | None = None  # a two-axis servo's roll command [rad] (None: one axis)
+    roll_rate_rad_s: float = 0.0
 
     def state(self) -> tuple[bool, str]:
         """(degraded, message): the controller node's state after this answer."""
@@ -187,20 +194,26 @@ class TiltController:
         return f"reset: tilt {self.servo.alpha:g} rad, history cleared"
 
     def answer(self, features: TactileFeatures) -> TiltAnswer:
-        previous = self.servo.alpha
+        previous, previous_roll = self.servo.alpha, self.servo.roll
         if self.paused:
-            return TiltAnswer(previous, 0.0, paused=True)
+            return TiltAnswer(previous, 0.0, paused=True, roll=previous_roll)
         try:
             sample = self.gate.admit(features)
         except InputError as exc:
-            return TiltAnswer(previous, 0.0, rejected=Rejection(exc, LAST_COMMAND_REPEATED))
+            return TiltAnswer(previous, 0.0, rejected=Rejection(exc, LAST_COMMAND_REPEATED),
+                              roll=previous_roll)
         out = update_servo(self.servo, sample)
         self.fallbacks += bool(out.fallback)
+        roll_rate = 0.0 if out.roll is None else (out.roll - previous_roll) / sample.dt_s
         return TiltAnswer(out.alpha, (out.alpha - previous) / sample.dt_s, sample, out,
-                          self.servo.status_values(out))
+                          self.servo.status_values(out), roll=out.roll,
+                          roll_rate_rad_s=roll_rate)
 
     def counters(self) -> dict[str, float]:
         """What the node reports on /diagnostics besides its message counts."""
-        return {"input_gaps": self.gate.gaps, "fallbacks": self.fallbacks,
-                "alpha_rad": float(self.servo.alpha), "paused": self.paused,
-                "resets": self.resets}
+        values = {"input_gaps": self.gate.gaps, "fallbacks": self.fallbacks,
+                  "alpha_rad": float(self.servo.alpha), "paused": self.paused,
+                  "resets": self.resets}
+        if self.servo.roll is not None:
+            values["roll_rad"] = float(self.servo.roll)
+        return values

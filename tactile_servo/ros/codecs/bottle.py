@@ -6,7 +6,8 @@ plans.
 * ``header.frame_id`` ``forearm_skin`` (the frame c is measured in), ``child_frame_id``
   ``tactile_contact`` (the frame whose pose this is: the contact);
 * ``pose.pose.position.x`` = c [m], ``.y`` = the centre of pressure across [m];
-* ``twist.twist.linear.x`` = c_dot [m/s];
+* ``twist.twist.linear.x`` = c_dot [m/s], ``.y`` = the velocity across [m/s] (two-dimensional
+  features only, 0 otherwise);
 * contact: in contact, both covariances are all zeros (unknown); without contact nothing is
   measured, so the variance of c and of c_dot is infinite: ``pose.covariance[0]`` and
   ``twist.covariance[0]`` are +inf (what any Odometry consumer reads as "no information"), c
@@ -38,6 +39,7 @@ from tactile_servo.ros.codecs.common import (WORLD_FRAME_ID, NumericRecord, from
                                              status_values, to_time)
 
 __all__ = ["SKIN_FRAME_ID", "CONTACT_FRAME_ID", "BOTTLE_CONTACT_FRAME_ID", "TILT_JOINT",
+           "ROLL_JOINT",
            "CONTACT_INFO", "DDMPC_STATUS", "features_message", "read_features_message",
            "contact_info_message", "truth_message", "ContactTruthMessage", "read_truth_message",
            "tilt_message", "read_tilt_message", "ddmpc_status_message", "read_ddmpc_status",
@@ -46,7 +48,8 @@ __all__ = ["SKIN_FRAME_ID", "CONTACT_FRAME_ID", "BOTTLE_CONTACT_FRAME_ID", "TILT
 SKIN_FRAME_ID = "forearm_skin"  # the skin frame: c is measured along its x
 CONTACT_FRAME_ID = "tactile_contact"  # the contact, as the features measure it
 BOTTLE_CONTACT_FRAME_ID = "bottle_contact"  # the contact, as the simulator knows it
-TILT_JOINT = "forearm_tilt"  # the controllers' one virtual joint
+TILT_JOINT = "forearm_tilt"  # the controllers' virtual joint: the forearm's pitch
+ROLL_JOINT = "forearm_roll_tilt"  # a two-axis controller's second: its roll about its axis
 NO_CONTACT_VARIANCE = math.inf  # covariance[0] without contact: nothing is known of c
 OLD_NO_CONTACT = -1.0  # what bags recorded before the numeric encoding carry there instead
 # the contact's size, with the features of the same frame (same stamp)
@@ -71,6 +74,7 @@ def features_message(f: TactileFeatures) -> Odometry:
     out.pose.pose.position.y = f.lateral_m
     out.pose.pose.orientation.w = 1.0
     out.twist.twist.linear.x = f.velocity_m_s
+    out.twist.twist.linear.y = f.lateral_velocity_m_s
     if not f.in_contact:
         out.pose.covariance[0] = NO_CONTACT_VARIANCE
         out.twist.covariance[0] = NO_CONTACT_VARIANCE
@@ -91,16 +95,16 @@ def read_features_message(msg: Odometry) -> TactileFeatures:
     checked: see :class:`~tactile_servo.core.bottle.servo.FeatureGate`)."""
     no_contact = msg.pose.covariance[0]
     in_contact = not (no_contact == NO_CONTACT_VARIANCE or no_contact == OLD_NO_CONTACT)
-    p = msg.pose.pose.position
-    return TactileFeatures(from_time(msg.header.stamp), in_contact, p.x, p.y,
-                           msg.twist.twist.linear.x)
+    p, v = msg.pose.pose.position, msg.twist.twist.linear
+    return TactileFeatures(from_time(msg.header.stamp), in_contact, p.x, p.y, v.x,
+                           lateral_velocity_m_s=v.y)
 
 
 def truth_message(stamp: Time, position_m: float, lateral_m: float, gap_m: float,
-                  velocity_m_s: float) -> Odometry:
+                  velocity_m_s: float, lateral_velocity_m_s: float = 0.0) -> Odometry:
     """``sim/contact_truth``, for evaluation only, in ``forearm_skin``: ``pose.position.x`` = c
-    [m], ``.y`` = across [m], ``.z`` = the gap between bottle and skin [m] (0 in contact);
-    ``twist.linear.x`` = dc/dt [m/s]."""
+    [m], ``.y`` = across [m], ``.z`` = the gap between the body (bottle, ball) and the skin [m]
+    (0 in contact); ``twist.linear.x`` = dc/dt [m/s], ``.y`` = the rate across [m/s]."""
     truth = Odometry()
     truth.header.stamp = stamp
     truth.header.frame_id = SKIN_FRAME_ID
@@ -110,6 +114,7 @@ def truth_message(stamp: Time, position_m: float, lateral_m: float, gap_m: float
     truth.pose.pose.position.z = gap_m
     truth.pose.pose.orientation.w = 1.0
     truth.twist.twist.linear.x = velocity_m_s
+    truth.twist.twist.linear.y = lateral_velocity_m_s
     return truth
 
 
@@ -120,33 +125,44 @@ class ContactTruthMessage:
     lateral_m: float
     gap_m: float
     velocity_m_s: float
+    lateral_velocity_m_s: float = 0.0
 
 
 def read_truth_message(msg: Odometry) -> ContactTruthMessage:
     """The reader of :func:`truth_message`."""
     p = msg.pose.pose.position
     return ContactTruthMessage(from_time(msg.header.stamp), p.x, p.y, p.z,
-                               msg.twist.twist.linear.x)
+                               msg.twist.twist.linear.x, msg.twist.twist.linear.y)
 
 
-def tilt_message(stamp: Time, alpha: float, rate: float) -> JointState:
-    """``controller/forearm_tilt``: sensor_msgs/JointState with the single virtual joint
-    ``forearm_tilt`` (``position`` = alpha [rad], ``velocity`` = its rate [rad/s])."""
+def tilt_message(stamp: Time, alpha: float, rate: float, roll: float | None = None,
+                 roll_rate: float = 0.0) -> JointState:
+    """``controller/forearm_tilt``: sensor_msgs/JointState with the virtual joint
+    ``forearm_tilt`` (``position`` = alpha [rad], ``velocity`` = its rate [rad/s]) and, from a
+    two-axis controller, ``forearm_roll_tilt`` (the forearm's roll about its own axis)."""
     msg = JointState()
     msg.header.stamp = stamp
-    msg.name = [TILT_JOINT]
-    msg.position = [float(alpha)]
-    msg.velocity = [float(rate)]
+    if roll is None:
+        msg.name = [TILT_JOINT]
+        msg.position = [float(alpha)]
+        msg.velocity = [float(rate)]
+    else:
+        msg.name = [TILT_JOINT, ROLL_JOINT]
+        msg.position = [float(alpha), float(roll)]
+        msg.velocity = [float(rate), float(roll_rate)]
     return msg
 
 
-def read_tilt_message(msg: JointState) -> tuple[float, float]:
-    """(alpha [rad], stamp [s]) of a tilt command; InputError names a field that is not one
-    ``forearm_tilt`` position."""
-    if list(msg.name) != [TILT_JOINT] or len(msg.position) != 1:
-        raise InputError("name", f"expected exactly ['{TILT_JOINT}'] with one position, "
-                                 f"got {list(msg.name)} / {len(msg.position)} positions")
-    return msg.position[0], from_time(msg.header.stamp)
+def read_tilt_message(msg: JointState) -> tuple[float, float | None, float]:
+    """(alpha [rad], roll [rad] or None, stamp [s]) of a tilt command; InputError names a field
+    that is not one ``forearm_tilt`` position, or it and one ``forearm_roll_tilt``."""
+    names = list(msg.name)
+    if names not in ([TILT_JOINT], [TILT_JOINT, ROLL_JOINT]) or len(msg.position) != len(names):
+        raise InputError("name", f"expected ['{TILT_JOINT}'] or ['{TILT_JOINT}', "
+                                 f"'{ROLL_JOINT}'] with a position each, got {names} / "
+                                 f"{len(msg.position)} positions")
+    roll = msg.position[1] if len(names) == 2 else None
+    return msg.position[0], roll, from_time(msg.header.stamp)
 
 
 def read_impulse_message(msg: Vector3Stamped) -> tuple[str, np.ndarray]:
@@ -198,7 +214,7 @@ class PredictionMessages:
             pose.pose.position.x = float(y[0] + reference_m)
         plan.header.stamp = stamp
         for point, u in zip(plan.points, planned_u):
-            point.positions[0] = float(u)
+            point.positions[0] = float(u[0])
         return path, plan
 
     def _for_horizon(self, horizon: int, period_s: float) -> tuple[Path, JointTrajectory]:

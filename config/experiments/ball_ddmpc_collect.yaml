@@ -1,0 +1,50 @@
+# Experiment ball_ddmpc_collect: the two-input DDMPC's data (paper 000's Algorithm 1 step 1 on
+# both axes). The two-axis PID (its gains below) keeps the ball at the DDMPC's control rate (250
+# Hz: every frame) while a ramped PRBS switching every 0.2 s is added to each command, with its
+# own seed per axis, so that both inputs are persistently exciting and not correlated; the data
+# are cut from 1 to 9 s (no push in this run) and the system order n is chosen from them (the
+# Hankel singular values, at least one state per output).
+# The gains are this file's own (ball_pid.yaml's when the data were made), so that re-tuning the
+# baseline does not change the DDMPC's data. Seed 101 is a training seed.
+#   tactile-servo experiment config/experiments/ball_ddmpc_collect.yaml --out runs/ball_collect
+# writes runs/ball_collect/dataset.npz; config/datasets/ball_ddmpc.npz is that file.
+experiment:
+  ros__parameters:
+    extends: experiments/ball_pid.yaml
+    name: ball_ddmpc_collect
+    duration_s: 10.0
+    seed: 101
+    dataset:
+      enabled: true
+      sample_every: 1
+      order: 0
+      inputs: 2
+      outputs: 4
+      reference_m: 0.13
+      reference_lateral_m: 0.0
+      start_s: 1.0
+      end_s: 9.0
+      horizon: 50
+
+ball_sim:
+  ros__parameters:
+    sim:
+      world:
+        disturbance:
+          times_s: []
+          impulses_x_n_s: []
+          impulses_y_n_s: []
+
+ball_pid_controller:
+  ros__parameters:
+    pid:
+      excitation_along:
+        amplitude_rad: 0.015
+        hold_s: 0.2
+        rate_limit_rad_s: 0.6
+        seed: 7
+      excitation_across:
+        amplitude_rad: 0.015
+        hold_s: 0.2
+        rate_limit_rad_s: 0.6
+        seed: 8
