@@ -72,6 +72,12 @@ ball_sim:
           rolling_friction: 0.0
           # spinning (torsional) friction coefficient [m]; allowed [0, 0.1] m
           spinning_friction: 0.0
+          # stiffness of the ball's contact with the foam (0.2 mm under 1 N; 0 = rigid: the light
+          # ball then chatters on a moving forearm, out of contact in 16 % of the physics steps)
+          # [N/m]; allowed [0, 1e+07] N/m
+          contact_stiffness_n_m: 5000.0
+          # damping of that contact [N s/m]; allowed [0, 100000] N s/m
+          contact_damping_n_s_m: 40.0
           # initial contact position along the forearm (skin x) [m]; allowed [0, 1] m
           initial_position_m: 0.13
           # initial contact position across the forearm (skin y) [m]; allowed [-0.1, 0.1] m

@@ -40,9 +40,13 @@ ball_sim:
           impulses_x_n_s: [0.006, -0.004, 0.0]
           impulses_y_n_s: [0.0, 0.004, -0.006]
 
-# The paper's structure with two inputs: L = 50, every frame at 250 Hz, n from the data; N = 400
-# (twice the bottle's 200: the inputs' Hankel matrix of depth L + 2n has twice the rows). The
-# weights and input limits are tuned like the PID's (tactile-servo tune ball_ddmpc).
+# The paper's structure with two inputs: L = 50, N = 200 (the newest 1.6 s of the collection:
+# longer windows of these closed-loop data made every run fall, docs/ball.md), every frame at
+# 250 Hz. The past window is n = 4 samples, not the dataset's 8 states: four outputs pin eight
+# states in two samples, and with n = 8 the data at N = 200 are barely persistently exciting
+# (132 Hankel rows, 135 columns) and the ball fell within 3.4 s. The weights and input limits
+# are tuned like the PID's (tactile-servo tune ball_ddmpc --budget 240 --count 6 --from-file,
+# from the bottle's tuned weights; record: config/experiments/tuned/ball_ddmpc_tuned.json).
 ball_ddmpc_controller:
   ros__parameters:
     dataset_file: datasets/ball_ddmpc.npz
@@ -50,17 +54,18 @@ ball_ddmpc_controller:
       reference_m: 0.13
       reference_lateral_m: 0.0
       sample_every: 1
+      order: 4
       position_scale_m: 0.005
       velocity_scale_m_s: 0.03
       ddmpc:
         horizon: 50
-        data_length: 400
+        data_length: 200
         q_position: 1.0
-        q_velocity: 0.030688
-        r_input: 6.033924
-        lambda_h: 103.0158
-        lambda_sigma: 50817.22
-        u_max_rad: 0.207707
-        du_max_rad: 0.002965
+        q_velocity: 0.41611
+        r_input: 80.424781
+        lambda_h: 1.532135
+        lambda_sigma: 238.340545
+        u_max_rad: 0.079471
+        du_max_rad: 0.007986  # per step: 2.00 rad/s at 250 Hz
         steps_per_solve: 1
         time_budget_s: 0.003

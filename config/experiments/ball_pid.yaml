@@ -38,15 +38,18 @@ ball_pid_controller:
     pid:
       reference_m: 0.13
       reference_lateral_m: 0.0
+      # tuned on the training scenarios (tactile-servo tune ball_pid --budget 240 --count 6
+      # --from-file, from the bottle's collection gains on both axes, kp 1.67, ki 0.041, kd
+      # 0.62, limit 0.127 rad, rate 2 rad/s; record: config/experiments/tuned/ball_pid_tuned.json)
       along:
-        kp: 3.674193
-        ki: 1.352203
-        kd: 0.691532
-        limit_rad: 0.216464
-        rate_limit_rad_s: 0.478352
+        kp: 1.474675
+        ki: 0.900083
+        kd: 0.523008
+        limit_rad: 0.072464
+        rate_limit_rad_s: 1.924241
       across:
-        kp: 3.674193
-        ki: 1.352203
-        kd: 0.691532
-        limit_rad: 0.216464
-        rate_limit_rad_s: 0.478352
+        kp: 1.474675
+        ki: 0.900083
+        kd: 0.523008
+        limit_rad: 0.072464
+        rate_limit_rad_s: 1.924241

@@ -4,7 +4,9 @@
 Everything but the rolling body is :class:`sim_bridge.bottle.arm_world.BottleWorld`'s: the arm,
 its drives, the skinned face, the contact read-out from the simulator's contact points and the
 ground truth from the body's pose. A ball touches the skin in one point, which the skin model
-spreads through its foam as it does the bottle's line. Pushes have a direction on the skin.
+spreads through its foam as it does the bottle's line; the contact is compliant (the foam under
+a point load: a rigid contact made the light ball chatter). Pushes have a direction on the
+skin.
 """
 from __future__ import annotations
 
@@ -28,6 +30,12 @@ class BallConfig:
                                     high=0.1)
     spinning_friction: float = param(0.0, "spinning (torsional) friction coefficient",
                                      unit="m", low=0.0, high=0.1)
+    contact_stiffness_n_m: float = param(
+        5000.0, "stiffness of the ball's contact with the foam (0.2 mm under 1 N; 0 = rigid: "
+        "the light ball then chatters on a moving forearm, out of contact in 16 % of the "
+        "physics steps)", unit="N/m", low=0.0, high=1e7)
+    contact_damping_n_s_m: float = param(40.0, "damping of that contact", unit="N s/m", low=0.0,
+                                         high=1e5)
     initial_position_m: float = param(0.13, "initial contact position along the forearm (skin "
                                       "x)", unit="m", low=0.0, high=1.0)
     initial_lateral_m: float = param(0.0, "initial contact position across the forearm (skin "
@@ -93,4 +101,7 @@ class BallWorld(BottleWorld):
         p.changeDynamics(body, -1, lateralFriction=cfg.lateral_friction,
                          rollingFriction=cfg.rolling_friction,
                          spinningFriction=cfg.spinning_friction, restitution=0.0)
+        if cfg.contact_stiffness_n_m > 0.0:  # the foam's compliance under a point load
+            p.changeDynamics(body, -1, contactStiffness=cfg.contact_stiffness_n_m,
+                             contactDamping=cfg.contact_damping_n_s_m)
         return body

@@ -69,8 +69,9 @@ def pairs_from_series(stamps: np.ndarray, position: np.ndarray, velocity: np.nda
     idx = idx[idx >= d]  # each instant needs the command of the previous one
     if not np.all(contact[idx]):
         lost = stamps[idx][~contact[idx].astype(bool)]
-        raise DatasetError(f"the bottle was not in contact at {len(lost)} control instants "
-                           f"(first at t = {lost[0]:.3f} s): choose a window without them")
+        raise DatasetError(f"the body (bottle, ball) was not in contact at {len(lost)} control "
+                           f"instants (first at t = {lost[0]:.3f} s): choose a window without "
+                           f"them")
     u = command[idx - d]
     if spec.inputs == 2:
         y = np.stack([position[idx] - spec.reference_m, velocity[idx],

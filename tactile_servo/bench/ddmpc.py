@@ -25,9 +25,14 @@ machine: median, p99, max. Rows go to ``--json`` as a list of dicts with fields 
 ``failures``).
 
 Cases (``--case``): ``bottle`` (m = 1, p = 2: the shipped bottle dataset, N 200/400/800 x L
-25/50/100) and ``ball`` (m = 2, p = 4: the ball's two-input dataset at its N = 400, L = 50; the
-cvxpy formulation is written for one input and is left out, OSQP stays the independent check).
-With several inputs ``max_abs_du0`` is the largest deviation over the first input's channels.
+25/50/100, the controller's default weights and limits) and ``ball`` (m = 2, p = 4: the ball's
+two-input dataset with ``config/experiments/ball_ddmpc.yaml``'s controller, its weights, limits
+and past window n = 4, at N = 200, L = 50; the cvxpy formulation is written for one input and
+is left out). On the ball's QP OSQP does not meet eps_abs = 1e-7 in 20 000 iterations (its dual
+residual stalls near 1e-5) and the proxsuite reference took 78 s per problem, so that case's
+OSQP row, and its reference, run at eps_abs = 1e-5 with OSQP's polishing asked for (it then
+agrees with DAQP to 1e-10 rad on the first input, whether or not the polish succeeds). With several inputs
+``max_abs_du0`` is the largest deviation over the first input's channels.
 """
 from __future__ import annotations
 
@@ -39,20 +44,35 @@ from dataclasses import replace
 import numpy as np
 from tqdm import tqdm
 
-from tactile_servo.core.bottle.ddmpc import Dataset, DatasetError, Ddmpc
+from tactile_servo.core.bottle.ddmpc import Dataset, DatasetError, Ddmpc, DdmpcConfig
 from tactile_servo.core.bottle.ddmpc_servo import DdmpcServoConfig
 from tactile_servo.core.bottle.hankel import hankel
 from tactile_servo.paths import resolve_config_path
+from tactile_servo.spec.ball_nodes import BallDdmpcControllerParams
+from tactile_servo.spec.experiment import load_experiment
 
 __all__ = ["measure", "add_arguments", "main"]
 
 
-CASES = {  # case -> (dataset, default sizes, solvers)
+CASES = {  # case -> (dataset, default sizes, solvers, the experiment whose controller is used)
     "bottle": ("datasets/bottle_ddmpc.npz",
                ",".join(f"{n}x{l}" for n in (200, 400, 800) for l in (25, 50, 100)),
-               ("proxsuite", "daqp", "osqp", "cvxpy")),
-    "ball": ("datasets/ball_ddmpc.npz", "400x50", ("proxsuite", "daqp", "osqp")),
+               ("proxsuite", "daqp", "osqp", "cvxpy"), None),
+    "ball": ("datasets/ball_ddmpc.npz", "200x50", ("proxsuite", "daqp", "osqp"),
+             "experiments/ball_ddmpc.yaml"),
 }
+
+
+def _controller_of(experiment: str | None) -> tuple[DdmpcConfig, int, tuple[float, float]]:
+    """(QP configuration, past window n (0: the dataset's), (position, velocity) scales) of an
+    experiment's DDMPC node, or the defaults."""
+    if experiment is None:
+        base = DdmpcServoConfig()
+        return base.ddmpc, 0, (base.position_scale_m, base.velocity_scale_m_s)
+    exp = load_experiment(resolve_config_path(experiment))
+    node = next(n for n in exp.nodes if n.endswith("ddmpc_controller"))
+    c = exp.config(node, BallDdmpcControllerParams).controller
+    return c.ddmpc, c.order, (c.position_scale_m, c.velocity_scale_m_s)
 
 
 def _problems(data: Dataset, n: int, steps: int):
@@ -110,7 +130,25 @@ def _ours(mpc_factory, problems, ref, solver="proxsuite"):
     return times, du0, fails
 
 
-def _osqp(mpc, problems, ref):
+OSQP_TIGHT = {"eps_abs": 1e-7, "polishing": False}  # the bottle's
+OSQP_POLISHED = {"eps_abs": 1e-5, "polishing": True}  # the ball's (module doc)
+
+
+def _polished_reference_u0(mpc: Ddmpc, u_past, y_past) -> np.ndarray:
+    """The first input by OSQP, polished, cold started (the ball's reference)."""
+    import osqp
+    from scipy import sparse
+
+    P, g, A, b, C, lo, up = mpc.qp_matrices(u_past, y_past)
+    solver = osqp.OSQP()
+    solver.setup(sparse.csc_matrix(np.triu(P)), g, sparse.csc_matrix(np.vstack([A, C])),
+                 np.concatenate([b, lo]), np.concatenate([b, up]), eps_rel=0.0,
+                 max_iter=20000, verbose=False, **OSQP_POLISHED)
+    res = solver.solve(raise_error=False)
+    return mpc._u_rows(mpc.n) @ res.x if res.info.status_val in (1, 2) else np.nan
+
+
+def _osqp(mpc, problems, ref, settings=OSQP_TIGHT):
     import osqp
     from scipy import sparse
 
@@ -118,8 +156,8 @@ def _osqp(mpc, problems, ref):
     M = sparse.csc_matrix(np.vstack([A, C]))
     solver = osqp.OSQP()
     solver.setup(sparse.csc_matrix(np.triu(P)), g, M, np.concatenate([b, lo]),
-                 np.concatenate([b, up]), eps_abs=1e-7, eps_rel=0.0, max_iter=20000,
-                 verbose=False, polishing=False, warm_starting=True)
+                 np.concatenate([b, up]), eps_rel=0.0, max_iter=20000, verbose=False,
+                 warm_starting=True, **settings)
     times, du0, fails = [], [], 0
     rows0 = mpc._u_rows(mpc.n)
     for (u_past, y_past), r in zip(problems, ref):
@@ -178,13 +216,17 @@ def _cvxpy(mpc: Ddmpc, problems, ref):
 
 
 def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
-            solvers=("proxsuite", "daqp", "osqp", "cvxpy"), reference_every: int = 10
-            ) -> list[dict]:
+            solvers=("proxsuite", "daqp", "osqp", "cvxpy"), reference_every: int = 10,
+            experiment: str | None = None, polished: bool = False) -> list[dict]:
+    """Rows of per-step times; ``experiment``: the controller's settings from that file;
+    ``polished``: OSQP (its row and the reference) at eps_abs 1e-5 and polished."""
     data = Dataset.load(resolve_config_path(dataset_path))
-    base = DdmpcServoConfig()
+    qp_config, order, scales = _controller_of(experiment)
+    if order:
+        data = replace(data, order=order)
     m, p = data.u.shape[1], data.y.shape[1]
     # (position, velocity) per pair of outputs, as the servos scale them
-    y_scale = np.array(([base.position_scale_m, base.velocity_scale_m_s] * p)[:p])
+    y_scale = np.array((list(scales) * p)[:p])
     rows = []
     for N, L in sizes:
         if N > len(data.u) - steps:
@@ -193,7 +235,7 @@ def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
             rows += [{"solver": s, "N": N, "L": L, "error": e} for s in solvers]
             continue
         # receding horizon (every step solves), no budget: time is what is measured
-        cfg = replace(base.ddmpc, horizon=L, data_length=N, steps_per_solve=1,
+        cfg = replace(qp_config, horizon=L, data_length=N, steps_per_solve=1,
                       time_budget_s=10.0)
         def factory(solver="proxsuite"):
             return Ddmpc(data, replace(cfg, solver=solver), np.zeros(m), np.zeros(p), y_scale)
@@ -205,14 +247,15 @@ def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
             rows += [{"solver": s, "N": N, "L": L, "error": str(e)} for s in solvers]
             continue
         problems = _problems(data, data.order, steps)
-        ref = [_reference_u0(mpc, *pr) if k % reference_every == 0 else None
+        reference = _polished_reference_u0 if polished else _reference_u0
+        ref = [reference(mpc, *pr) if k % reference_every == 0 else None
                for k, pr in enumerate(tqdm(problems, desc=f"reference N={N} L={L}",
                                            leave=False))]
         for solver in solvers:
             if solver in ("proxsuite", "daqp"):
                 t, d, f = _ours(factory, problems, ref, solver)
             elif solver == "osqp":
-                t, d, f = _osqp(mpc, problems, ref)
+                t, d, f = _osqp(mpc, problems, ref, OSQP_POLISHED if polished else OSQP_TIGHT)
             else:
                 t, d, f = _cvxpy(mpc, problems[:max(20, steps // 5)], ref)
             rows.append(_stats(t[1:], d, solver, N, L, f, m, p))  # the first (cold) apart
@@ -239,10 +282,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    dataset, default_sizes, solvers = CASES[args.case]
+    dataset, default_sizes, solvers, experiment = CASES[args.case]
     sizes = [tuple(int(v) for v in s.split("x")) for s in (args.sizes or default_sizes).split(",")]
     rows = measure(args.dataset or dataset, sizes, args.steps, solvers,
-                   reference_every=args.reference_every)
+                   reference_every=args.reference_every, experiment=experiment,
+                   polished=args.case == "ball")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=2)

@@ -17,9 +17,10 @@ __all__ = ["bayes_search"]
 def bayes_search(client, experiment: str, scenarios: list[Scenario], space: list[Space],
                  budget: int, seed: int, out: Path, driver: str, timeout_s: float,
                  retry_failed: bool, batch: int, progress: bool, layout: str,
-                 sets: tuple[str, ...] = (), figures: bool = True):
+                 sets: tuple[str, ...] = (), figures: bool = True, start: dict | None = None):
     """Optuna's TPE by ask-and-tell: ``batch`` trials per round, each run on every scenario
-    (with the fixed overrides ``sets``), until ``budget`` runs are spent."""
+    (with the fixed overrides ``sets``), until ``budget`` runs are spent; ``start`` (one value
+    per dimension) is the first trial."""
     import optuna  # loaded only for a search
 
     if not space:
@@ -31,6 +32,8 @@ def bayes_search(client, experiment: str, scenarios: list[Scenario], space: list
              else optuna.distributions.IntDistribution(int(s.low), int(s.high)) if s.integer
              else optuna.distributions.FloatDistribution(s.low, s.high, log=s.log)
              for s in space}
+    if start:
+        study.enqueue_trial(start)
     trials_total = max(budget // max(len(scenarios), 1), 1)
     rows, points, scores = [], [], []
     with tqdm(total=trials_total * len(scenarios), unit="run", desc="search",

@@ -62,10 +62,12 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
               driver: str = "in-process", timeout_s: float = 600.0, workers: int | None = None,
               scheduler: str | None = None, retry_failed: bool = False,
               progress: bool = True, layout: str = "processes",
-              sets: list[str] = (), figures: bool = True) -> SweepResult:
+              sets: list[str] = (), figures: bool = True,
+              start: dict | None = None) -> SweepResult:
     """The sweep (see the module docstring); returns every run's row. ``sets``
     (``node.param=value``) apply to every run, over the scenario's values; ``figures=False``
-    leaves each run's plots and series out (in process)."""
+    leaves each run's plots and series out (in process); ``start`` (a search): the first
+    point to try, one value per dimension of ``space``."""
     out = Path(out)
     experiment = str(resolve_config_path(experiment))
     parse_sets(list(sets), load_experiment(experiment))  # a bad --set fails here, not per run
@@ -79,6 +81,8 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
         definition["layout"] = layout  # (absent for the default: older sweeps still resume)
     if sets:
         definition["sets"] = list(sets)  # (likewise)
+    if start:
+        definition["start"] = dict(start)  # (likewise)
     definition = json.loads(json.dumps(definition))  # as sweep.json holds it (tuples: lists)
     check_definition(out, definition)
     client, cluster = cluster_client(scheduler, workers)
@@ -87,7 +91,7 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
             rows, points, scores = bayes_search(client, experiment, scenarios, space, budget,
                                           search_seed, out, driver, timeout_s, retry_failed,
                                           len(client.scheduler_info()["workers"]), progress,
-                                          layout, tuple(sets), figures)
+                                          layout, tuple(sets), figures, start)
         else:
             points = grid_points(grid or {}) if not random_n else \
                 random_points(list(space), random_n, search_seed)

@@ -28,6 +28,7 @@ import numpy as np
 import yaml
 
 from tactile_servo.paths import config_dir, resolve_config_path
+from tactile_servo.spec.experiment import load_experiment
 from tactile_servo.spec.scenarios import load_scenario_set
 from tactile_servo.studies.objective import fell, objective
 from tactile_servo.studies.spaces import Space, parse_space
@@ -75,7 +76,8 @@ SPACES["ball_ddmpc"] = parse_space(
     [s.replace("ddmpc_controller.", "ball_ddmpc_controller.", 1)
      for s in ("ddmpc_controller.controller.ddmpc.q_velocity=0.01:1.0:log",
                "ddmpc_controller.controller.ddmpc.r_input=1.0:300.0:log",
-               "ddmpc_controller.controller.ddmpc.lambda_h=100.0:10000.0:log",
+               # down to 1: with the ball's data the plans need little regularisation
+               "ddmpc_controller.controller.ddmpc.lambda_h=1.0:10000.0:log",
                "ddmpc_controller.controller.ddmpc.lambda_sigma=100.0:100000.0:log",
                "ddmpc_controller.controller.ddmpc.u_max_rad=0.05:0.25",
                "ddmpc_controller.controller.ddmpc.du_max_rad=0.001:0.008:log")])
@@ -144,18 +146,35 @@ def plot_pareto(summaries: list[dict], best: int, title: str, path: Path) -> Non
     plt.close(fig)
 
 
+def start_point(experiment: str, space: list[Space]) -> dict | None:
+    """The experiment file's own values of the searched parameters, as a first trial (None if
+    one is missing or outside its range)."""
+    exp = load_experiment(resolve_config_path(experiment))
+    point = {}
+    for s in space:
+        value = exp.param(s.param.split("+")[0])
+        inside = value in s.choices if s.choices else (
+            isinstance(value, (int, float)) and s.low <= value <= s.high)
+        if not inside:
+            return None
+        point[s.param] = value
+    return point
+
+
 def tune(controller: str, out: str | Path, *, budget: int, count: int, search_seed: int = 0,
          scenarios: str | None = None, workers: int | None = None,
          scheduler: str | None = None, write: bool = False, progress: bool = True,
-         sets: list[str] = ()) -> dict:
+         sets: list[str] = (), from_file: bool = False) -> dict:
     out = Path(out)
     experiment = EXPERIMENTS[controller]
     scenarios = scenarios or TRAINING[controller]
     train = load_scenario_set(resolve_config_path(scenarios))
+    start = start_point(experiment, SPACES[controller]) if from_file else None
     result = run_sweep(experiment, train, out, count=count, space=SPACES[controller],
                        search="bayes", budget=budget, search_seed=search_seed, workers=workers,
                        scheduler=scheduler, progress=progress, sets=list(sets),
-                       figures=False)  # the runs are ranked by their metrics
+                       figures=False,  # the runs are ranked by their metrics
+                       start=start)
     summaries = [point_summary(result.rows, j) for j in range(len(result.points))]
     best = int(np.argmin(result.scores))
     name = Path(experiment).stem
@@ -163,7 +182,8 @@ def tune(controller: str, out: str | Path, *, budget: int, count: int, search_se
                                  f"scenarios", out / "pareto.png")
     record = {"experiment": experiment, "controller": controller, "scenarios": scenarios,
               "count": count, "budget_runs": budget, "runs": len(result.rows),
-              "search": "optuna TPE (ask-and-tell), seed " + str(search_seed),
+              "search": "optuna TPE (ask-and-tell), seed " + str(search_seed)
+                        + (", first trial the experiment file's values" if start else ""),
               "space": [asdict(s) for s in SPACES[controller]], "sets": list(sets),
               "objective": "falls (and failed runs) first, then how soon the fallen runs fell, "
                            "then the mean RMS position error of the kept runs "
@@ -219,6 +239,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                         help="a fixed override of every run (e.g. the skin to tune at), "
                              "written into the tuned file with the best values (repeatable)")
+    parser.add_argument("--from-file", action="store_true",
+                        help="the first trial is the experiment file's own values (a warm "
+                             "start; give it to every controller compared)")
     parser.add_argument("--write", action="store_true",
                         help="write config/experiments/tuned/<experiment>_tuned.yaml and .json")
     parser.add_argument("--out", required=True)
@@ -227,7 +250,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args) -> int:
     record = tune(args.controller, args.out, budget=args.budget, count=args.count,
                   search_seed=args.search_seed, scenarios=args.scenarios, workers=args.workers,
-                  scheduler=args.scheduler, write=args.write, sets=args.set)
+                  scheduler=args.scheduler, write=args.write, sets=args.set,
+                  from_file=args.from_file)
     b = record["best"]
     print(f"best of {len(record['points'])} points ({record['runs']} runs): {b['values']}; "
           f"falls {b['falls']}, mean time on skin {b['mean_time_on_skin_s']} s, mean RMS "

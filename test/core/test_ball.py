@@ -228,3 +228,18 @@ def test_two_input_pairs_take_pitch_and_roll_before_each_output_in_two_coordinat
     assert np.allclose(y[:, 0], np.arange(1, 20) * 1e-3)
     assert np.allclose(y[:, 2], -np.arange(1, 20) * 1e-4)
     assert np.allclose(y[:, 3], lateral_velocity[1:])
+
+
+def test_the_bench_solves_the_balls_qp_as_the_references_do():
+    """``bench ddmpc --case ball``'s smoke test: the shipped two-input controller's QP (m = 2,
+    p = 4, L = 50, N = 200) by DAQP and by OSQP, both at the polished reference's first
+    input."""
+    from tactile_servo.bench.ddmpc import CASES, measure
+
+    dataset, sizes, _, experiment = CASES["ball"]
+    rows = measure(dataset, [(200, 50)], steps=12, solvers=("daqp", "osqp"),
+                   reference_every=4, experiment=experiment, polished=True)
+    assert sizes == "200x50" and {r["solver"] for r in rows} == {"daqp", "osqp"}
+    for r in rows:
+        assert (r["m"], r["p"], r["N"], r["L"]) == (2, 4, 200, 50)
+        assert r["failures"] == 0 and r["max_abs_du0"] < 1e-5, r

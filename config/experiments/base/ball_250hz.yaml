@@ -21,6 +21,11 @@ tactile_features:
     dimensions: 2
     features:
       dead_detect_every: 5
+      # a ball of 0.06-0.15 kg presses 0.6-1.5 N on a few tactels (the bottle's 0.3 N lost the
+      # contact for single frames while the ball was on the skin, lightly loaded by a forearm
+      # moving down; frames with as little as 0.18 N on 2 tactels were seen)
+      min_force_n: 0.05
+      min_region_tactels: 2
     velocity:
       kind: fir
       fir_order: 31
