@@ -6,9 +6,10 @@
 # chosen from them (the Hankel singular values, at least one state per output).
 # The gains are this file's own (the bottle's collection gains, bottle_ddmpc_collect.yaml, on both
 # axes), so that re-tuning the baseline does not change the DDMPC's data: with the bottle's tuned
-# PID (ball_pid.yaml's start) and the PRBS this loop oscillated and lost the ball within 2.6 s,
-# even on a noise-free skin. The PRBS is 0.01 rad (0.015, the bottle's, lost the ball within
-# 2.6-5 s); the data are long (15 s) because their signal is small against the skin's noise.
+# PID and the PRBS (rigid contact, the bottle's contact thresholds) the loop lost the ball within
+# 2.6 s and oscillated with growing amplitude even on a noise-free skin. The PRBS is 0.01 rad
+# (0.015, the bottle's, lost the ball within 2.6-5 s); the data are long (15 s) because their
+# signal is small against the skin's noise.
 # Seed 101 is a training seed.
 #   tactile-servo experiment config/experiments/ball_ddmpc_collect.yaml --out runs/ball_collect
 # writes runs/ball_collect/dataset.npz; config/datasets/ball_ddmpc.npz is that file.

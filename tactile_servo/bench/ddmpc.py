@@ -64,14 +64,13 @@ CASES = {  # case -> (dataset, default sizes, solvers, the experiment whose cont
 
 
 def _controller_of(experiment: str | None) -> tuple[DdmpcConfig, int, tuple[float, float]]:
-    """(QP configuration, past window n (0: the dataset's), (position, velocity) scales) of an
-    experiment's DDMPC node, or the defaults."""
+    """(QP configuration, past window n (0: the dataset's), (position, velocity) scales) of a
+    ball experiment's DDMPC node (its ``ball_ddmpc_controller``), or the servo's defaults."""
     if experiment is None:
         base = DdmpcServoConfig()
         return base.ddmpc, 0, (base.position_scale_m, base.velocity_scale_m_s)
     exp = load_experiment(resolve_config_path(experiment))
-    node = next(n for n in exp.nodes if n.endswith("ddmpc_controller"))
-    c = exp.config(node, BallDdmpcControllerParams).controller
+    c = exp.config("ball_ddmpc_controller", BallDdmpcControllerParams).controller
     return c.ddmpc, c.order, (c.position_scale_m, c.velocity_scale_m_s)
 
 

@@ -103,12 +103,11 @@ class BallDdmpcServo(TiltServo):
         y = np.array([f.position_m - cfg.reference_m, f.velocity_m_s,
                       f.lateral_m - cfg.reference_lateral_m, f.lateral_velocity_m_s])
         if not (f.in_contact and np.all(np.isfinite(y))):
-            self._history.clear()
-            self.mpc.clear_plan()
+            # towards rest at the rate limit; the initial condition is gone, as after a gap
             du = cfg.ddmpc.du_max_rad
             u = self._applied()
             self._hold(u + np.clip(self.u_s - u, -du, du))
-            self.mpc.set_last_input(self._applied())
+            self.interrupt()
             return ServoOutput(self.alpha, True, roll=self.roll)
         self._history.append((self._applied(), y))
         if len(self._history) < self.n:
