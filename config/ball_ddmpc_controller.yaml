@@ -38,8 +38,16 @@ ball_ddmpc_controller:
         q_position: 1.0
         # Q weight of the normalised velocity error; allowed [0, inf]
         q_velocity: 0.1
-        # weight of the input deviation R [1/rad^2]; allowed [0, inf] 1/rad^2
-        r_input: 10.0
+        # normalisation of the input in the cost and the QP: R weighs u / input_scale_rad, as Q
+        # weighs the normalised outputs; 1: the paper's cost as written (R on u in rad, where R of
+        # order 1 is about 1e-4 of the output terms) [rad]; allowed [1e-06, 1] rad
+        input_scale_rad: 0.01
+        # weight R of the normalised input's deviation from u^s; allowed [0, inf]
+        r_input: 0.1
+        # weight of the normalised input's change between samples, sum over k = 0..L-1 of |u_k -
+        # u_k-1|^2 (u_-1: the input in force), beyond the paper; 0: the paper's cost; allowed [0,
+        # inf]
+        r_input_change: 0.0
         # lambda_h: regularisation of h (times the normalised eps_bar); allowed [0, inf]
         lambda_h: 1000.0
         # lambda_sigma: penalty of the (normalised) slack; allowed [0, inf]

@@ -44,24 +44,42 @@ ball_pid_controller:
         # command without contact [rad]; allowed [-1.5, 1.5] rad
         rest_rad: 0.0
       excitation_along:
-        # PRBS amplitude added to the command (0: off) [rad]; allowed [0, 0.2] rad
+        # the signal: prbs (ramped binary sequence) or multisine; allowed one of 'prbs', 'multisine'
+        kind: "prbs"
+        # PRBS amplitude, or the multisine's peak, added to the command (0: off) [rad]; allowed [0,
+        # 0.2] rad
         amplitude_rad: 0.0
         # time between PRBS switches [s]; allowed [0.001, 10] s
         hold_s: 0.2
-        # how fast the added signal follows a switch [rad/s]; allowed [0.001, 100] rad/s
+        # how fast the added PRBS follows a switch [rad/s]; allowed [0.001, 100] rad/s
         rate_limit_rad_s: 0.6
+        # the multisine's lowest frequency [Hz]; allowed [0.01, 100] Hz
+        low_hz: 0.5
+        # the multisine's highest frequency [Hz]; allowed [0.01, 100] Hz
+        high_hz: 8.0
+        # the multisine's number of sines; allowed [1, 200]
+        components: 12
         # time (since the first sample) the excitation starts [s]; allowed [0, 1e+06] s
         start_s: 0.0
-        # seed of the PRBS; allowed [0, 2.14748e+09]
+        # seed of the PRBS's signs or the multisine's phases; allowed [0, 2.14748e+09]
         seed: 0
       excitation_across:
-        # PRBS amplitude added to the command (0: off) [rad]; allowed [0, 0.2] rad
+        # the signal: prbs (ramped binary sequence) or multisine; allowed one of 'prbs', 'multisine'
+        kind: "prbs"
+        # PRBS amplitude, or the multisine's peak, added to the command (0: off) [rad]; allowed [0,
+        # 0.2] rad
         amplitude_rad: 0.0
         # time between PRBS switches [s]; allowed [0.001, 10] s
         hold_s: 0.2
-        # how fast the added signal follows a switch [rad/s]; allowed [0.001, 100] rad/s
+        # how fast the added PRBS follows a switch [rad/s]; allowed [0.001, 100] rad/s
         rate_limit_rad_s: 0.6
+        # the multisine's lowest frequency [Hz]; allowed [0.01, 100] Hz
+        low_hz: 0.5
+        # the multisine's highest frequency [Hz]; allowed [0.01, 100] Hz
+        high_hz: 8.0
+        # the multisine's number of sines; allowed [1, 200]
+        components: 12
         # time (since the first sample) the excitation starts [s]; allowed [0, 1e+06] s
         start_s: 0.0
-        # seed of the PRBS; allowed [0, 2.14748e+09]
+        # seed of the PRBS's signs or the multisine's phases; allowed [0, 2.14748e+09]
         seed: 1

@@ -50,8 +50,16 @@ ddmpc_controller:
         q_position: 1.0
         # Q weight of the normalised velocity error; allowed [0, inf]
         q_velocity: 0.1
-        # weight of the input deviation R [1/rad^2]; allowed [0, inf] 1/rad^2
-        r_input: 10.0
+        # normalisation of the input in the cost and the QP: R weighs u / input_scale_rad, as Q
+        # weighs the normalised outputs; 1: the paper's cost as written (R on u in rad, where R of
+        # order 1 is about 1e-4 of the output terms) [rad]; allowed [1e-06, 1] rad
+        input_scale_rad: 0.01
+        # weight R of the normalised input's deviation from u^s; allowed [0, inf]
+        r_input: 0.1
+        # weight of the normalised input's change between samples, sum over k = 0..L-1 of |u_k -
+        # u_k-1|^2 (u_-1: the input in force), beyond the paper; 0: the paper's cost; allowed [0,
+        # inf]
+        r_input_change: 0.0
         # lambda_h: regularisation of h (times the normalised eps_bar); allowed [0, inf]
         lambda_h: 1000.0
         # lambda_sigma: penalty of the (normalised) slack; allowed [0, inf]
@@ -89,15 +97,25 @@ ddmpc_controller:
         # offline dataset's; allowed [0, 100]
         min_excitation: 0.5
         dither:
-          # PRBS amplitude added to the command (0: off) [rad]; allowed [0, 0.2] rad
+          # the signal: prbs (ramped binary sequence) or multisine; allowed one of 'prbs',
+          # 'multisine'
+          kind: "prbs"
+          # PRBS amplitude, or the multisine's peak, added to the command (0: off) [rad]; allowed
+          # [0, 0.2] rad
           amplitude_rad: 0.0
           # time between PRBS switches [s]; allowed [0.001, 10] s
           hold_s: 0.2
-          # how fast the added signal follows a switch [rad/s]; allowed [0.001, 100] rad/s
+          # how fast the added PRBS follows a switch [rad/s]; allowed [0.001, 100] rad/s
           rate_limit_rad_s: 0.6
+          # the multisine's lowest frequency [Hz]; allowed [0.01, 100] Hz
+          low_hz: 0.5
+          # the multisine's highest frequency [Hz]; allowed [0.01, 100] Hz
+          high_hz: 8.0
+          # the multisine's number of sines; allowed [1, 200]
+          components: 12
           # time (since the first sample) the excitation starts [s]; allowed [0, 1e+06] s
           start_s: 0.0
-          # seed of the PRBS; allowed [0, 2.14748e+09]
+          # seed of the PRBS's signs or the multisine's phases; allowed [0, 2.14748e+09]
           seed: 0
       solver_faults:
         # fault injection: the solver fails from these feature stamps on [s]; allowed [0, inf] s

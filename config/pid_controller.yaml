@@ -32,14 +32,31 @@ pid_controller:
       # control every k-th feature sample, holding the command in between (2: 150 Hz, the DDMPC's
       # rate, for data collection); allowed [1, 100]
       sample_every: 1
+      # start of the open-loop window, time since the first sample [s]; allowed [0, 1e+06] s
+      open_loop_start_s: 0.0
+      # length of the open-loop window: the command is alpha_rest plus the excitation, the PID's
+      # feedback off (0: no window) [s]; allowed [0, 1e+06] s
+      open_loop_duration_s: 0.0
+      # the window ends early once |c - c_ref| exceeds this (the PID catches the body) [m]; allowed
+      # [0.0001, 1] m
+      open_loop_abort_m: 0.05
     excitation:
-      # PRBS amplitude added to the command (0: off) [rad]; allowed [0, 0.2] rad
+      # the signal: prbs (ramped binary sequence) or multisine; allowed one of 'prbs', 'multisine'
+      kind: "prbs"
+      # PRBS amplitude, or the multisine's peak, added to the command (0: off) [rad]; allowed [0,
+      # 0.2] rad
       amplitude_rad: 0.0
       # time between PRBS switches [s]; allowed [0.001, 10] s
       hold_s: 0.2
-      # how fast the added signal follows a switch [rad/s]; allowed [0.001, 100] rad/s
+      # how fast the added PRBS follows a switch [rad/s]; allowed [0.001, 100] rad/s
       rate_limit_rad_s: 0.6
+      # the multisine's lowest frequency [Hz]; allowed [0.01, 100] Hz
+      low_hz: 0.5
+      # the multisine's highest frequency [Hz]; allowed [0.01, 100] Hz
+      high_hz: 8.0
+      # the multisine's number of sines; allowed [1, 200]
+      components: 12
       # time (since the first sample) the excitation starts [s]; allowed [0, 1e+06] s
       start_s: 0.0
-      # seed of the PRBS; allowed [0, 2.14748e+09]
+      # seed of the PRBS's signs or the multisine's phases; allowed [0, 2.14748e+09]
       seed: 0

@@ -25,22 +25,24 @@ from tactile_servo.bench import skin as bench_skin
 from tactile_servo.bench import skin_noise as bench_skin_noise
 from tactile_servo.bench import soak as bench_soak
 from tactile_servo.bench import sweep as bench_sweep
+from tactile_servo.core.bottle.ddmpc import DatasetError
 from tactile_servo.core.config import ConfigError
 from tactile_servo.core.errors import InputError
 from tactile_servo.run.processes import NodeExitedError
 from tactile_servo.spec.experiment import one_line
 from tactile_servo.spec.run_description import DescriptionError
 from tactile_servo.studies import compare, regulation, sweep, tune
-from tactile_servo.tools import (add_tf, demo, fit_jacobian, launch_files, params,
+from tactile_servo.tools import (add_tf, ddmpc_law, demo, fit_jacobian, launch_files, params,
                                  probe_jacobian, replay, skin_calibration)
 
 __all__ = ["COMMANDS", "USER_ERRORS", "build_parser", "main"]
 
 # what a user's input can get wrong (a file, a parameter, a bag, a node that refused its
-# parameters): reported in one line with exit code 2; anything else is a bug and keeps its
+# parameters, data that cannot serve a DDMPC, e.g. a collection that lost the body in its
+# window): reported in one line with exit code 2; anything else is a bug and keeps its
 # traceback
 USER_ERRORS = (ConfigError, InputError, DescriptionError, NodeExitedError, OSError,
-               yaml.YAMLError)
+               yaml.YAMLError, DatasetError)
 
 Table = dict[str, tuple["ModuleType | Table", str]]
 
@@ -58,6 +60,8 @@ COMMANDS: Table = {
     "tune": (tune, "tune a controller on the training scenarios: the same engine, budget and "
                    "objective for both"),
     "dataset": (ddmpc_dataset, "cut a DDMPC dataset out of a collection bag"),
+    "ddmpc-law": (ddmpc_law, "what a DDMPC learned from its data: its law, where it lets the "
+                             "noise in, its predictor against the plant, its closed-loop modes"),
     "probe-jacobian": (probe_jacobian, "paper 001's initial Jacobian (eq. 13-20) from probe "
                                        "motions in the starting region of the pad world"),
     "regulation": (regulation, "beyond paper 001: servo to one taught image from offsets, the "

@@ -62,6 +62,8 @@ ball_ddmpc_controller:
         data_length: 200
         q_position: 1.0
         q_velocity: 0.41611
+        # tuned on the input in radians (the paper's cost as written): r_input 80 per rad^2
+        input_scale_rad: 1.0
         r_input: 80.424781
         lambda_h: 1.532135
         lambda_sigma: 238.340545

@@ -38,9 +38,11 @@ bottle_sim:
           impulses_n_s: [0.03, -0.045, 0.02]
 
 # The paper's structure (m = 1, p = 2, L = 50, N = 200, every frame at 250 Hz; n from the data).
-# The paper gives no weights: they and the input limits were tuned at the shipped skin the same
-# way as the PID (docs/calibration.md): tactile-servo tune ddmpc --budget 240 --count 6 (record:
-# config/experiments/tuned/bottle_ddmpc_tuned.json). Outputs normalised by the scales below.
+# The paper gives no weights: they and the input limits were tuned at the shipped calibration
+# point the same way as the PID (docs/calibration.md: bench calibration-map --retune 120
+# --effort-weight 1; record: config/experiments/tuned/bottle_ddmpc_tuned.json), on the outputs
+# normalised by the scales below and the input by input_scale_rad (0.01 rad, the default),
+# with the input-increment cost r_input_change (beyond the paper; 0 is its cost).
 ddmpc_controller:
   ros__parameters:
     dataset_file: datasets/bottle_ddmpc.npz
@@ -53,11 +55,12 @@ ddmpc_controller:
         horizon: 50
         data_length: 200
         q_position: 1.0
-        q_velocity: 0.030688
-        r_input: 6.033924
-        lambda_h: 103.0158
-        lambda_sigma: 50817.22
-        u_max_rad: 0.207707
-        du_max_rad: 0.002965  # per step: 0.74 rad/s at 250 Hz
+        q_velocity: 0.510764
+        r_input: 0.388554
+        r_input_change: 1104.120582
+        lambda_h: 32.586589
+        lambda_sigma: 268559.468413
+        u_max_rad: 0.056868
+        du_max_rad: 0.003579  # per step: 0.89 rad/s at 250 Hz
         steps_per_solve: 1
         time_budget_s: 0.003

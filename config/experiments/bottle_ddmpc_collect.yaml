@@ -7,6 +7,9 @@
 # The gains are this file's own (tuned on a gentler skin, docs/calibration.md "The DDMPC's
 # data"), not bottle_pid.yaml's: re-tuning the baseline must not change the DDMPC's data. The
 # PRBS amplitude is large enough that the data are not the skin's noise alone.
+# The data are mostly this PID's law: at the shipped skin its law explains 92 % of the input
+# increments (the dataset's recorded quality; docs/ddmpc_data.md has the designs tried to show
+# the plant instead, none of which gave a DDMPC that balances).
 # Seed 101 is a training seed (the evaluation seeds 1-5 are never used for data or tuning).
 #   tactile-servo experiment config/experiments/bottle_ddmpc_collect.yaml --out runs/collect
 # writes runs/collect/dataset.npz (cut from the run as the experiment.dataset section says);

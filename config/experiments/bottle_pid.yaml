@@ -35,11 +35,12 @@ pid_controller:
   ros__parameters:
     pid:
       reference_m: 0.13
-      # tuned at the shipped skin (docs/calibration.md): tactile-servo tune pid --budget 240
-      # --count 6 (record: config/experiments/tuned/bottle_pid_tuned.json)
-      kp: 3.674193
-      ki: 1.352203
-      kd: 0.691532
-      alpha_limit_rad: 0.216464
-      alpha_rate_limit_rad_s: 0.478352
+      # tuned at the shipped calibration point (docs/calibration.md): tactile-servo bench
+      # calibration-map --retune 120 --effort-weight 1 (120 runs, 6 training scenarios, the
+      # error and effort objective; record: config/experiments/tuned/bottle_pid_tuned.json)
+      kp: 1.561487
+      ki: 0.395419
+      kd: 0.392141
+      alpha_limit_rad: 0.23421
+      alpha_rate_limit_rad_s: 0.513361
       derivative_input: velocity

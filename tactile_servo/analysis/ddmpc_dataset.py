@@ -13,19 +13,20 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from tactile_servo.analysis.bottle import BottleSeries, series_from_bag
+from tactile_servo.core.bottle.dataset_quality import dataset_quality
 from tactile_servo.core.bottle.ddmpc import Dataset, DatasetError
 from tactile_servo.core.bottle.hankel import persistency_rank
 from tactile_servo.core.bottle.system_order import estimate_order
 
 __all__ = ["DatasetSpec", "pairs_from_series", "pairs_from_run", "pairs_from_bag",
-           "estimate_noise_bound", "dataset_from_run", "dataset_from_bag", "add_arguments",
-           "main"]
+           "estimate_noise_bound", "dataset_from_run", "dataset_from_bag", "quality_summary",
+           "add_arguments", "main"]
 
 
 @dataclass
@@ -38,6 +39,8 @@ class DatasetSpec:
     end_s: float = float("inf")
     inputs: int = 1  # m: 1 = the tilt; 2 = pitch and roll (outputs then 4)
     reference_lateral_m: float = 0.0
+    used_samples: int = 0  # N the controller uses (the newest), for the quality; 0: all
+    outputs_from: str = "features"  # or "truth": the contact's ground truth (a diagnostic)
 
 
 def estimate_noise_bound(y: np.ndarray) -> np.ndarray:
@@ -98,9 +101,17 @@ def pairs_from_run(s: BottleSeries, spec: DatasetSpec, source: str):
     keep = np.array([round(t, 9) in command_by_stamp for t in s.t_features])
     stamps = s.t_features[keep]
     command = np.array([command_by_stamp[round(t, 9)] for t in stamps])
+    position, velocity = s.c_meas[keep], s.v_meas[keep]
     lateral = (s.l_meas[keep], s.vl_meas[keep]) if spec.inputs == 2 else (None, None)
-    return pairs_from_series(stamps, s.c_meas[keep], s.v_meas[keep], s.in_contact[keep],
-                             command, spec, *lateral)
+    if spec.outputs_from == "truth":
+        def truth(x):
+            return np.interp(stamps, s.t_truth, x)
+
+        position, velocity = truth(s.c_true), truth(s.v_true)
+        if spec.inputs == 2:
+            lateral = (truth(s.l_true), truth(s.vl_true))
+    return pairs_from_series(stamps, position, velocity, s.in_contact[keep], command, spec,
+                             *lateral)
 
 
 def dataset_from_bag(bag: str | Path, spec: DatasetSpec, horizon: int) -> Dataset:
@@ -115,7 +126,10 @@ def dataset_from_run(series: BottleSeries, spec: DatasetSpec, horizon: int,
     0 the order is estimated (:func:`~tactile_servo.core.bottle.system_order.estimate_order`,
     the noise level ``eps_bar / 3`` per output, at least one state per output)."""
     u, y, stamps = pairs_from_run(series, spec, source)
-    eps_bar = estimate_noise_bound(y)
+    # the measurements' noise bound, also for outputs from the truth (online they are measured)
+    eps_bar = estimate_noise_bound(y if spec.outputs_from == "features" else
+                                   pairs_from_run(series, replace(spec, outputs_from="features"),
+                                                  source)[1])
     order, how = spec.order, "set"
     if order == 0:
         est = estimate_order(u, y, noise_std=eps_bar / 3.0, min_order=y.shape[1])
@@ -130,10 +144,18 @@ def dataset_from_run(series: BottleSeries, spec: DatasetSpec, horizon: int,
     rate = round(1.0 / float(np.median(np.diff(stamps))), 2)  # stamps are whole ns
     refs = f"c_ref {spec.reference_m} m" + (f", l_ref {spec.reference_lateral_m} m"
                                              if spec.inputs == 2 else "")
+    if spec.used_samples:  # judged on what the controller will use: the newest samples
+        judged = slice(-min(spec.used_samples, len(u)), None)
+    else:
+        judged = slice(None)
+    quality = dataset_quality(u[judged], y[judged], order, horizon).as_dict()
+    quality["samples_judged"] = len(u[judged])
+    truth = ", outputs from the ground truth (a diagnostic)" if spec.outputs_from == "truth" \
+        else ""
     return Dataset(u, y, rate, order, eps_bar,
                    f"{source} t = {stamps[0]:.3f}..{stamps[-1]:.3f} s, "
                    f"every {spec.sample_every} feature samples, {refs}, "
-                   f"order {order} {how}")
+                   f"order {order} {how}{truth}", quality)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -153,6 +175,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--start", type=float, default=0.0, help="window start, sim time [s]")
     parser.add_argument("--end", type=float, default=float("inf"), help="window end [s]")
     parser.add_argument("--horizon", type=int, default=50, help="L, for the excitation check")
+    parser.add_argument("--used-samples", type=int, default=200,
+                        help="N the controller uses (the newest): the quality is judged on "
+                             "them (0: on the whole window)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -160,7 +185,8 @@ def main(args: argparse.Namespace) -> int:
         print("error: --outputs 4 goes with --inputs 2", file=sys.stderr)
         return 2
     spec = DatasetSpec(args.sample_every, args.order, args.outputs, args.reference,
-                       args.start, args.end, args.inputs, args.reference_lateral)
+                       args.start, args.end, args.inputs, args.reference_lateral,
+                       args.used_samples)
     try:
         data = dataset_from_bag(args.bag, spec, args.horizon)
     except DatasetError as e:
@@ -169,4 +195,18 @@ def main(args: argparse.Namespace) -> int:
     data.save(args.out)
     print(f"wrote {args.out}: {len(data.u)} samples at {data.rate_hz} Hz, n = {data.order}, "
           f"eps_bar = {data.eps_bar.tolist()}; {data.source}")
+    print(quality_summary(data.quality))
     return 0
+
+
+def quality_summary(quality: dict) -> str:
+    """A dataset's quality in one line (what its collection is judged by)."""
+    if not quality:
+        return "quality: not recorded (a dataset made before it was)"
+    return (f"quality ({quality['samples_judged']} samples): the collector's law explains "
+            f"{100 * quality['collector_share']:.0f} % of the input increments' variance; "
+            f"input Hankel "
+            f"rank {quality['input_hankel_rank']} of {quality['input_hankel_rank_needed']} "
+            f"(depth {quality['input_hankel_depth']}), inverse condition "
+            f"{quality['input_hankel_inverse_condition']:.3g}; joint data "
+            f"{quality['data_hankel_inverse_condition']:.3g}")

@@ -12,10 +12,14 @@ The two axes:
 At each point:
 
 * the FIR noise figure of ``tactile-servo bench skin-noise`` (its rolling motion, seed 1);
-* the controllers are the experiments' own (tuned at the shipped point), the DDMPC with its
-  shipped data: the map shows how far one calibration carries, not a re-tuning per point (a
-  collection per point fails wherever the collecting PID fails, and the DDMPC's quality follows
-  its data more than the plant: docs/calibration.md);
+* the controllers: by default the experiments' own (tuned at the shipped point), the DDMPC
+  with its shipped data: the map shows how far one calibration carries. With
+  ``MapSpec.retune_budget`` > 0 (``--retune BUDGET``) each point gets its own: the DDMPC's data
+  collected there (``MapSpec.collect``, its own collecting PID: the DDMPC learns its collector's
+  law, docs/ddmpc_data.md, so the collector is the same everywhere; a collection that loses the
+  bottle in its window is made again on the next seed), then both controllers tuned there the
+  same way (:func:`tactile_servo.studies.tune.tune`: the same budget, training scenarios and
+  objective), their tuned experiment files written into the point's folder and run;
 * every experiment, on every seed: undisturbed; with its file's pushes; and on the push ladder,
   one push of each size at ``MapSpec.ladder_push_s`` (towards the wrist on odd seeds, the elbow
   on even ones) in a ``MapSpec.ladder_run_s`` run.
@@ -38,13 +42,16 @@ from tqdm import tqdm
 
 from tactile_servo.bench.calibration_plots import plot_phase_diagram
 from tactile_servo.bench.skin_noise import configs, rolling_velocity_noise
+from tactile_servo.core.bottle.ddmpc import DatasetError
+from tactile_servo.core.config import ConfigError
 from tactile_servo.paths import resolve_config_path
-from tactile_servo.run import add_seeds_argument
+from tactile_servo.run import add_seeds_argument, run
 from tactile_servo.spec.experiment import load_experiment
 from tactile_servo.studies.dispatch import RunTask, cluster_client, dispatch
+from tactile_servo.studies.tune import tune
 from sim_bridge.bottle.skin import ReadoutConfig
 
-__all__ = ["SCALE_ONE", "CLAIMS", "MapSpec", "point_sets",
+__all__ = ["SCALE_ONE", "CLAIMS", "MapSpec", "point_sets", "retuned_experiments",
            "point_summary", "claims", "calibration_map", "add_arguments", "main"]
 
 READOUT = "bottle_sim.sim.skin.readout."
@@ -54,6 +61,7 @@ PUSHES = "bottle_sim.sim.world.disturbance."
 SCALE_ONE = {name: getattr(ReadoutConfig(), name) for name in ("creep_fraction", "row_gain_noise")}
 NO_PUSHES = [f"{PUSHES}times_s=[]", f"{PUSHES}impulses_n_s=[]"]
 KEPT_SHARE = 0.8  # a case is kept when the bottle stays on at least this share of the seeds
+COLLECTION_ATTEMPTS = 3  # seeds a point's collection is tried on (training seeds from 101)
 # the paper's claims as the map tests them (the targets of the calibration)
 CLAIMS = {
     "1": "the FIR velocity's noise is at least 0.3 of the signal (Fig. 4)",
@@ -82,6 +90,10 @@ class MapSpec:
     ddmpc: str = "experiments/bottle_ddmpc.yaml"
     ladder_push_s: float = 3.0  # after the bottle has settled on the skin
     ladder_run_s: float = 8.0  # 5 s after the push: the settling window and some
+    retune_budget: int = 0  # > 0: data collected and both controllers tuned at each point
+    retune_count: int = 6  # training scenarios per tuning point
+    effort_weight: float = 0.0  # the tuning objective's (tactile_servo.studies.objective)
+    collect: str = "experiments/bottle_ddmpc_collect.yaml"
 
     def points(self) -> list[tuple[float, float]]:
         return [(s, lag) for lag in self.lags_s for s in self.scales]
@@ -198,19 +210,61 @@ def _fir_noise(scale: float, lag_s: float) -> float | None:
     return float(ratio) if math.isfinite(ratio) else None
 
 
+def retuned_experiments(spec: MapSpec, scale: float, lag_s: float, out: Path,
+                        workers: int | None, scheduler: str | None,
+                        progress: bool) -> dict[str, str]:
+    """The point's own controllers: the DDMPC's data collected there (the collection
+    experiment's own PID, whatever the baseline's tuning; where it loses the bottle inside its
+    window, again on the next seed, up to ``COLLECTION_ATTEMPTS``), then the PID and the DDMPC
+    tuned there. What is on disk already is kept. Returns their tuned experiment files."""
+    folder = out / "points" / point_id(scale, lag_s)
+    sets = point_sets(scale, lag_s)
+    dataset = folder / "collect" / "dataset.npz"
+    seed = load_experiment(resolve_config_path(spec.collect)).run.seed
+    for attempt in range(COLLECTION_ATTEMPTS):
+        if dataset.is_file():
+            break
+        try:
+            run(spec.collect, folder / "collect", driver="in-process", overwrite=True,
+                progress=progress, sets=sets, seed=seed + attempt)
+        except DatasetError as e:
+            if attempt + 1 == COLLECTION_ATTEMPTS:
+                raise DatasetError(f"{point_id(scale, lag_s)}: no collection kept the body "
+                                   f"in its window on seeds {seed}..{seed + attempt}: {e}")
+    files = {}
+    for key, extra in (("pid", []), ("ddmpc", [f"ddmpc_controller.dataset_file={dataset}"])):
+        experiment = spec.pid if key == "pid" else spec.ddmpc
+        tuned = folder / f"{Path(experiment).stem}_tuned.yaml"
+        if not tuned.is_file():
+            tune(key, folder / f"tune_{key}", budget=spec.retune_budget,
+                 count=spec.retune_count, workers=workers, scheduler=scheduler, write=True,
+                 progress=progress, sets=sets + extra, effort_weight=spec.effort_weight,
+                 write_to=folder, experiment=experiment)
+        files[key] = str(tuned)
+    return files
+
+
 def calibration_map(spec: MapSpec, out: str | Path, workers: int | None = None,
                     scheduler: str | None = None, progress: bool = True) -> dict:
     """The map (module docstring): runs what is not on disk yet, then summarises."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    experiments = {"pid": spec.pid, "ddmpc": spec.ddmpc}
-    names = {k: load_experiment(resolve_config_path(p)).name for k, p in experiments.items()}
+    shipped = {"pid": spec.pid, "ddmpc": spec.ddmpc}
+    per_point = {}
+    for s, lag in spec.points():
+        per_point[point_id(s, lag)] = retuned_experiments(
+            spec, s, lag, out, workers, scheduler, progress) if spec.retune_budget else shipped
+    names = {k: load_experiment(resolve_config_path(p)).name for k, p in shipped.items()}
+    if spec.retune_budget:
+        names = {k: load_experiment(resolve_config_path(p)).name
+                 for k, p in next(iter(per_point.values())).items()}
     fir = {}
     for s, lag in tqdm(spec.points(), desc="FIR noise", unit="point", disable=not progress):
         fir[point_id(s, lag)] = _fir_noise(s, lag)
     client, cluster = cluster_client(scheduler, workers or 2)
     try:
-        tasks = [task for s, lag in spec.points() for path in experiments.values()
+        tasks = [task for s, lag in spec.points()
+                 for path in per_point[point_id(s, lag)].values()
                  for task in _run_tasks(spec, path, s, lag, out)]
         with tqdm(total=len(tasks), unit="run", desc="map", disable=not progress) as bar:
             rows = dispatch(client, tasks, out, False, bar)
@@ -222,8 +276,8 @@ def calibration_map(spec: MapSpec, out: str | Path, workers: int | None = None,
     for s, lag in spec.points():
         pid = point_id(s, lag)
         entry = {"id": pid, "scale": s, "lag_s": lag, "sets": point_sets(s, lag),
-                 "fir_noise": fir[pid], "controllers": {}}
-        for key in experiments:
+                 "fir_noise": fir[pid], "experiments": per_point[pid], "controllers": {}}
+        for key in shipped:
             mine = [r for r in rows if r["task"].point["point"] == pid
                     and r["task"].point["experiment"] == names[key]]
             if mine:
@@ -300,13 +354,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="push sizes of the ladder [N s]")
     parser.add_argument("--pid", default=d.pid, help="the PID's experiment file")
     parser.add_argument("--ddmpc", default=d.ddmpc, help="the DDMPC's experiment file")
+    parser.add_argument("--retune", type=int, default=0, metavar="BUDGET",
+                        help="at each point, collect the DDMPC's data there and tune both "
+                             "controllers there with this run budget each (default 0: the "
+                             "shipped controllers everywhere)")
+    parser.add_argument("--retune-count", type=int, default=d.retune_count,
+                        help="training scenarios per tuning point (default 6)")
+    parser.add_argument("--effort-weight", type=float, default=0.0,
+                        help="the tuning objective's weight of the command's effort (tune "
+                             "--effort-weight)")
+    parser.add_argument("--collect", default=d.collect,
+                        help="the DDMPC's collection experiment (with --retune)")
     parser.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="an existing Dask scheduler instead of a local cluster")
 
 
 def main(args: argparse.Namespace) -> int:
-    spec = MapSpec(args.scales, args.lags, args.seeds, args.ladder, args.pid, args.ddmpc)
+    if args.retune < 0 or args.retune_count < 1 or not args.effort_weight >= 0.0:
+        raise ConfigError("--retune", args.retune, ">= 0, with --retune-count >= 1 and "
+                          "--effort-weight >= 0")
+    spec = MapSpec(args.scales, args.lags, args.seeds, args.ladder, args.pid, args.ddmpc,
+                   retune_budget=args.retune, retune_count=args.retune_count,
+                   effort_weight=args.effort_weight, collect=args.collect)
     result = calibration_map(spec, args.out, args.workers, args.scheduler)
     print((Path(args.out) / "map.md").read_text())
     held = [p["id"] for p in result["points"] if all(p["claims"].values())]

@@ -92,7 +92,7 @@ def _reference_u0(mpc: Ddmpc, u_past, y_past, settled_rad: float = 1e-14,
         qp.settings.max_iter = iterations
         qp.init(P, g, A, b, C, lo, up)
         qp.solve()
-        u0 = mpc._u_rows(mpc.n) @ qp.results.x
+        u0 = mpc.first_input(qp.results.x)
         solved = str(qp.results.info.status).endswith("PROXQP_SOLVED")
         if solved or iterations >= max_iter or (
                 previous is not None and np.abs(u0 - previous).max() <= settled_rad):
@@ -144,7 +144,7 @@ def _polished_reference_u0(mpc: Ddmpc, u_past, y_past) -> np.ndarray:
                  np.concatenate([b, lo]), np.concatenate([b, up]), eps_rel=0.0,
                  max_iter=20000, verbose=False, **OSQP_POLISHED)
     res = solver.solve(raise_error=False)
-    return mpc._u_rows(mpc.n) @ res.x if res.info.status_val in (1, 2) else np.nan
+    return mpc.first_input(res.x) if res.info.status_val in (1, 2) else np.nan
 
 
 def _osqp(mpc, problems, ref, settings=OSQP_TIGHT):
@@ -158,13 +158,12 @@ def _osqp(mpc, problems, ref, settings=OSQP_TIGHT):
                  np.concatenate([b, up]), eps_rel=0.0, max_iter=20000, verbose=False,
                  warm_starting=True, **settings)
     times, du0, fails = [], [], 0
-    rows0 = mpc._u_rows(mpc.n)
     for (u_past, y_past), r in zip(problems, ref):
         start = time.perf_counter()
         _, g, _, b, _, lo, up = mpc.qp_matrices(u_past, y_past)
         solver.update(q=g, l=np.concatenate([b, lo]), u=np.concatenate([b, up]))
         res = solver.solve(raise_error=False)
-        u0 = rows0 @ res.x if res.x is not None else np.nan
+        u0 = mpc.first_input(res.x) if res.x is not None else np.nan
         times.append(time.perf_counter() - start)
         ok = res.info.status_val in (1, 2) and np.all(np.isfinite(u0))
         fails += not ok
@@ -179,7 +178,8 @@ def _cvxpy(mpc: Ddmpc, problems, ref):
 
     cfg, n, L, p = mpc.config, mpc.n, mpc.L, mpc.p
     N = min(cfg.data_length, len(mpc.dataset.u))
-    Hu = hankel(mpc.dataset.u[-N:], L + n)  # the data's Hankel matrices, no reduction
+    us = mpc.u_scale  # inputs normalised as in the QP
+    Hu = hankel(mpc.dataset.u[-N:] / us, L + n)  # the data's Hankel matrices, no reduction
     Hy = hankel(mpc.dataset.y[-N:] / mpc.y_scale, L + n)
     h = cp.Variable(Hu.shape[1])
     sigma = cp.Variable((n + L) * p)
@@ -189,23 +189,24 @@ def _cvxpy(mpc: Ddmpc, problems, ref):
     y_bar = Hy @ h - sigma  # normalised outputs
     q = np.tile(mpc._q_weights, L)
     y_s = np.tile(mpc.y_s, L)
-    cost = (cfg.r_input * cp.sum_squares(u_bar[n:] - mpc.u_s[0])
+    cost = (cfg.r_input * cp.sum_squares(u_bar[n:] - mpc.u_s[0] / us)
+            + cfg.r_input_change * cp.sum_squares(u_bar[n:] - u_bar[n - 1:n + L - 1])
             + cp.sum_squares(cp.multiply(np.sqrt(q), y_bar[n * p:] - y_s))
             + cfg.lambda_h * mpc.eps_bar * cp.sum_squares(h)
             + cfg.lambda_sigma * cp.sum_squares(sigma))
     cons = [u_bar[:n] == u_init, y_bar[:n * p] == y_init,
-            u_bar[L:L + n] == mpc.u_s[0], y_bar[L * p:(L + n) * p] == np.tile(mpc.y_s, n),
-            cp.abs(u_bar[n:]) <= cfg.u_max_rad,
-            cp.abs(u_bar[n:] - u_bar[n - 1:n + L - 1]) <= cfg.du_max_rad]
+            u_bar[L:L + n] == mpc.u_s[0] / us, y_bar[L * p:(L + n) * p] == np.tile(mpc.y_s, n),
+            cp.abs(u_bar[n:]) <= cfg.u_max_rad / us,
+            cp.abs(u_bar[n:] - u_bar[n - 1:n + L - 1]) <= cfg.du_max_rad / us]
     prob = cp.Problem(cp.Minimize(cost), cons)
     times, du0, fails = [], [], 0
     for (u_past, y_past), r in zip(problems, ref):
         start = time.perf_counter()
-        u_init.value = np.asarray(u_past, dtype=float).ravel()
+        u_init.value = np.asarray(u_past, dtype=float).ravel() / us
         y_init.value = (np.asarray(y_past) / mpc.y_scale).ravel()
         try:
             prob.solve(warm_start=True)
-            u0 = float(u_bar.value[n]) if h.value is not None else np.nan
+            u0 = float(u_bar.value[n]) * us if h.value is not None else np.nan
         except cp.error.SolverError:
             u0 = np.nan
         times.append(time.perf_counter() - start)

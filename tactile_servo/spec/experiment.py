@@ -67,6 +67,14 @@ class DatasetCutConfig:
                          low=0.0)
     horizon: int = param(50, "L, for the persistency-of-excitation check", low=1, high=2000,
                          integer=True)
+    used_samples: int = param(200, "N the controller uses (the newest of the window): its "
+                              "quality is judged on them; 0: on the whole window", low=0,
+                              high=100000, integer=True)
+    outputs_from: str = param(
+        "features", "the outputs y: the features as the skin measured them (the paper's), or, "
+        "a simulation's diagnostic, the contact's ground truth at the same instants (what a "
+        "perfect skin would give; eps_bar stays the measured one)",
+        choices=("features", "truth"))
 
     def check(self):
         if (self.inputs == 2) != (self.outputs == 4):

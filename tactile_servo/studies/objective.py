@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["objective", "pad_objective", "fell"]
+__all__ = ["objective", "pad_objective", "fell", "EFFORT_SCALE_RAD_S", "ERROR_SCALE_M"]
 
 
 def fell(metrics: dict) -> bool:
@@ -12,13 +12,22 @@ def fell(metrics: dict) -> bool:
     return bool(metrics.get("bottle_fell", metrics.get("fell")))
 
 
-def objective(rows: list[dict]) -> float:
+# the effort term's scale: the command's total variation (at the common 50 Hz) per second of
+# run; with effort_weight 1, 0.1 rad/s of it weighs as much as 10 mm of RMS position error
+EFFORT_SCALE_RAD_S = 1.0
+ERROR_SCALE_M = 0.1
+
+
+def objective(rows: list[dict], effort_weight: float = 0.0) -> float:
     """A parameter point's score over its runs, lower is better: the number of falls (and failed
     runs) first; among equal counts, how soon the fallen runs fell (the mean share of their
-    duration off the skin, weight 0.5), then the mean RMS position error of the kept runs (over
-    0.1 m, capped below 1, weight 0.4999). So a controller that drops the bottle in every run
-    is still ranked: the longer it keeps it, the better (before, every such point scored the
-    same and the search had nothing to follow)."""
+    duration off the skin, weight 0.5), then the kept runs' quality (weight 0.4999, capped
+    below 1): their mean RMS position error over ``ERROR_SCALE_M`` and, with ``effort_weight``
+    > 0, the command's effort (total variation at 50 Hz per second over
+    ``EFFORT_SCALE_RAD_S``) weighted so, averaged with the error by weight. So a controller
+    that drops the bottle in every run is still ranked: the longer it keeps it, the better
+    (before, every such point scored the same and the search had nothing to follow). With
+    ``effort_weight`` 0 it is the position error alone."""
     if any(r["status"] == "ok" and "steps_total" in r["metrics"] for r in rows):
         return pad_objective(rows)
 
@@ -29,10 +38,17 @@ def objective(rows: list[dict]) -> float:
     off = [1.0 if r["status"] != "ok" else
            1.0 - r["metrics"]["time_on_skin_s"] / max(r["metrics"]["duration_s"], 1e-9)
            for r in falls]
-    rms = [r["metrics"]["rms_position_error_m"] for r in rows if not lost(r)]
+    kept = [r["metrics"] for r in rows if not lost(r)]
     soon = float(np.mean(off)) if off else 0.0
-    error = min(float(np.mean(rms)) / 0.1, 1.0) if rms else 1.0
-    return len(falls) + 0.5 * soon + 0.4999 * error
+    quality = 1.0
+    if kept:
+        error = float(np.mean([m["rms_position_error_m"] for m in kept])) / ERROR_SCALE_M
+        effort = float(np.mean([m["command_total_variation_common_rate_rad"]
+                                / max(m["duration_s"], 1e-9) for m in kept])) \
+            / EFFORT_SCALE_RAD_S if effort_weight > 0 else 0.0
+        score = (error + effort_weight * effort) / (1.0 + effort_weight)
+        quality = min(score, 1.0) if np.isfinite(score) else 1.0  # a NaN metric: the worst
+    return len(falls) + 0.5 * soon + 0.4999 * quality
 
 
 def pad_objective(rows: list[dict]) -> float:

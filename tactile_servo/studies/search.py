@@ -17,10 +17,11 @@ __all__ = ["bayes_search"]
 def bayes_search(client, experiment: str, scenarios: list[Scenario], space: list[Space],
                  budget: int, seed: int, out: Path, driver: str, timeout_s: float,
                  retry_failed: bool, batch: int, progress: bool, layout: str,
-                 sets: tuple[str, ...] = (), figures: bool = True, start: dict | None = None):
+                 sets: tuple[str, ...] = (), figures: bool = True, start: dict | None = None,
+                 effort_weight: float = 0.0):
     """Optuna's TPE by ask-and-tell: ``batch`` trials per round, each run on every scenario
     (with the fixed overrides ``sets``), until ``budget`` runs are spent; ``start`` (one value
-    per dimension) is the first trial."""
+    per dimension) is the first trial; ``effort_weight``: the objective's."""
     import optuna  # loaded only for a search
 
     if not space:
@@ -48,7 +49,8 @@ def bayes_search(client, experiment: str, scenarios: list[Scenario], space: list
             got = dispatch(client, tasks, out, retry_failed, bar)
             for k, (trial, point) in enumerate(zip(trials, batch_points)):
                 j = len(points) + k
-                score = objective([r for r in got if r["task"].point["point"] == j])
+                score = objective([r for r in got if r["task"].point["point"] == j],
+                                  effort_weight)
                 study.tell(trial, score)
                 scores.append(score)
             points += batch_points

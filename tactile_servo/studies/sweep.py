@@ -63,11 +63,12 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
               scheduler: str | None = None, retry_failed: bool = False,
               progress: bool = True, layout: str = "processes",
               sets: list[str] = (), figures: bool = True,
-              start: dict | None = None) -> SweepResult:
+              start: dict | None = None, effort_weight: float = 0.0) -> SweepResult:
     """The sweep (see the module docstring); returns every run's row. ``sets``
     (``node.param=value``) apply to every run, over the scenario's values; ``figures=False``
     leaves each run's plots and series out (in process); ``start`` (a search): the first
-    point to try, one value per dimension of ``space``."""
+    point to try, one value per dimension of ``space``; ``effort_weight``: the objective's
+    (:func:`~tactile_servo.studies.objective.objective`)."""
     out = Path(out)
     experiment = str(resolve_config_path(experiment))
     parse_sets(list(sets), load_experiment(experiment))  # a bad --set fails here, not per run
@@ -83,6 +84,8 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
         definition["sets"] = list(sets)  # (likewise)
     if start:
         definition["start"] = dict(start)  # (likewise)
+    if effort_weight:
+        definition["effort_weight"] = effort_weight  # (likewise)
     definition = json.loads(json.dumps(definition))  # as sweep.json holds it (tuples: lists)
     check_definition(out, definition)
     client, cluster = cluster_client(scheduler, workers)
@@ -91,7 +94,7 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
             rows, points, scores = bayes_search(client, experiment, scenarios, space, budget,
                                           search_seed, out, driver, timeout_s, retry_failed,
                                           len(client.scheduler_info()["workers"]), progress,
-                                          layout, tuple(sets), figures, start)
+                                          layout, tuple(sets), figures, start, effort_weight)
         else:
             points = grid_points(grid or {}) if not random_n else \
                 random_points(list(space), random_n, search_seed)
@@ -99,8 +102,8 @@ def run_sweep(experiment: str, scenario_set: ScenarioSet, out: str | Path, *,
                                layout=layout, sets=tuple(sets), figures=figures)
             with tqdm(total=len(tasks), unit="run", desc="sweep", disable=not progress) as bar:
                 rows = dispatch(client, tasks, out, retry_failed, bar)
-            scores = [objective([r for r in rows if r["task"].point["point"] == j])
-                      for j in range(len(points))]
+            scores = [objective([r for r in rows if r["task"].point["point"] == j],
+                                effort_weight) for j in range(len(points))]
     finally:
         client.close()
         if cluster is not None:

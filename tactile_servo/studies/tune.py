@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from tactile_servo.core.config import ConfigError
 from tactile_servo.paths import config_dir, resolve_config_path
 from tactile_servo.spec.experiment import load_experiment
 from tactile_servo.spec.scenarios import load_scenario_set
@@ -34,7 +35,7 @@ from tactile_servo.studies.objective import fell, objective
 from tactile_servo.studies.spaces import Space, parse_space
 from tactile_servo.studies.sweep import run_sweep
 
-__all__ = ["SPACES", "EXPERIMENTS", "tune", "main"]
+__all__ = ["SPACES", "DDMPC_SPACE", "EXPERIMENTS", "tune", "main"]
 
 EXPERIMENTS = {"pid": "experiments/bottle_pid.yaml", "ddmpc": "experiments/bottle_ddmpc.yaml",
                "ball_pid": "experiments/ball_pid.yaml",
@@ -51,19 +52,22 @@ TRAINING = {"pid": "scenarios/bottle_train.yaml", "ddmpc": "scenarios/bottle_tra
 # structure (250 Hz, L = 50, N = 200; the order n from its data:
 # tactile_servo.core.bottle.system_order); the paper gives no weights, so its weights and
 # regularisation are searched, with the same input limits as the PID's (eq. 8: u in U).
+# The DDMPC's weights act on normalised outputs and inputs (core.bottle.ddmpc: input_scale_rad
+# 0.01 rad); each range spans the region where the weight moves the law (tactile-servo
+# ddmpc-law: the law's change when a weight is multiplied by ten), from negligible to
+# dominant, and the input-increment cost (beyond the paper) is searched like the others.
+DDMPC_SPACE = ("q_velocity=0.01:10.0:log", "r_input=0.001:1000.0:log",
+               "r_input_change=0.01:10000.0:log", "lambda_h=1.0:1000000.0:log",
+               "lambda_sigma=100.0:10000000.0:log", "u_max_rad=0.05:0.25",
+               # per step at 250 Hz: 0.25 to 2 rad/s, the PID's rate limit range
+               "du_max_rad=0.001:0.008:log")
 SPACES: dict[str, list[Space]] = {
     "pid": parse_space(["pid_controller.pid.kp=1.0:12.0", "pid_controller.pid.ki=0.0:6.0",
                         "pid_controller.pid.kd=0.1:3.0:log",
                         "pid_controller.pid.alpha_limit_rad=0.05:0.25",
                         "pid_controller.pid.alpha_rate_limit_rad_s=0.25:2.0:log",
                         "pid_controller.pid.derivative_input=choice:velocity,position"]),
-    "ddmpc": parse_space(["ddmpc_controller.controller.ddmpc.q_velocity=0.01:1.0:log",
-                          "ddmpc_controller.controller.ddmpc.r_input=1.0:300.0:log",
-                          "ddmpc_controller.controller.ddmpc.lambda_h=100.0:10000.0:log",
-                          "ddmpc_controller.controller.ddmpc.lambda_sigma=100.0:100000.0:log",
-                          "ddmpc_controller.controller.ddmpc.u_max_rad=0.05:0.25",
-                          # per step at 250 Hz: 0.25 to 2 rad/s, the PID's rate limit range
-                          "ddmpc_controller.controller.ddmpc.du_max_rad=0.001:0.008:log"]),
+    "ddmpc": parse_space([f"ddmpc_controller.controller.ddmpc.{s}" for s in DDMPC_SPACE]),
 }
 # The ball (two axes): the same spaces, each value shared by both axes (the DDMPC's weights
 # act on both position / velocity pairs alike; the PID's two loops get one set of gains).
@@ -73,14 +77,7 @@ SPACES["ball_pid"] = parse_space(
         ("kp", "1.0:12.0"), ("ki", "0.0:6.0"), ("kd", "0.1:3.0:log"), ("limit_rad", "0.05:0.25"),
         ("rate_limit_rad_s", "0.25:2.0:log"))])
 SPACES["ball_ddmpc"] = parse_space(
-    [s.replace("ddmpc_controller.", "ball_ddmpc_controller.", 1)
-     for s in ("ddmpc_controller.controller.ddmpc.q_velocity=0.01:1.0:log",
-               "ddmpc_controller.controller.ddmpc.r_input=1.0:300.0:log",
-               # down to 1: with the ball's data the plans need little regularisation
-               "ddmpc_controller.controller.ddmpc.lambda_h=1.0:10000.0:log",
-               "ddmpc_controller.controller.ddmpc.lambda_sigma=100.0:100000.0:log",
-               "ddmpc_controller.controller.ddmpc.u_max_rad=0.05:0.25",
-               "ddmpc_controller.controller.ddmpc.du_max_rad=0.001:0.008:log")])
+    [f"ball_ddmpc_controller.controller.ddmpc.{s}" for s in DDMPC_SPACE])
 
 
 def _pareto(points: np.ndarray) -> np.ndarray:
@@ -91,7 +88,7 @@ def _pareto(points: np.ndarray) -> np.ndarray:
     return keep
 
 
-def point_summary(rows: list[dict], j: int) -> dict:
+def point_summary(rows: list[dict], j: int, effort_weight: float = 0.0) -> dict:
     mine = [r for r in rows if r["task"].point["point"] == j]
     ok = [r["metrics"] for r in mine if r["status"] == "ok"]
     return {"point": j, "runs": len(mine), "failed_runs": len(mine) - len(ok),
@@ -102,7 +99,7 @@ def point_summary(rows: list[dict], j: int) -> dict:
             if ok else None,
             "mean_command_total_variation_rad": float(np.mean(
                 [m["command_total_variation_rad"] for m in ok])) if ok else None,
-            "objective": objective(mine)}
+            "objective": objective(mine, effort_weight)}
 
 
 def plot_pareto(summaries: list[dict], best: int, title: str, path: Path) -> None:
@@ -146,9 +143,9 @@ def plot_pareto(summaries: list[dict], best: int, title: str, path: Path) -> Non
     plt.close(fig)
 
 
-def start_point(experiment: str, space: list[Space]) -> dict | None:
-    """The experiment file's own values of the searched parameters, as a first trial (None if
-    one is missing or outside its range)."""
+def start_point(experiment: str, space: list[Space]) -> dict:
+    """The experiment file's own values of the searched parameters, as a first trial; a value
+    outside its range is an error naming it (a warm start the search cannot take)."""
     exp = load_experiment(resolve_config_path(experiment))
     point = {}
     for s in space:
@@ -156,7 +153,9 @@ def start_point(experiment: str, space: list[Space]) -> dict | None:
         inside = value in s.choices if s.choices else (
             isinstance(value, (int, float)) and s.low <= value <= s.high)
         if not inside:
-            return None
+            allowed = s.choices if s.choices else f"[{s.low:g}, {s.high:g}]"
+            raise ConfigError(s.param, value, f"inside the search space {allowed} for "
+                              "--from-file (change it in the file)")
         point[s.param] = value
     return point
 
@@ -164,9 +163,12 @@ def start_point(experiment: str, space: list[Space]) -> dict | None:
 def tune(controller: str, out: str | Path, *, budget: int, count: int, search_seed: int = 0,
          scenarios: str | None = None, workers: int | None = None,
          scheduler: str | None = None, write: bool = False, progress: bool = True,
-         sets: list[str] = (), from_file: bool = False) -> dict:
+         sets: list[str] = (), from_file: bool = False, effort_weight: float = 0.0,
+         write_to: str | Path | None = None, experiment: str | None = None) -> dict:
+    """Tune ``controller``'s experiment (``experiment``: another file of the same controller)
+    over its space; ``write_to``: where the tuned file goes (default config/experiments/tuned)."""
     out = Path(out)
-    experiment = EXPERIMENTS[controller]
+    experiment = experiment or EXPERIMENTS[controller]
     scenarios = scenarios or TRAINING[controller]
     train = load_scenario_set(resolve_config_path(scenarios))
     start = start_point(experiment, SPACES[controller]) if from_file else None
@@ -174,8 +176,9 @@ def tune(controller: str, out: str | Path, *, budget: int, count: int, search_se
                        search="bayes", budget=budget, search_seed=search_seed, workers=workers,
                        scheduler=scheduler, progress=progress, sets=list(sets),
                        figures=False,  # the runs are ranked by their metrics
-                       start=start)
-    summaries = [point_summary(result.rows, j) for j in range(len(result.points))]
+                       start=start, effort_weight=effort_weight)
+    summaries = [point_summary(result.rows, j, effort_weight)
+                 for j in range(len(result.points))]
     best = int(np.argmin(result.scores))
     name = Path(experiment).stem
     plot_pareto(summaries, best, f"{name}: {len(result.points)} points x {count} training "
@@ -186,13 +189,17 @@ def tune(controller: str, out: str | Path, *, budget: int, count: int, search_se
                         + (", first trial the experiment file's values" if start else ""),
               "space": [asdict(s) for s in SPACES[controller]], "sets": list(sets),
               "objective": "falls (and failed runs) first, then how soon the fallen runs fell, "
-                           "then the mean RMS position error of the kept runs "
-                           "(tactile_servo.studies.objective); command total variation reported",
+                           "then the mean RMS position error of the kept runs"
+                           + (f" and, weight {effort_weight:g}, their command's total variation "
+                              "per second" if effort_weight else "")
+                           + " (tactile_servo.studies.objective); command total variation "
+                             "reported",
+              "effort_weight": effort_weight,
               "best": {"values": result.points[best], **summaries[best]},
               "points": [{"values": p, **s} for p, s in zip(result.points, summaries)]}
     (out / "tuning.json").write_text(json.dumps(record, indent=2))
     if write:
-        folder = config_dir() / "experiments" / "tuned"
+        folder = Path(write_to) if write_to else config_dir() / "experiments" / "tuned"
         folder.mkdir(parents=True, exist_ok=True)
         fixed = {k: yaml.safe_load(v) for k, _, v in (s.partition("=") for s in sets)}
         write_tuned(folder / f"{name}_tuned.yaml", experiment, {**fixed, **result.points[best]},
@@ -242,16 +249,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--from-file", action="store_true",
                         help="the first trial is the experiment file's own values (a warm "
                              "start; give it to every controller compared)")
+    parser.add_argument("--effort-weight", type=float, default=0.0,
+                        help="the objective's weight of the command's effort (total variation "
+                             "per second) against the RMS position error (default 0: the "
+                             "error alone); give both controllers the same")
     parser.add_argument("--write", action="store_true",
                         help="write config/experiments/tuned/<experiment>_tuned.yaml and .json")
     parser.add_argument("--out", required=True)
 
 
 def main(args) -> int:
+    if not args.effort_weight >= 0.0:
+        raise ConfigError("--effort-weight", args.effort_weight, ">= 0")
     record = tune(args.controller, args.out, budget=args.budget, count=args.count,
                   search_seed=args.search_seed, scenarios=args.scenarios, workers=args.workers,
                   scheduler=args.scheduler, write=args.write, sets=args.set,
-                  from_file=args.from_file)
+                  from_file=args.from_file, effort_weight=args.effort_weight)
     b = record["best"]
     print(f"best of {len(record['points'])} points ({record['runs']} runs): {b['values']}; "
           f"falls {b['falls']}, mean time on skin {b['mean_time_on_skin_s']} s, mean RMS "

@@ -99,3 +99,36 @@ def test_a_map_started_again_keeps_its_finished_runs(small_map):
     again = calibration_map(spec, out, workers=1, progress=False)
     assert {p: p.stat().st_mtime_ns for p in (out / "points").rglob("result.json")} == stamps
     assert again["points"] == result["points"]
+
+
+def test_a_retuned_map_collects_and_tunes_at_its_point_and_runs_the_tuned_files(tmp_path):
+    """With a retune budget the point gets its own DDMPC data (collected at the point's skin)
+    and both controllers tuned there the same way; the map's runs are the tuned files'."""
+    import yaml
+
+    head = "experiment:\n  ros__parameters:\n"
+    pid, ddmpc = tmp_path / "pid.yaml", tmp_path / "ddmpc.yaml"
+    pid.write_text(head + "    extends: experiments/bottle_pid.yaml\n    name: pid\n"
+                          "    duration_s: 2.0\n")
+    ddmpc.write_text(head + "    extends: experiments/bottle_ddmpc.yaml\n    name: ddmpc\n"
+                            "    duration_s: 2.0\n")
+    spec = MapSpec(scales=[1.0], lags_s=[0.03], seeds=[1], ladder_n_s=[0.02], pid=str(pid),
+                   ddmpc=str(ddmpc), ladder_push_s=1.0, ladder_run_s=3.0, retune_budget=2,
+                   retune_count=1, effort_weight=1.0)
+    result = calibration_map(spec, tmp_path / "map", workers=2, progress=False)
+    folder = tmp_path / "map" / "points" / "s1-tau30ms"
+    (point,) = result["points"]
+    assert point["experiments"] == {"pid": str(folder / "pid_tuned.yaml"),
+                                    "ddmpc": str(folder / "ddmpc_tuned.yaml")}
+    for key in ("pid", "ddmpc"):
+        record = json.loads((folder / f"{key}_tuned.json").read_text())
+        assert record["budget_runs"] == 2 and record["effort_weight"] == 1.0
+        assert set(point_sets(1.0, 0.03)) <= set(record["sets"])
+        assert point["controllers"][key]["undisturbed"]["runs"] == 1
+    tuned = yaml.safe_load((folder / "ddmpc_tuned.yaml").read_text())
+    assert tuned["ddmpc_controller"]["ros__parameters"]["dataset_file"] == \
+        str(folder / "collect" / "dataset.npz")
+    # the collection's quality is recorded: closed-loop data, mostly the collector's law
+    quality = json.loads((folder / "collect" / "metrics.json").read_text())["dataset"]["quality"]
+    assert 0.5 < quality["collector_share"] <= 1.0
+    assert quality["input_hankel_rank"] == quality["input_hankel_rank_needed"]

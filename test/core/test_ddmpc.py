@@ -1,4 +1,6 @@
 """The DDMPC core: Lemma 1, persistency of excitation, the QP against an independent solver."""
+from dataclasses import replace
+
 import numpy as np
 import osqp
 import pytest
@@ -138,7 +140,8 @@ def test_solver_failure_and_time_budget_fall_back_to_the_last_plan(solver):
     rng = np.random.default_rng(4)
     data, system = dataset(rng, eps=0.01)
     base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1, solver=solver)
-    ctrl = Ddmpc(data, DdmpcConfig(**base), [0.0], [0.0, 0.0])
+    # a budget no solve misses, even on a loaded machine: the first plan is solved in time
+    ctrl = Ddmpc(data, DdmpcConfig(**base, time_budget_s=10.0), [0.0], [0.0, 0.0])
     u_past, y_past = np.zeros(3), np.full((3, 2), 0.3)
     first = ctrl.step(u_past, y_past)
     assert first.ok and first.status is StepStatus.SOLVED
@@ -165,8 +168,10 @@ def test_daqp_solves_the_same_qp_as_proxsuite():
     rng = np.random.default_rng(7)
     data, system = dataset(rng, eps=0.01)
     # the solvers' answers, not their speed: no fallback on a slow solve (a loaded machine)
+    # inputs of 0.1 rad normalised to 1; a light input weight (10 per rad^2) lets the plans
+    # reach the bounds
     base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1,
-                enforce_time_budget=False)
+                input_scale_rad=0.1, r_input=0.1, enforce_time_budget=False)
     prox = Ddmpc(data, DdmpcConfig(**base, solver="proxsuite"), [0.0], [0.0, 0.0])
     dq = Ddmpc(data, DdmpcConfig(**base, solver="daqp"), [0.0], [0.0, 0.0])
     u = np.zeros(3)
@@ -271,3 +276,46 @@ def test_two_inputs_fall_back_per_channel_towards_the_equilibrium():
     step = ctrl.step(np.zeros((4, 2)), np.full((4, 4), np.nan))
     assert step.status is StepStatus.FALLBACK_BAD_INPUT
     assert step.u.tolist() == pytest.approx([0.02, -0.02])  # each at its rate limit
+
+
+def test_the_normalised_cost_with_the_input_change_is_eq_6_in_radians():
+    """The QP on the normalised input, with the increment cost, against eq. (6)-(9) written
+    out in cvxpy in radians: R and the increment weight divided by the scale squared, the box
+    and rate limits as they are. Both give the same first input."""
+    import cvxpy as cp
+
+    rng = np.random.default_rng(21)
+    data, system = dataset(rng, eps=0.01)
+    scale = 0.05
+    cfg = DdmpcConfig(horizon=10, data_length=120, du_max_rad=0.03, u_max_rad=0.15,
+                      input_scale_rad=scale, r_input=0.3, r_input_change=4.0, lambda_h=2.0,
+                      lambda_sigma=300.0, q_position=1.0, q_velocity=0.2, eps_abs=1e-10,
+                      enforce_time_budget=False)
+    y_scale = np.array([0.5, 0.5])
+    ctrl = Ddmpc(data, cfg, [0.01], [0.0, 0.0], y_scale)
+    n, L = 3, 10
+    Hu = hankel(data.u, L + n)
+    Hy = hankel(data.y / y_scale, L + n)
+    h = cp.Variable(Hu.shape[1])
+    sigma = cp.Variable((n + L) * 2)
+    u_bar, y_bar = Hu @ h, Hy @ h - sigma
+    u_past = rng.uniform(-0.05, 0.05, 3)
+    y_past = simulate(system, u_past[:, None], rng.normal(size=3) * 0.1)
+    q = np.tile([1.0, 0.2], L)
+    cost = (cfg.r_input / scale ** 2 * cp.sum_squares(u_bar[n:] - 0.01)
+            + cfg.r_input_change / scale ** 2 * cp.sum_squares(u_bar[n:] - u_bar[n - 1:n + L - 1])
+            + cp.sum_squares(cp.multiply(np.sqrt(q), y_bar[n * 2:]))
+            + cfg.lambda_h * ctrl.eps_bar * cp.sum_squares(h)
+            + cfg.lambda_sigma * cp.sum_squares(sigma))
+    cons = [u_bar[:n] == u_past, y_bar[:n * 2] == (y_past / y_scale).ravel(),
+            u_bar[L:L + n] == 0.01, y_bar[L * 2:] == 0.0, cp.abs(u_bar[n:]) <= 0.15,
+            cp.abs(u_bar[n:] - u_bar[n - 1:n + L - 1]) <= 0.03]
+    cp.Problem(cp.Minimize(cost), cons).solve(solver=cp.CLARABEL)
+    ctrl.set_last_input(u_past[-1:])
+    step = ctrl.step(u_past, y_past)
+    assert step.ok
+    assert step.u[0] == pytest.approx(float(u_bar.value[n]), abs=1e-6)
+    # the increment cost does act: without it the first input differs
+    free = Ddmpc(data, replace(cfg, r_input_change=0.0), [0.01], [0.0, 0.0], y_scale)
+    free.set_last_input(u_past[-1:])
+    assert abs(free.step(u_past, y_past).u[0] - step.u[0]) > 1e-4

@@ -88,3 +88,79 @@ def test_a_paused_controller_holds_its_command_and_resumes_from_it_as_after_a_ga
     assert not first.sample.after_gap and first.sample.dt_s == pytest.approx(1 / 300)
     controller.reset()
     assert controller.servo.alpha == params.pid.alpha_rest_rad
+
+
+def collector(servo_cfg, excitation):
+    from tactile_servo.core.bottle.pid import PidServo
+
+    return PidServo(PidConfig(kp=3.0, kd=0.5, ki=0.0, alpha_limit_rad=0.2,
+                              alpha_rate_limit_rad_s=2.0), servo_cfg, excitation)
+
+
+def sample(k, c, v=0.0, contact=True):
+    from tactile_servo.core.bottle.features import TactileFeatures
+    from tactile_servo.core.bottle.servo import FeatureSample
+
+    return FeatureSample(TactileFeatures(0.004 * k, contact, c, 0.0, v, 1.0, 1e-4, 4), 0.004)
+
+
+def test_in_the_open_loop_window_the_command_is_the_excitation_alone_then_the_pid_resumes():
+    """Data that show the plant: inside the window the command is alpha_rest plus the
+    excitation, whatever the error; after it the PID answers the error again, starting from the
+    command in force."""
+    from tactile_servo.core.bottle.excitation import ExcitationConfig, excitation_signal
+    from tactile_servo.core.bottle.pid import PidServoConfig
+
+    excitation = ExcitationConfig(amplitude_rad=0.02, hold_s=0.05, rate_limit_rad_s=5.0, seed=3)
+    servo = collector(PidServoConfig(open_loop_start_s=0.1, open_loop_duration_s=0.2),
+                      excitation)
+    reference = excitation_signal(excitation)
+    inside, after = 0, None
+    for k in range(80):
+        c = 0.13 + 0.01 * math.sin(k / 7.0)  # an error the PID would answer
+        out = servo.update(sample(k, c))
+        t = 0.004 * k
+        extra = reference.value(t)
+        if 0.1 <= t < 0.1 + 0.2:
+            assert out.alpha == pytest.approx(extra, abs=1e-15), k
+            inside += 1
+        elif inside and after is None:  # the first sample after it: the first-sample rule
+            after = k
+            step = float(np.clip(3.0 * (c - 0.13), -0.008, 0.008))
+            assert out.alpha == pytest.approx(step + extra, abs=1e-12)
+    assert inside >= 50 and after is not None  # 0.2 s at 4 ms (51 where the ends round in)
+
+
+def test_the_open_loop_window_ends_early_once_the_body_strays():
+    from tactile_servo.core.bottle.excitation import ExcitationConfig
+    from tactile_servo.core.bottle.pid import PidServoConfig
+
+    servo = collector(PidServoConfig(open_loop_start_s=0.0, open_loop_duration_s=10.0,
+                                     open_loop_abort_m=0.02), ExcitationConfig())
+    assert servo.update(sample(0, 0.14)).alpha == 0.0  # open loop: alpha_rest, no excitation
+    assert servo.update(sample(1, 0.14)).alpha == 0.0
+    caught = servo.update(sample(2, 0.16)).alpha  # 30 mm off: the PID takes over
+    assert caught > 0.0
+    # and keeps it (the window is over): a growing error moves the command on
+    assert servo.update(sample(3, 0.17)).alpha == pytest.approx(caught + 0.008)
+
+
+def test_a_multisine_peaks_at_its_amplitude_with_its_power_in_its_band():
+    from tactile_servo.core.bottle.excitation import (MULTISINE_SPAN_S, ExcitationConfig,
+                                                      excitation_signal)
+    from tactile_servo.core.config import ConfigError, from_flat
+
+    cfg = ExcitationConfig(kind="multisine", amplitude_rad=0.03, low_hz=0.5, high_hz=8.0,
+                           components=10, seed=4)
+    signal = excitation_signal(cfg)
+    t = np.arange(0.0, MULTISINE_SPAN_S, 0.001)
+    values = np.array([signal.value(x) for x in t])
+    assert np.abs(values).max() == pytest.approx(0.03, rel=1e-9)
+    spectrum = np.abs(np.fft.rfft(values))
+    f = np.fft.rfftfreq(len(values), 0.001)
+    inside = (f >= 0.45) & (f <= 8.5)
+    assert np.sum(spectrum[inside] ** 2) > 0.98 * np.sum(spectrum ** 2)
+    again = excitation_signal(cfg)
+    assert [again.value(x) for x in (0.1, 1.7)] == [signal.value(x) for x in (0.1, 1.7)]
+    with pytest.raises(ConfigError, match="low_hz"):
+        from_flat(ExcitationConfig, {"kind": "multisine", "low_hz": 9.0, "high_hz": 8.0})

@@ -3,6 +3,7 @@ by one; failures and time-outs recorded while the sweep goes on; resume skips fi
 import csv
 import json
 
+import numpy as np
 import pytest
 
 from tactile_servo.paths import resolve_config_path
@@ -220,3 +221,42 @@ def test_both_tuners_search_the_same_input_limits():
     rate, step = pid["alpha_rate_limit_rad_s"], ddmpc["du_max_rad"]
     assert (rate.low, rate.high, rate.log) == pytest.approx((250.0 * step.low, 250.0 * step.high,
                                                               step.log))
+
+
+def test_with_an_effort_weight_the_objective_prefers_the_gentler_of_two_equal_errors():
+    from tactile_servo.studies.objective import objective
+
+    def row(rms, tv):
+        return {"status": "ok", "metrics": {"bottle_fell": False, "time_on_skin_s": 20.0,
+                                            "duration_s": 20.0, "rms_position_error_m": rms,
+                                            "command_total_variation_common_rate_rad": tv}}
+
+    calm, busy = [row(0.005, 2.0)] * 2, [row(0.005, 8.0)] * 2
+    assert objective(calm) == objective(busy)  # the error alone: the effort is not seen
+    assert objective(calm, effort_weight=1.0) < objective(busy, effort_weight=1.0) < 1.0
+    # 10 mm of error weighs as 0.1 rad/s of total variation (2 rad in 20 s) at weight 1
+    assert objective([row(0.015, 2.0)], 1.0) == pytest.approx(objective([row(0.005, 4.0)], 1.0))
+    fallen = [row(0.005, 2.0), {"status": "ok", "metrics": {
+        "bottle_fell": True, "time_on_skin_s": 10.0, "duration_s": 20.0,
+        "rms_position_error_m": 0.01, "command_total_variation_common_rate_rad": 1.0}}]
+    assert objective(fallen, 1.0) > 1.0 > objective(busy, 1.0)  # falls still come first
+
+
+def test_each_ddmpc_weights_range_reaches_from_negligible_to_dominant():
+    """The tuner's ranges of the input's weights span the region where they act: at the low
+    end multiplying one by ten moves the shipped DDMPC's law by under 2 %, at the high end by
+    over 5 % (measured on the shipped data, the other weights as shipped)."""
+    from tactile_servo.core.bottle.ddmpc_law import law_change
+    from tactile_servo.spec.experiment import load_experiment
+    from tactile_servo.studies.tune import EXPERIMENTS, SPACES
+    from tactile_servo.tools.ddmpc_law import controller_of
+
+    _, servo = controller_of(load_experiment(resolve_config_path(EXPERIMENTS["ddmpc"])), [])
+    mpc = servo.mpc
+    space = {s.param.rsplit(".", 1)[1]: s for s in SPACES["ddmpc"]}
+    for name in ("r_input", "r_input_change"):  # the input's weights, normalised
+        s = space[name]
+        assert s.log and law_change(mpc, name, s.low) < 0.02, name
+        assert law_change(mpc, name, s.high / 10) > 0.05, name
+    # the regularisation acts wherever it is in its range (it is what keeps h off the noise)
+    assert law_change(mpc, "lambda_h", space["lambda_h"].high / 10) > 0.05

@@ -6,7 +6,8 @@
 # frame rate. The controllers' rates are in their experiments (the PID at every frame by
 # default; the DDMPC's sample_every and per-step limit). Not an experiment to run by itself.
 # The tactile velocity is the paper's (eq. 2 through a 31st-order FIR, Fig. 4), the same for
-# every bottle experiment: both controllers, and the DDMPC's data, see one feature pipeline.
+# every bottle experiment: both controllers, and the DDMPC's data, see one feature pipeline
+# and one skin.
 experiment:
   ros__parameters:
     name: bottle_250hz
@@ -20,6 +21,13 @@ bottle_sim:
       skin:
         scan:
           frame_rate_hz: 250.0
+        # paper 000's calibration point (docs/calibration.md): the read-out effects that pass
+        # the features' FIR at 0.6 of the skin's defaults (sim_bridge.bottle.skin.ReadoutConfig,
+        # docs/skin_noise.md), where the four claims hold best; every bottle experiment, the
+        # DDMPC's data and `bench skin-noise` read the skin here
+        readout:
+          creep_fraction: 0.225
+          row_gain_noise: 0.1875
 
 tactile_features:
   ros__parameters:

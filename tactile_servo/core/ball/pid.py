@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from tactile_servo.core.bottle.excitation import ExcitationConfig, PrbsExcitation
+from tactile_servo.core.bottle.excitation import ExcitationConfig, excitation_signal
 from tactile_servo.core.bottle.pid import IncrementalPid, PidConfig
 from tactile_servo.core.bottle.servo import (FIRST_SAMPLE_PERIOD_S, FeatureSample, ServoOutput,
                                              TiltServo)
@@ -43,7 +43,7 @@ class BallPidConfig:
                               "between", low=1, high=100, integer=True)
     along: AxisPidConfig = field(default_factory=AxisPidConfig)  # pitch from the error along
     across: AxisPidConfig = field(default_factory=AxisPidConfig)  # roll from the error across
-    # PRBS added to each command: the two-input DDMPC's data collection
+    # an excitation added to each command: the two-input DDMPC's data collection
     excitation_along: ExcitationConfig = field(default_factory=ExcitationConfig)
     excitation_across: ExcitationConfig = field(default_factory=lambda: ExcitationConfig(seed=1))
 
@@ -67,8 +67,8 @@ class BallPidServo(TiltServo):
     def reset(self) -> None:
         self.pitch.reset()
         self.roll_pid.reset()
-        self.excitations = (PrbsExcitation(self.config.excitation_along),
-                            PrbsExcitation(self.config.excitation_across))
+        self.excitations = (excitation_signal(self.config.excitation_along),
+                            excitation_signal(self.config.excitation_across))
         self.alpha, self.roll = self.pitch.alpha, self.roll_pid.alpha
         self._count = 0
         self._last_sample_s: float | None = None

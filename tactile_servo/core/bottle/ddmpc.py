@@ -6,6 +6,7 @@ problem (6)-(9) is
 
 .. math::
     \\min_{h, \\sigma} \\sum_{k=0}^{L-1} \\|\\bar u_k - u^s\\|_R^2 + \\|\\bar y_k - y^s\\|_Q^2
+      + r_\\Delta \\|\\bar u_k - \\bar u_{k-1}\\|^2
       + \\lambda_h \\bar\\varepsilon \\|h\\|^2 + \\lambda_\\sigma \\|\\sigma\\|^2
 
     \\text{s.t.}\\; \\bar u = H_D(u^p) h,\\; \\bar y + \\sigma = H_D(\\tilde y^p) h \\;(7),\\quad
@@ -46,17 +47,25 @@ to more dimensions with the same theory): the Hankel matrices stack the ``m`` ch
 channel and the outputs are ``m`` (position, velocity) pairs weighted ``q_position`` /
 ``q_velocity`` in turn.
 
-**Choices on the bottle** (README "DDMPC"): the paper's L = 50, N = 200 and 250 Hz (every
-frame) are kept (``config/experiments/bottle_ddmpc.yaml``), outputs are normalised
-(``y_scale``) and ``lambda_h`` is large: with weak regularisation ``h`` fits the data's noise
-and the plans swing from sample to sample.
+**Scales and the input-increment cost.** The QP works on normalised signals: the outputs over
+``y_scale`` and the inputs over ``input_scale_rad``, so that ``Q``, ``R`` and the slack's and
+``h``'s weights are dimensionless and comparable. With the input in radians (``input_scale_rad``
+1, the paper's cost as written) an input of 0.01 rad costs ``R`` 1e-4, and no ``R`` of order 1
+can act against normalised outputs (``tactile-servo ddmpc-law`` shows each weight's effect on
+the law). Beyond the paper, ``r_input_change`` weights the input's change from sample to sample,
+``sum_k |u_k - u_k-1|^2`` over the horizon, from ``u_-1`` (the input in force, which (8) pins):
+a cost on the command's rate that the paper's cost does not have (0: the paper's).
+
+**Choices on the bottle** (docs/calibration.md): the paper's L = 50, N = 200 and 250 Hz (every
+frame) are kept (``config/experiments/bottle_ddmpc.yaml``); the weights are tuned.
 """
 from __future__ import annotations
 
 import enum
+import json
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -79,6 +88,9 @@ class Dataset:
     ``u_k`` applied *before* it (from instant k-1 on), so the newest measurement is part of the
     initial condition (8) and the decision variable ``u_0`` is the input applied now.
     ``eps_bar`` is the output noise bound, one value per output channel (in its unit).
+    ``quality`` records how the data were judged when they were made
+    (:class:`tactile_servo.core.bottle.dataset_quality.DatasetQuality` as a dict: how much of
+    the input the collector's law explains, the Hankel matrices' rank and conditioning).
     """
 
     u: np.ndarray  # (N, m)
@@ -87,6 +99,7 @@ class Dataset:
     order: int
     eps_bar: np.ndarray  # (p,)
     source: str = ""
+    quality: dict = field(default_factory=dict)
 
     def __post_init__(self):
         self.u = np.asarray(self.u, dtype=float).reshape(len(self.u), -1)
@@ -101,17 +114,21 @@ class Dataset:
 
     def save(self, path) -> None:
         np.savez(path, u=self.u, y=self.y, rate_hz=self.rate_hz, order=self.order,
-                 eps_bar=self.eps_bar, source=self.source)
+                 eps_bar=self.eps_bar, source=self.source,
+                 quality=json.dumps(self.quality, sort_keys=True))
 
     @classmethod
     def load(cls, path) -> "Dataset":
         try:
             d = np.load(path, allow_pickle=False)
             fields = {k: d[k] for k in ("u", "y", "rate_hz", "order", "eps_bar", "source")}
+            quality = json.loads(str(d["quality"])) if "quality" in d.files else {}
         except (OSError, KeyError, ValueError) as e:
             raise DatasetError(f"cannot read dataset {path}: {e}") from e
+        if not isinstance(quality, dict):
+            raise DatasetError(f"cannot read dataset {path}: its quality is not a mapping")
         return cls(fields["u"], fields["y"], float(fields["rate_hz"]), int(fields["order"]),
-                   fields["eps_bar"], str(fields["source"]))
+                   fields["eps_bar"], str(fields["source"]), quality)
 
 
 @dataclass
@@ -119,10 +136,20 @@ class DdmpcConfig:
     horizon: int = param(50, "prediction horizon L (samples)", low=1, high=2000, integer=True)
     data_length: int = param(200, "samples N of the data used (the newest N of the dataset)",
                              low=2, high=100000, integer=True)
-    # weights act on outputs normalised by y_scale (dimensionless); chosen on the bottle (README)
+    # weights act on outputs normalised by y_scale and on inputs normalised by input_scale_rad
+    # (dimensionless); chosen on the bottle (README)
     q_position: float = param(1.0, "Q weight of the normalised position error", low=0.0)
     q_velocity: float = param(0.1, "Q weight of the normalised velocity error", low=0.0)
-    r_input: float = param(10.0, "weight of the input deviation R", unit="1/rad^2", low=0.0)
+    input_scale_rad: float = param(
+        0.01, "normalisation of the input in the cost and the QP: R weighs u / input_scale_rad, "
+        "as Q weighs the normalised outputs; 1: the paper's cost as written (R on u in rad, "
+        "where R of order 1 is about 1e-4 of the output terms)", unit="rad", low=1e-6,
+        high=1.0)
+    r_input: float = param(0.1, "weight R of the normalised input's deviation from u^s", low=0.0)
+    r_input_change: float = param(
+        0.0, "weight of the normalised input's change between samples, sum over k = 0..L-1 of "
+        "|u_k - u_k-1|^2 (u_-1: the input in force), beyond the paper; 0: the paper's cost",
+        low=0.0)
     lambda_h: float = param(1000.0, "lambda_h: regularisation of h (times the normalised "
                             "eps_bar)", low=0.0)
     lambda_sigma: float = param(1.0e3, "lambda_sigma: penalty of the (normalised) slack",
@@ -185,7 +212,9 @@ class Ddmpc:
     y_scale``), so ``q``, ``lambda_sigma`` and ``lambda_h`` are dimensionless and the problem is
     well scaled whatever the units (metres and m/s made the initial-condition slack so cheap
     that the plan ignored the measured state, and their squares made proxsuite fail).
-    Inputs stay in their unit (rad), ``r`` in 1/rad^2.
+    The inputs are normalised likewise by ``config.input_scale_rad`` inside the QP (the Hankel
+    matrix, the equalities and the limits), so ``r_input`` and ``r_input_change`` are
+    dimensionless too; everything this class takes and returns is in the inputs' own unit.
     """
 
     def __init__(self, dataset: Dataset, config: DdmpcConfig, u_s: np.ndarray,
@@ -209,8 +238,9 @@ class Ddmpc:
         if not np.all(self.y_scale > 0):
             raise ConfigError("y_scale", list(self.y_scale), "every scale must be > 0")
         self.eps_bar = float(np.max(dataset.eps_bar / self.y_scale))  # normalised noise bound
+        self.u_scale = float(config.input_scale_rad)
         D = L + n
-        self.Hu = hankel(u_p, D)  # (m D, c)
+        self.Hu = hankel(u_p / self.u_scale, D)  # (m D, c), normalised
         self.Hy = hankel(y_p / self.y_scale, D)  # (p D, c), normalised
         self.data_columns = self.Hu.shape[1]
         # h enters the problem only through H h and ||h||^2, so its component outside the row
@@ -224,7 +254,7 @@ class Ddmpc:
             self.basis = Vt[sv > sv[0] * 1e-12].T  # (c, r)
             self.Hu, self.Hy = self.Hu @ self.basis, self.Hy @ self.basis
         self.cols = self.Hu.shape[1]  # QP variables (z, or h itself without the basis)
-        self.u_s = np.broadcast_to(np.asarray(u_s, dtype=float), (self.m,)).copy()
+        self.u_s = np.broadcast_to(np.asarray(u_s, dtype=float), (self.m,)).copy()  # rad
         self.y_s = np.atleast_1d(np.asarray(y_s, dtype=float)) / self.y_scale
         self._build()
         self._plan: list[np.ndarray] = []  # inputs still to apply from the last solve
@@ -260,24 +290,27 @@ class Ddmpc:
             a_u = self._u_rows(j)  # (m, c)
             P += 2.0 * cfg.r_input * a_u.T @ a_u
             g_input += -2.0 * cfg.r_input * a_u.T
+            if cfg.r_input_change > 0.0:  # u_k - u_k-1; u_-1 is pinned by the equalities (8)
+                change = a_u - self._u_rows(j - 1)
+                P += 2.0 * cfg.r_input_change * change.T @ change
             weight = np.full(p, lam) if k >= L - n else w_free
             P += 2.0 * (Y.T * weight) @ Y
             g0 += -2.0 * (Y.T * weight) @ self.y_s
         self.P = 0.5 * (P + P.T)
         self._g0_outputs, self._g_input = g0, g_input
-        self.g0 = g0 + g_input @ self.u_s
+        us = self.u_s / self.u_scale
+        self.g0 = g0 + g_input @ us
         self._init_gain = -2.0 * lam * np.vstack(self._init_y_rows).T  # (c, n p)
         # equalities: past inputs (n m rows, rhs changes each step), terminal inputs = u^s
         self.A = np.vstack([self._u_rows(0, n), self._u_rows(L, n)])
-        self.b = np.concatenate([np.zeros(n * m), np.tile(self.u_s, n)])
+        self.b = np.concatenate([np.zeros(n * m), np.tile(us, n)])
         # inequalities: box on u_0..u_L-1, rate between consecutive samples from u_-1
         box = self._u_rows(n, L)
         rate = box - self._u_rows(n - 1, L)
         self.C = np.vstack([box, rate])
-        self.l = np.concatenate([np.full(L * m, -cfg.u_max_rad),
-                                 np.full(L * m, -cfg.du_max_rad)])
-        self.u_ub = np.concatenate([np.full(L * m, cfg.u_max_rad),
-                                    np.full(L * m, cfg.du_max_rad)])
+        u_max, du_max = cfg.u_max_rad / self.u_scale, cfg.du_max_rad / self.u_scale
+        self.l = np.concatenate([np.full(L * m, -u_max), np.full(L * m, -du_max)])
+        self.u_ub = np.concatenate([np.full(L * m, u_max), np.full(L * m, du_max)])
         self.backend = SOLVERS[cfg.solver](self.P, self.A, self.C, self.l, self.u_ub,
                                            eps_abs=cfg.eps_abs, max_iter=cfg.max_iter)
 
@@ -288,10 +321,15 @@ class Ddmpc:
         return self.g0 + self._init_gain @ y_past.ravel()
 
     def qp_matrices(self, u_past: np.ndarray, y_past: np.ndarray):
-        """(P, g, A, b, C, l, u) of the step's QP ``min 1/2 h'Ph + g'h``: for cross-checks."""
+        """(P, g, A, b, C, l, u) of the step's QP ``min 1/2 h'Ph + g'h`` (inputs normalised):
+        for cross-checks."""
         b = self.b.copy()
-        b[:self.n * self.m] = np.asarray(u_past, dtype=float).ravel()
+        b[:self.n * self.m] = np.asarray(u_past, dtype=float).ravel() / self.u_scale
         return self.P, self.linear_term(y_past), self.A, b, self.C, self.l, self.u_ub
+
+    def first_input(self, h: np.ndarray) -> np.ndarray:
+        """The first planned input (m,) of a QP solution ``h``, in the input's unit."""
+        return self._u_rows(self.n) @ h * self.u_scale
 
     # -- per step -----------------------------------------------------------------------------
     def solve(self, u_past: np.ndarray, y_past: np.ndarray):
@@ -304,8 +342,8 @@ class Ddmpc:
         return h, status, iterations, seconds
 
     def predict(self, h: np.ndarray, y_past: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(planned u (L, m), predicted y (L, p), sigma (n + L, p)) for a solution ``h``; outputs
-        in their units, sigma normalised by ``y_scale``."""
+        """(planned u (L, m), predicted y (L, p), sigma (n + L, p)) for a solution ``h``; inputs
+        and outputs in their units, sigma normalised by ``y_scale``."""
         n, L, p = self.n, self.L, self.p
         lam = self.config.lambda_sigma
         q = self._q_weights
@@ -315,7 +353,7 @@ class Ddmpc:
         free = yh[n:n + L - n] - self.y_s
         sigma[n:n + L - n] = q * free / (q + lam) if lam > 0 else free
         sigma[n + L - n:] = yh[n + L - n:] - self.y_s
-        planned = (self._u_rows(n, L) @ h).reshape(L, self.m)
+        planned = (self._u_rows(n, L) @ h).reshape(L, self.m) * self.u_scale
         return planned, (yh - sigma)[n:] * self.y_scale, sigma
 
     def step(self, u_past: np.ndarray, y_past: np.ndarray,
@@ -379,8 +417,9 @@ class Ddmpc:
         """Move the equilibrium input ``u^s`` (m,) (stage cost and terminal constraint (9));
         the Hessian and the constraint matrices do not depend on it, so nothing is refactored."""
         self.u_s = np.broadcast_to(np.asarray(u_s, dtype=float), (self.m,)).copy()
-        self.g0 = self._g0_outputs + self._g_input @ self.u_s
-        self.b[self.n * self.m:] = np.tile(self.u_s, self.n)
+        us = self.u_s / self.u_scale
+        self.g0 = self._g0_outputs + self._g_input @ us
+        self.b[self.n * self.m:] = np.tile(us, self.n)
 
     def set_last_input(self, u) -> None:
         """Tell the controller the input (m,) actually in force (rate limits start from it)."""

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tactile_servo.core.bottle.excitation import ExcitationConfig, PrbsExcitation
+from tactile_servo.core.bottle.excitation import ExcitationConfig, excitation_signal
 from tactile_servo.core.bottle.servo import (FIRST_SAMPLE_PERIOD_S, FeatureSample, ServoOutput,
                                              TiltServo)
 from tactile_servo.core.config import check_live_change, param
@@ -95,13 +95,24 @@ class PidServoConfig:
     sample_every: int = param(1, "control every k-th feature sample, holding the command in "
                               "between (2: 150 Hz, the DDMPC's rate, for data collection)",
                               low=1, high=100, integer=True)
+    # data collection that shows the plant rather than the PID: its feedback off for a while
+    open_loop_start_s: float = param(0.0, "start of the open-loop window, time since the "
+                                     "first sample", unit="s", low=0.0, high=1e6)
+    open_loop_duration_s: float = param(
+        0.0, "length of the open-loop window: the command is alpha_rest plus the excitation, "
+        "the PID's feedback off (0: no window)", unit="s", low=0.0, high=1e6)
+    open_loop_abort_m: float = param(0.05, "the window ends early once |c - c_ref| exceeds "
+                                     "this (the PID catches the body)", unit="m", low=1e-4,
+                                     high=1.0)
 
 
 class PidServo(TiltServo):
     """The PID at a (possibly reduced) control rate with an optional excitation added to its
     output: what the ``pid_controller`` node and the in-process loop run. The PID's own state
     never sees the excitation (it is added after), so the baseline's behaviour is unchanged
-    when it is off."""
+    when it is off. In the open-loop window (``PidServoConfig.open_loop_*``) the command is
+    ``alpha_rest`` plus the excitation alone; after it the PID restarts from ``alpha_rest``
+    (its first-sample rule), the excitation still added."""
 
     def __init__(self, pid: PidConfig, servo: PidServoConfig,
                  excitation: ExcitationConfig | None = None):
@@ -112,11 +123,12 @@ class PidServo(TiltServo):
 
     def reset(self) -> None:
         self.pid.reset()
-        self.excitation = PrbsExcitation(self._excitation_config)
+        self.excitation = excitation_signal(self._excitation_config)
         self.alpha = self.pid.alpha
         self._count = 0
         self._last_sample_s: float | None = None
         self._first_s: float | None = None
+        self._open_loop_over = False  # the window has ended (or was cut short)
 
     def retune(self, pid: PidConfig) -> None:
         """New gains, reference or limits (the live parameters of :class:`PidConfig`), used
@@ -142,8 +154,29 @@ class PidServo(TiltServo):
         dt = (self.config.sample_every * FIRST_SAMPLE_PERIOD_S if self._last_sample_s is None
               else stamp_s - self._last_sample_s)
         self._last_sample_s = stamp_s
-        base = self.pid.step(f.in_contact, f.position_m, f.velocity_m_s, dt)
+        t = stamp_s - self._first_s
         lim = self.pid.config.alpha_limit_rad
-        extra = self.excitation.value(stamp_s - self._first_s) if f.in_contact else 0.0
+        extra = self.excitation.value(t) if f.in_contact else 0.0
+        if self._open_loop(t, f):
+            # the PID's own command rests (the excitation is added after it, as always); it
+            # restarts from there with the first-sample rule once the window is over
+            self.pid.restart_increments()
+            self.pid.alpha = self.pid.config.alpha_rest_rad
+            self.alpha = min(max(self.pid.alpha + extra, -lim), lim)
+            return ServoOutput(self.alpha, True)
+        base = self.pid.step(f.in_contact, f.position_m, f.velocity_m_s, dt)
         self.alpha = min(max(base + extra, -lim), lim)
         return ServoOutput(self.alpha, True)
+
+    def _open_loop(self, t_s: float, features) -> bool:
+        """Whether the command is open loop at ``t_s``: inside the window, in contact, and the
+        body within ``open_loop_abort_m`` of the reference ever since the window began."""
+        cfg = self.config
+        start = cfg.open_loop_start_s
+        if self._open_loop_over or not start <= t_s < start + cfg.open_loop_duration_s:
+            return False
+        error = features.position_m - self.pid.config.reference_m
+        if not features.in_contact or abs(error) > cfg.open_loop_abort_m:
+            self._open_loop_over = True
+            return False
+        return True
