@@ -91,12 +91,18 @@ class LinearLaw:
         return np.sqrt(np.mean(np.abs(self.frequency_response(f)) ** 2, axis=0))
 
 
+def _kkt(P: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """The KKT matrix of ``min 1/2 z'Pz + g'z`` s.t. ``A z = b``."""
+    e = A.shape[0]
+    return np.block([[P, A.T], [A, np.zeros((e, e))]])
+
+
 def _kkt_solution_maps(mpc: Ddmpc) -> tuple[np.ndarray, np.ndarray]:
     """(S_g, S_b): the equality-constrained minimiser of ``1/2 z'Pz + g'z`` s.t. ``A z = b`` is
     ``S_g g + S_b b``."""
     P, A = mpc.P, mpc.A
     c, e = P.shape[0], A.shape[0]
-    kkt = np.block([[P, A.T], [A, np.zeros((e, e))]])
+    kkt = _kkt(P, A)
     # an LU solve: the system is badly conditioned (1e17 on the bottle's data: lambda_sigma
     # against lambda_h), and a pseudo-inverse's cut-off would drop directions the QP keeps
     inverse = np.linalg.solve(kkt, np.eye(c + e))
@@ -131,11 +137,8 @@ def predicted_response(mpc: Ddmpc, u_future: np.ndarray, u_past: np.ndarray | No
     P = 2.0 * cfg.lambda_h * mpc.eps_bar * np.eye(mpc.cols) + \
         2.0 * cfg.lambda_sigma * y_rows.T @ y_rows
     g = -2.0 * cfg.lambda_sigma * y_rows.T @ (y_past / mpc.y_scale).ravel()
-    A = mpc.Hu
     b = np.concatenate([u_past.ravel(), u_future.ravel()]) / mpc.u_scale
-    e = A.shape[0]
-    kkt = np.block([[P, A.T], [A, np.zeros((e, e))]])
-    z = np.linalg.solve(kkt, np.concatenate([-g, b]))[:mpc.cols]
+    z = np.linalg.solve(_kkt(P, mpc.Hu), np.concatenate([-g, b]))[:mpc.cols]
     return (mpc.Hy[n * p:] @ z).reshape(L, p) * mpc.y_scale
 
 
