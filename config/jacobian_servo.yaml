@@ -8,6 +8,10 @@ jacobian_servo:
     # the initial Jacobian (.npz, from `tactile-servo probe-jacobian`), the same for every object
     # that shares the starting region; allowed a string
     jacobian_file: "jacobians/start_region_all.npz"
+    # beyond the paper: a Jacobian per window of the taught path (.npz, `tactile-servo fit-jacobian
+    # --window-m` of a probe pass), the estimate's prior at the desired step, the update (eq. 11-12)
+    # correcting it; '': none; allowed a string
+    path_jacobian_file: ""
     servo:
       # update the Jacobian online (eq. 11-12); false: the conventional fixed Jacobian (the
       # baseline); allowed true or false
@@ -25,8 +29,12 @@ jacobian_servo:
       # the desired step (central differences over taught_slope_m), the update (eq. 11-12) learning
       # z and roll around it; allowed true or false
       taught_y_column: false
-      # half the span of the demonstration's slope along y [m]; allowed [1e-05, 0.1] m
+      # half the span of the demonstration's slope along y and of its taught velocity (feed-forward)
+      # [m]; allowed [1e-05, 0.1] m
       taught_slope_m: 0.001
+      # with a path Jacobian: its window at the desired step is the estimate's prior at every image
+      # (true), or it restarts the estimate at each retreat only (false); allowed true or false
+      path_prior_always: true
       pi:
         # K of eq. (4), per DoF (y, z, roll) [1/s] (live: settable while running); allowed [0,
         # 1e+06]
@@ -48,6 +56,15 @@ jacobian_servo:
         # that a pad the image no longer moves is pulled along the taught path; 0: none [1/s] (live:
         # settable while running); allowed [0, 10000] 1/s
         travel_gain: 0.0
+        # beyond the paper: once the first step matched, the taught velocity (y, z) at the desired
+        # step is added to the command, so that the image feedback corrects around the taught motion
+        # instead of producing it (lower gains then track) (live: settable while running); allowed
+        # true or false
+        feed_forward: false
+        # beyond the paper: as travel_gain, for z and roll: the pad is pulled towards the taught
+        # depth and roll of the desired step (the teach run's measured stages); 0: none [1/s] (live:
+        # settable while running); allowed [0, 10000] 1/s
+        travel_gain_z_roll: [0.0, 0.0]
         # with the pull on: keep the image's own y correction while the travel gate's error exceeds
         # its window (false: only the pull moves y until the pad is back within it) (live: settable
         # while running); allowed true or false
@@ -72,6 +89,17 @@ jacobian_servo:
         # at least as well with it as with the step this many steps back, so that the desired step
         # cannot run ahead of a pad that has stopped; allowed [0, 100000]
         lookback_steps: 0
+        # beyond the paper (1 = its rule): one image may match this many steps in a row (each at the
+        # threshold and within the travel gate), so that a pad delayed at one place catches up with
+        # the taught pace; allowed [1, 1000]
+        max_steps_per_image: 1
+        # beyond the paper (0 = its rule: a time-out ends the run): a step not matched within
+        # step_timeout_s sends the desired step back this many steps (the pad follows it back along
+        # the taught path) to try again; allowed [0, 100000]
+        recovery_steps: 0
+        # most retries from one timed-out step; one more time-out there ends the run; allowed [0,
+        # 1000]
+        recovery_attempts: 3
       estimator:
         # forgetting factor rho of eq. (11)-(12) (1: no forgetting); allowed [0.001, 1]
         rho: 0.9
@@ -84,3 +112,37 @@ jacobian_servo:
         max_weight: 10000000000.0
         # reset when |J - J(0)|_F exceeds this times |J(0)|_F; allowed [0, 1e+09]
         max_drift: 20.0
+        # beyond the paper (0 = every update, eq. 11-12): no update when the image change the
+        # estimate does not explain, |dp - J u|, exceeds this times the one it predicts, |J u| (a
+        # contact appearing is not the pad's motion); allowed [0, 1e+06]
+        max_unexplained: 0.0
+      force:
+        # the pad's total contact force never to exceed (its image's integral); at it the watchdog
+        # halts the pad and lifts it [N] (live: settable while running); allowed [0, 10000] N
+        limit_n: 20.0
+        # above this fraction of the limit the servo's z backs off (a margin for the force beyond
+        # the pad's edge) (live: settable while running); allowed [0.05, 1]
+        soft_fraction: 0.8
+        # z speed away from the object per newton above the soft limit [m/(s N)] (live: settable
+        # while running); allowed [0, 1] m/(s N)
+        back_off_gain_m_s_n: 0.002
+        # the watchdog's lift while the force is at or above the limit [m/s] (live: settable while
+        # running); allowed [0, 1] m/s
+        lift_speed_m_s: 0.005
+        # the area each tactel's pressure stands for (the pitch squared: 5 mm x 5 mm) [m^2]; allowed
+        # [1e-08, 0.01] m^2
+        tactel_area_m2: 2.5e-05
+      search:
+        # how far along y either way the scan goes from where the pad was put down (0: no scan, the
+        # paper's start) [m]; allowed [0, 0.1] m
+        range_m: 0.0
+        # the same for the scan after a retreat (0: range_m): how far the object may have moved [m];
+        # allowed [0, 0.1] m
+        retreat_range_m: 0.0
+        # the scan's speed along y [m/s]; allowed [0.0001, 1] m/s
+        speed_m_s: 0.01
+        # the scan runs only if the first image's NCC with the first step is below this; allowed
+        # [-1, 1]
+        ncc: 0.9
+        # the scan ends this close to the best place found [m]; allowed [1e-06, 0.01] m
+        arrive_m: 0.0002

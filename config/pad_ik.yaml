@@ -16,6 +16,9 @@ pad_ik:
     max_step_s: 0.05
     # robot URDF ('' = the simulated pad robot's, from the package share); allowed a string
     urdf_file: ""
+    # most the target pose may lead the face's measured pose (y, z [m], roll [rad]); 0: no bound
+    # (the target integrates the commands alone); allowed [0, 1]
+    max_lead: [0.0, 0.0, 0.0]
     forward_command:
       # also publish every joint command as std_msgs/Float64MultiArray on this topic (a
       # forward_command_controller's, e.g. forward_position_controller/commands); '' = off; allowed

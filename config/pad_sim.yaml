@@ -88,3 +88,11 @@ pad_sim:
           noise_kpa: 0.02
           # quantisation step (0 = none) [kPa]; allowed [0, 10] kPa
           resolution_kpa: 0.01
+      faults:
+        # the object slides along y, starting at these times (someone knocked it) [s]; allowed [0,
+        # inf] s
+        object_shift_at_s: []
+        # how far each slide moves it along y [m]; allowed [-0.05, 0.05] m
+        object_shift_m: 0.002
+        # how fast it slides [m/s]; allowed [0.0001, 10] m/s
+        object_shift_speed_m_s: 0.02

@@ -15,3 +15,9 @@ pad_teacher:
       length_m: 0.157
       # traverse speed [m/s]; allowed [0.0001, 0.05] m/s
       speed_m_s: 0.01
+      # amplitudes of sine waves added to the traverse (y, z [m], roll [rad]); 0: none (a
+      # demonstration); allowed [0, 0.1]
+      dither: [0.0, 0.0, 0.0]
+      # the sine waves' frequencies (y, z, roll), different so that the fit tells the DoF apart
+      # [Hz]; allowed [0.01, 100] Hz
+      dither_hz: [1.0, 3.1, 4.7]

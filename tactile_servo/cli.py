@@ -31,7 +31,7 @@ from tactile_servo.core.errors import InputError
 from tactile_servo.run.processes import NodeExitedError
 from tactile_servo.spec.experiment import one_line
 from tactile_servo.spec.run_description import DescriptionError
-from tactile_servo.studies import compare, regulation, sweep, tune
+from tactile_servo.studies import compare, regulation, sweep, tracking_range, tune
 from tactile_servo.tools import (add_tf, ddmpc_law, demo, fit_jacobian, launch_files, params,
                                  probe_jacobian, replay, skin_calibration)
 
@@ -67,7 +67,9 @@ COMMANDS: Table = {
     "regulation": (regulation, "beyond paper 001: servo to one taught image from offsets, the "
                                "convergence basins of the dynamic and the fixed Jacobian"),
     "fit-jacobian": (fit_jacobian, "paper 001's conventional fixed Jacobian: least squares "
-                                   "over a whole teach run"),
+                                   "over a whole teach run (or per window of a probe pass)"),
+    "tracking-range": (tracking_range, "paper 001's Fig. 2: how far a Jacobian taken at one "
+                                       "place tracks, fixed and dynamic"),
     "demo": (demo, "run the bottle world and plot a frame and the contact"),
     "params": (params, "print a node's documented default parameter file"),
     "launch-file": (launch_files, "an experiment as a ROS 2 XML launch file (the package's "

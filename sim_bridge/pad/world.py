@@ -86,9 +86,18 @@ class PadWorld:
                               f"(y, z, roll) within {self.lower.tolist()} .. {self.upper.tolist()}")
         self.reset_to_start()
         self.body = self._make_object(self.object)
+        self.object_offset_y = 0.0  # how far the object has been moved along y (a fault)
+
+    def move_object(self, offset_y_m: float) -> None:
+        """Put the object ``offset_y_m`` along y from where it was made (a fault: someone
+        knocked it); its bumps' description moves with it."""
+        if offset_y_m != self.object_offset_y:
+            self.sim.resetBasePositionAndOrientation(self.body, [0.0, offset_y_m, 0.0],
+                                                     [0, 0, 0, 1])
+            self.object_offset_y = offset_y_m
 
     def reset_to_start(self) -> None:
-        """The stages at their initial pose, at rest (the object never moves)."""
+        """The stages at their initial pose, at rest (the object stays where it is)."""
         q0 = np.asarray(self.config.initial_pose, dtype=float)
         for j, q in zip(self.joint_ids, q0):
             self.sim.resetJointState(self.robot, j, float(q), 0.0)
@@ -158,10 +167,11 @@ class PadWorld:
 
     def bump_radii(self, point_on_object: np.ndarray) -> tuple[float, float]:
         """Curvature radii (along x, along y) of the object's surface at a contact point (world
-        frame, the object's own: it does not move): a bead's radius both ways, a disc's (axis
-        along x) along y only, inf for flat faces (ridges, the bar)."""
+        frame): a bead's radius both ways, a disc's (axis along x) along y only, inf for flat
+        faces (ridges, the bar)."""
         obj = self.object
         px, py, pz = point_on_object
+        py -= self.object_offset_y
         best, radii = self.ON_SURFACE_M, (math.inf, math.inf)
         for kind, y, size, height in zip(obj.kinds, obj.positions_y_m, obj.sizes_m,
                                          obj.heights_m):

@@ -30,6 +30,9 @@ class ConfigError(ValueError):
         self.name, self.value, self.allowed = name, value, allowed
         super().__init__(f"parameter '{name}' = {value!r} is invalid: allowed {allowed}")
 
+    def __reduce__(self):  # a worker process's error reaches its pool whole
+        return type(self), (self.name, self.value, self.allowed)
+
     def with_prefix(self, prefix: str) -> "ConfigError":
         """The same error for a config nested under ``prefix`` (e.g. ``'sim.'``)."""
         return ConfigError(prefix + self.name, self.value, self.allowed)

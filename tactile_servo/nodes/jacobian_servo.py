@@ -46,9 +46,10 @@ from tactile_servo.spec.pad_nodes import JacobianServoParams, jacobian_servo
 
 __all__ = ["JacobianServoNode", "JacobianServoParams", "main"]
 
-LEVELS = {ServoStatus.FOLLOWING: OK, ServoStatus.COMPLETE: OK, ServoStatus.NO_CONTACT: WARN,
-          ServoStatus.FAILED: ERROR, ServoStatus.BAD_INPUT: ERROR,
-          ServoStatus.BAD_JACOBIAN: ERROR, ServoStatus.PAUSED: WARN}
+LEVELS = {ServoStatus.FOLLOWING: OK, ServoStatus.SEARCHING: OK, ServoStatus.COMPLETE: OK,
+          ServoStatus.NO_CONTACT: WARN, ServoStatus.FAILED: ERROR, ServoStatus.BAD_INPUT: ERROR,
+          ServoStatus.BAD_JACOBIAN: ERROR, ServoStatus.PAUSED: WARN,
+          ServoStatus.FORCE_LIMIT: ERROR}
 PAD_STOPPED = "pad stopped"  # a malformed image: zero velocity
 
 
@@ -66,7 +67,10 @@ class JacobianServoNode(Node):
         self.status = NodeStatus(self, values=lambda: {
             "step": self.servo.sequencer.index, "steps_total": demo.steps,
             "jacobian_resets": self.servo.estimator.resets, "paused": self.servo.paused,
-            "halted": self.servo.sequencer.failed_step is not None})
+            "halted": self.servo.sequencer.failed_step is not None,
+            "contact_force_n": self.servo.force_limit.force_n,
+            "force_limit_n": self.servo.force_limit.config.limit_n,
+            "force_limit_halts": self.servo.force_limit.halts})
         offer_pause(self, self.servo.pause, self._user_changed)
         offer_trigger(self, topics.RESET_SERVICE, self._reset, self._user_changed)
         offer_trigger(self, topics.REARM_SERVICE, self.servo.rearm, self._user_changed)

@@ -12,6 +12,11 @@ positions also as std_msgs/Float64MultiArray in ``forward_command.joints`` order
 
 A twist that is not finite, asks for a motion the robot does not have, or comes before any
 joint state is rejected naming the field; the last valid command is published again.
+
+With ``max_lead`` the target stays within that of the measured face pose: each twist is
+answered with the joint state of its own stamp (the frame it answers), held until that state
+has arrived, else with the newest one before it, so that the graph answers as the in-process
+loop does whichever of the two arrives first.
 """
 from __future__ import annotations
 
@@ -49,6 +54,9 @@ class PadIkNode(Node):
         self.status = NodeStatus(self)
         self.pub = self.create_publisher(JointState, topics.JOINT_COMMANDS, reliable())
         self.forward = ForwardCommandOutput(self, PAD_JOINT_NAMES)
+        self._states: list[tuple[float, np.ndarray]] = []  # (stamp, joints), the newest few
+        self._waiting: list[TwistStamped] = []  # twists whose frame's joint state is not in
+        self._tracking = any(v > 0 for v in self.params.max_lead)
         # joint_states first: in one executor its first message is taken before a twist
         subscribe(self, JointState, topics.JOINT_STATES, self.on_joint_states, reliable(),
                   on_matched=self.status.matched)
@@ -56,19 +64,42 @@ class PadIkNode(Node):
                   on_matched=self.status.matched)
 
     def on_joint_states(self, msg: JointState) -> None:
-        if self.commander.started:
-            return
         try:
             index = [list(msg.name).index(n) for n in PAD_JOINT_NAMES]
-            self.commander.start(np.array(msg.position)[index])
+            q = np.array(msg.position, dtype=float)[index]
+            if self._tracking:
+                stamp = from_time(msg.header.stamp)
+                self._states = self._states[-(self.KEPT - 1):] + [(stamp, q)]
+                ready = [t for t in self._waiting if from_time(t.header.stamp) <= stamp]
+                self._waiting = [t for t in self._waiting if from_time(t.header.stamp) > stamp]
+            if self.commander.started:
+                for t in ready if self._tracking else ():
+                    self._answer(t)
+                return
+            self.commander.start(q)
         except (ValueError, IndexError):
             error = InputError("name", f"needs {list(PAD_JOINT_NAMES)}, got {list(msg.name)}")
             self.status.rejects.reject(topics.JOINT_STATES, Rejection(error, STILL_WAITING))
         except InputError as exc:
             self.status.rejects.reject(topics.JOINT_STATES, Rejection(exc, STILL_WAITING))
 
+    KEPT = 8  # joint states kept for twists to come
+
     def on_twist(self, msg: TwistStamped) -> None:
         self.status.count(topics.PAD_TWIST)
+        stamp = from_time(msg.header.stamp)
+        if self._tracking and self.commander.started and \
+                (not self._states or self._states[-1][0] < stamp):
+            self._waiting.append(msg)  # its frame's joint state is still on its way
+            return
+        self._answer(msg)
+
+    def _answer(self, msg: TwistStamped) -> None:
+        if self._tracking:
+            stamp = from_time(msg.header.stamp)
+            before = [q for t, q in self._states if t <= stamp]
+            if before:
+                self.commander.track(before[-1])
         try:
             answer = self.commander.answer(read_pad_twist(msg), from_time(msg.header.stamp))
         except InputError as exc:  # a motion this robot does not have: as a rejected command

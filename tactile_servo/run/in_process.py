@@ -193,6 +193,7 @@ def run_pad_loop(exp: Experiment, overrides: dict[str, dict], duration_s: float,
             rec.images.append((stamp, frame.image_kpa))
             if not commander.started:
                 commander.start(frame.joint_positions)
+            commander.track(frame.joint_positions)  # the node: this frame's joint state
             if servo is not None:
                 out = servo.update(stamp, frame.image_kpa)
                 rec.status.append({**out.status_values(servo.sequencer.demo.steps), "t": stamp})

@@ -14,12 +14,13 @@ from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.pad.jacobian_servo import (Demonstration, DemonstrationError,
                                                    JacobianServo, JacobianServoConfig)
 from tactile_servo.core.pad.pad_ik import PadCommanderConfig
+from tactile_servo.core.pad.path_jacobian import PathJacobian
 from tactile_servo.core.pad.tactile_jacobian import JacobianError, JacobianFile
 from tactile_servo.core.pad.teach_motion import TeachMotionConfig
 from tactile_servo.spec.files import load_named_file
 
 __all__ = ["JacobianServoParams", "PadTeacherParams", "PadIkParams", "load_demonstration",
-           "load_initial_jacobian", "jacobian_servo"]
+           "load_initial_jacobian", "load_path_jacobian", "jacobian_servo"]
 
 
 @dataclass
@@ -30,6 +31,10 @@ class JacobianServoParams:
     jacobian_file: str = param("jacobians/start_region_all.npz", "the initial Jacobian (.npz, "
                                "from `tactile-servo probe-jacobian`), the same for every object "
                                "that shares the starting region")
+    path_jacobian_file: str = param("", "beyond the paper: a Jacobian per window of the taught "
+                                    "path (.npz, `tactile-servo fit-jacobian --window-m` of a "
+                                    "probe pass), the estimate's prior at the desired step, the "
+                                    "update (eq. 11-12) correcting it; '': none")
     servo: JacobianServoConfig = field(default_factory=JacobianServoConfig)
 
 
@@ -55,14 +60,22 @@ def load_initial_jacobian(path_param: str) -> JacobianFile:
                            (JacobianError,))
 
 
+def load_path_jacobian(path_param: str) -> PathJacobian:
+    return load_named_file(PathJacobian.load, path_param, "path_jacobian_file",
+                           "path Jacobian", (JacobianError,))
+
+
 def jacobian_servo(params: JacobianServoParams) -> JacobianServo:
     """The servo on its demonstration and initial Jacobian; ConfigError names the parameter
     that does not fit (a demonstration of another pad size than the Jacobian's)."""
     demo = load_demonstration(params.demonstration_file)
     jac = load_initial_jacobian(params.jacobian_file)
+    path = load_path_jacobian(params.path_jacobian_file) if params.path_jacobian_file else None
     try:
-        return JacobianServo(jac.J, demo, params.servo)
+        return JacobianServo(jac.J, demo, params.servo, path)
     except DemonstrationError as e:
+        if e.field == "path_jacobian":
+            raise ConfigError("path_jacobian_file", params.path_jacobian_file, str(e)) from e
         raise ConfigError("demonstration_file", params.demonstration_file, str(e)) from e
     except ConfigError as e:
         raise e.with_prefix("servo.") from e

@@ -7,7 +7,8 @@ has converged when its mean pose over the last ``settle_window_s`` is within the
 the taught pose. Each grid point runs with the dynamic Jacobian (the update on) and with the
 start region's probe Jacobian held fixed, both from the same initial estimate, through the
 in-process loop of the experiment given (its servo gains and pad; the travel gate and the pull
-are off: there is no path). The result is each Jacobian's convergence basin
+are off: there is no path; so is the scan for the start: the basin is the image law's). The
+result is each Jacobian's convergence basin
 (:mod:`tactile_servo.studies.regulation_plots` draws it).
 """
 from __future__ import annotations
@@ -33,7 +34,7 @@ __all__ = ["RegulationSpec", "regulation_run", "regulation_study", "add_argument
 SERVO = "jacobian_servo.servo."
 NO_PATH = [f"{SERVO}sequencer.travel_window_m=0", f"{SERVO}sequencer.first_step_ncc=0",
            f"{SERVO}pi.travel_gain=0", f"{SERVO}sequencer.ncc_threshold=1",
-           f"{SERVO}sequencer.step_timeout_s=3600"]
+           f"{SERVO}sequencer.step_timeout_s=3600", f"{SERVO}search.range_m=0"]
 
 
 @dataclass

@@ -8,6 +8,11 @@ the y column is identifiable from it (its z and roll changes are the stages' jit
 roll columns are taken from a probe Jacobian (``--columns-from``, the start region's), so that
 the baseline can correct depth and roll as the dynamic estimate does. The result is what the
 fixed-Jacobian servo (``update_jacobian: false``) holds for the whole run.
+
+With ``--window-m`` it fits a probe pass instead (``config/experiments/jacobian_probe_path_*``:
+the teach motion with z and roll dithers) into one Jacobian per window of the path
+(:func:`tactile_servo.core.pad.path_jacobian.fit_path_jacobian`): the servo's prior along the
+path (``path_jacobian_file``) and the per-window fixed Jacobians of Fig. 2.
 """
 from __future__ import annotations
 
@@ -17,11 +22,12 @@ import numpy as np
 
 from tactile_servo.core.pad.jacobian_servo import Demonstration
 from tactile_servo.core.pad.pad_ik import PadIk, PadIkConfig
+from tactile_servo.core.pad.path_jacobian import PathJacobian, fit_path_jacobian
 from tactile_servo.core.pad.tactile_jacobian import JacobianFile, initial_jacobian
 from tactile_servo.core.robot import pad_urdf_path
 from tactile_servo.paths import resolve_config_path
 
-__all__ = ["fit_teach_jacobian", "add_arguments", "main"]
+__all__ = ["fit_teach_jacobian", "fit_probe_pass", "add_arguments", "main"]
 
 
 def fit_teach_jacobian(demo: Demonstration, columns_from: JacobianFile, lag: int = 10,
@@ -30,8 +36,7 @@ def fit_teach_jacobian(demo: Demonstration, columns_from: JacobianFile, lag: int
     N = steps - lag motions), the z and roll columns of ``columns_from``."""
     if not 1 <= lag < demo.steps:
         raise ValueError(f"lag {lag} must be within 1 .. {demo.steps - 1} steps")
-    ik = PadIk(pad_urdf_path(), PadIkConfig())
-    pose = np.array([ik.pose(q) for q in demo.taught_poses])
+    pose = face_poses(demo)
     images = demo.images.reshape(demo.steps, -1).astype(float)
     dr = pose[lag:, :1] - pose[:-lag, :1]
     dp = images[lag:] - images[:-lag]
@@ -43,6 +48,20 @@ def fit_teach_jacobian(demo: Demonstration, columns_from: JacobianFile, lag: int
                                   f"{demo.source}; z, roll from {columns_from.source}")
 
 
+def face_poses(demo: Demonstration) -> np.ndarray:
+    """(steps, 3) the face's pose (y, z, roll) at each step's taught joints."""
+    ik = PadIk(pad_urdf_path(), PadIkConfig())
+    return np.array([ik.pose(q) for q in demo.taught_poses])
+
+
+def fit_probe_pass(demo: Demonstration, half_window_m: float,
+                   spacing_m: float) -> PathJacobian:
+    """One Jacobian per window of a probe pass (its images and the face's poses)."""
+    return fit_path_jacobian(demo.images, face_poses(demo), half_window_m, spacing_m,
+                             f"fit-jacobian --window-m {half_window_m:g}: windows every "
+                             f"{spacing_m:g} m over {demo.source}")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("demonstration", help="a teach run's demonstration (.npz; relative: "
                                               "config/)")
@@ -52,11 +71,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lag", type=int, default=10,
                         help="steps between the two ends of each motion (default 10: 1 mm "
                              "at the teach speed, well above the read-out noise)")
+    parser.add_argument("--window-m", type=float, default=None,
+                        help="fit a probe pass per window: the half width along y [m] "
+                             "(default: one Jacobian over the whole run)")
+    parser.add_argument("--spacing-m", type=float, default=0.0005,
+                        help="with --window-m: a window every this along y [m] "
+                             "(default 0.5 mm)")
     parser.add_argument("--out", required=True, help="the .npz to write")
 
 
 def main(args: argparse.Namespace) -> int:
     demo = Demonstration.load(resolve_config_path(args.demonstration))
+    if args.window_m is not None:
+        path = fit_probe_pass(demo, args.window_m, args.spacing_m)
+        path.save(args.out)
+        print(f"wrote {args.out}: {path.J.shape[0]} windows over "
+              f"{path.along_m[-1] * 1e3:.1f} mm; {path.source}")
+        return 0
     probes = JacobianFile.load(resolve_config_path(args.columns_from))
     result = fit_teach_jacobian(demo, probes, args.lag)
     result.save(args.out)

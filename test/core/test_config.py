@@ -140,3 +140,12 @@ def test_an_experiments_shared_section_reaches_the_nodes_that_declare_its_keys(t
     path.write_text(yaml.safe_dump(doc))
     with pytest.raises(ConfigError, match=r"forearm_ik\.robot_name.*unknown"):
         load_experiment(path)
+
+
+def test_a_config_error_survives_pickling_as_a_worker_process_sends_it():
+    import pickle
+
+    from tactile_servo.core.config import ConfigError
+    error = pickle.loads(pickle.dumps(ConfigError("servo.gain", [1, 2], "3 values")))
+    assert (error.name, error.value, error.allowed) == ("servo.gain", [1, 2], "3 values")
+    assert str(error) == "parameter 'servo.gain' = [1, 2] is invalid: allowed 3 values"

@@ -142,6 +142,8 @@ def test_the_updated_jacobian_follows_the_short_demonstration_and_the_fixed_one_
     _, demo = short_demonstration
     sets = [f"jacobian_servo.demonstration_file={demo}",
             f"jacobian_servo.servo.update_jacobian={str(update).lower()}"]
+    if not update:  # where it stops, not the retreats' second tries
+        sets.append("jacobian_servo.servo.sequencer.recovery_steps=0")
     m = run("config/experiments/jacobian_object1.yaml", tmp_path, driver="in-process",
             duration_s=8.0, sets=sets)
     assert m["steps_total"] == 300
@@ -245,3 +247,79 @@ def test_regulation_reaches_a_taught_image_from_a_small_offset_and_writes_its_ba
     assert (tmp_path / "basins.png").stat().st_size > 0
     assert json.loads((tmp_path / "regulation.json").read_text())["summary"][
         "step 0, y-z, dynamic"] == "1 of 1"
+
+
+def pressing_run(tmp_path, sets, seconds=3.0):
+    """The servo on the shipped object 1 asked for images three times the taught ones: its law
+    drives the pad into the object. The series: the true force and the statuses."""
+    from tactile_servo.core.pad.jacobian_servo import Demonstration
+    from tactile_servo.run.in_process import run_pad_loop
+    from tactile_servo.run.lifecycle import run_overrides
+    from tactile_servo.spec.experiment import load_experiment
+
+    taught = Demonstration.load(resolve_config_path("demonstrations/object1.npz"))
+    heavy = tmp_path / "heavy.npz"
+    Demonstration(taught.images * 3.0, taught.rate_hz, "three times object 1",
+                  taught.taught_poses).save(heavy)
+    exp = load_experiment(resolve_config_path("config/experiments/jacobian_object1.yaml"))
+    overrides = run_overrides(exp, seed=2, duration_s=seconds, realtime=False,
+                              sets=[f"jacobian_servo.demonstration_file={heavy}",
+                                    "jacobian_servo.servo.search.range_m=0"] + sets, bag=None)
+    series, _ = run_pad_loop(exp, overrides, seconds)
+    return series, [r["status"] for r in series.status]
+
+
+def test_pressing_into_the_object_the_servo_backs_off_and_the_watchdog_halts(tmp_path):
+    """Without the limit the pad presses past 25 N; with it (the shipped experiment) the z
+    backs off before the limit; with the back-off off the watchdog halts and lifts the pad at
+    the limit (15 N here, which the law alone reaches in the time). The status reports the
+    force every cycle."""
+    free, _ = pressing_run(tmp_path, ["jacobian_servo.servo.force.limit_n=10000",
+                                      "pad_ik.max_lead=[0,0,0]"])
+    assert free.force_n.max() > 25.0
+    limited, statuses = pressing_run(tmp_path, [])
+    assert limited.force_n.max() <= 20.0
+    assert all(np.isfinite(r["contact_force"]) for r in limited.status)
+    assert max(r["contact_force"] for r in limited.status) >= 0.6 * 20.0  # it got there
+    # the law's back-off off, the limit at 15 N (the image reads about 0.8 of the true force)
+    guarded, statuses = pressing_run(tmp_path, ["jacobian_servo.servo.force.back_off_gain_m_s_n=0",
+                                                "jacobian_servo.servo.force.limit_n=15",
+                                                "pad_ik.max_lead=[0,0,0]"])
+    halted = [r for r in guarded.status if r["status"] == "FORCE_LIMIT"]
+    assert halted and all(r["contact_force"] >= 15.0 for r in halted)
+    assert all(r["velocity_z"] > 0 and r["velocity_y"] == 0 for r in halted)
+    assert guarded.force_n.max() < free.force_n.max()
+
+
+def test_the_commanders_target_never_leads_the_measured_pose_by_more_than_max_lead():
+    c = PadCommander(PadCommanderConfig(max_lead=[0.002, 0.001, 0.05]))
+    c.start(np.array([0.0, -0.008, 0.0]))
+    c.command(np.zeros(3), 0.0)
+    for k in range(1, 200):  # the stage blocked where it started, the command pressing down
+        c.track(np.array([0.0, -0.008, 0.0]))
+        c.command(np.array([0.0, -0.01, 0.0]), 0.01 * k)
+    measured = c.ik.pose(np.array([0.0, -0.008, 0.0]))
+    assert c.target[1] == pytest.approx(measured[1] - 0.001)
+    assert c.lead_clamps > 0
+    free = PadCommander(PadCommanderConfig())
+    free.start(np.array([0.0, -0.008, 0.0]))
+    free.command(np.zeros(3), 0.0)
+    for k in range(1, 200):
+        free.track(np.array([0.0, -0.008, 0.0]))
+        free.command(np.array([0.0, -0.01, 0.0]), 0.01 * k)
+    assert free.target[1] < measured[1] - 0.005  # without the bound: down to the z limit
+
+
+def test_the_tracking_range_study_runs_a_place_fixed_and_dynamic(tmp_path):
+    """One place near the end of object 1 (7 mm left): both Jacobians taken there, its rows,
+    summary and figure written, the range tracked within what is left of the path."""
+    from tactile_servo.studies.tracking_range import TrackingRangeSpec, tracking_range_study
+
+    result = tracking_range_study(TrackingRangeSpec(places_m=[0.150]), tmp_path, workers=1)
+    rows = result["rows"]
+    assert [r["update"] for r in rows] == [False, True]
+    assert all(0.0 <= r["tracked_m"] <= r["rest_m"] + 1e-9 for r in rows)
+    assert rows[0]["place_m"] == pytest.approx(0.150, abs=2e-4)
+    assert set(result["summary"]) == {"fixed", "dynamic"}
+    assert (tmp_path / "tracking_range.png").is_file()
+    assert (tmp_path / "tracking_range.json").is_file()

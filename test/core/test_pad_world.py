@@ -142,3 +142,38 @@ def test_a_reset_puts_the_stages_back_at_their_initial_pose(world):
     assert np.abs(moved - q0).max() > 1e-3
     assert q == pytest.approx(q0, abs=1e-12) and not qd.any()
     assert np.array_equal(world.q_cmd, q0) and world.time_s == t
+
+
+def test_the_object_shift_fault_slides_the_object_and_its_contacts_along_y():
+    """A slide of 2 mm along y at 20 mm/s from 0.1 s: the object is where the fault puts it at
+    every instant, each start and end is reported once, and the contacts under the pad move by
+    the slide in the pad's frame (the bumps' description moves with the object)."""
+    from sim_bridge.pad.simulation import PadSimulation, PadSimulationConfig
+    cfg = PadSimulationConfig()
+    cfg.world.initial_pose = [0.0, -0.008, 0.0]
+    cfg.faults.object_shift_at_s = [0.1]
+    assert cfg.faults.offset_m(0.05) == 0.0 and cfg.faults.offset_m(0.15) == pytest.approx(0.001)
+    assert cfg.faults.offset_m(5.0) == pytest.approx(0.002)
+    sim = PadSimulation(cfg)
+    try:
+        sim.world.set_joint_command(np.array([0.0, -0.008, 0.0]))
+        frames = [sim.step_frame() for _ in range(40)]  # 0.4 s
+        events = [(e.kind, e.edge) for f in frames for e in f.events]
+        assert events == [("object_shift", "start"), ("object_shift", "end")]
+        assert sim.world.object_offset_y == pytest.approx(0.002)
+    finally:
+        sim.close()
+    moved = PadWorld(PadWorldConfig())
+    still = PadWorld(PadWorldConfig())
+    try:
+        moved.move_object(0.002)
+        a = settle(still, [0.0, -0.008, 0.0])
+        b = settle(moved, [0.0, -0.008, 0.0])
+        middle = lambda c: np.sort(c.xy_m[np.abs(c.xy_m[:, 1]) < 0.015][:, 1])
+        assert len(middle(a)) == len(middle(b)) >= 2
+        assert middle(b) - middle(a) == pytest.approx(np.full(len(middle(a)), 0.002), abs=2e-4)
+        # each contact is still found on its bead (the description moved with the object)
+        assert np.all(np.isfinite(b.radii_m)) and np.all(np.isfinite(a.radii_m))
+    finally:
+        moved.close()
+        still.close()

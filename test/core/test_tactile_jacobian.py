@@ -218,7 +218,7 @@ def test_the_travel_gate_refuses_a_match_where_the_pad_has_not_travelled():
     cfg = SequencerConfig(ncc_threshold=0.9, travel_window_m=0.002)
     seq = StepSequencer(demo, cfg)
     seq.observe(0.0, demo.images[0], travel=np.array([0.003, 0.0, 0.0]))
-    assert seq.index == 1 and seq.travel_origin.tolist() == [0.003, 0.0]
+    assert seq.index == 1 and seq.travel_origin.tolist() == [0.003, 0.0, 0.0]
     for k in range(1, 40):  # travelled with the steps: every one accepted
         seq.observe(0.01 * k, demo.images[k], travel=np.array([0.003 + ys[k], 0.0, 0.0]))
     assert seq.index == 40 and seq.travel_rejections == 0
@@ -425,6 +425,6 @@ def test_a_paused_servo_stops_the_pad_and_a_halted_one_is_re_armed_at_its_failed
     far = [servo.update(0.2 + 0.01 * k, demo.images[35]) for k in range(1, 10)]
     assert far[-1].status == ServoStatus.FAILED and not far[-1].velocity.any()
     failed = servo.sequencer.index
-    assert servo.rearm() == f"re-armed at step {failed}"
+    assert servo.rearm() == f"re-armed at step {failed} (failed at {failed})"
     assert servo.update(0.4, demo.images[failed]).status == ServoStatus.FOLLOWING
     assert servo.sequencer.index == failed + 1

@@ -49,7 +49,9 @@ def test_jacobian_servo_node_follows_stops_on_bad_images_and_reports_every_cycle
             bad_encoding = pad_image(0.06, demo.images[1])
             bad_encoding.encoding = "mono8"
             outs.append(h.send(bad_encoding))
-            assert wait_until(lambda: listener.spin_once(0.01) or len(statuses) >= 4, 5.0,
+            pressing = demo.images[1] * 4.0  # about 4 x 7 N: past the 20 N limit
+            outs.append(h.send(pad_image(0.07, pressing)))
+            assert wait_until(lambda: listener.spin_once(0.01) or len(statuses) >= 5, 5.0,
                               poll_s=0.0)
             proc.stop()
     v = np.array([twist(o) for o in outs])
@@ -58,9 +60,10 @@ def test_jacobian_servo_node_follows_stops_on_bad_images_and_reports_every_cycle
     assert np.any(v[1, :3] != 0.0)  # a shifted image: the servo moves the pad
     assert np.all(v[2, :3] == 0.0)  # NaN: stopped
     assert v[3, 0] == 0.0 and v[3, 1] > 0.0  # no contact: backs off (up), holds y and roll
-    assert np.all(v[4:, :3] == 0.0)  # malformed: rejected, stopped
+    assert np.all(v[4:6, :3] == 0.0)  # malformed: rejected, stopped
+    assert v[6, :3].tolist() == [0.0, 0.005, 0.0]  # the force limit: lifted, y and roll held
     assert [from_time(o.header.stamp) for o in outs] == pytest.approx(
-        [0.01, 0.02, 0.03, 0.04, 0.05, 0.06])
+        [0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07])
     values = [read_jacobian_status(s) for s in statuses]  # numbers, named by the label
     assert [v["status"] for v in values[:4]] == ["FOLLOWING", "FOLLOWING", "BAD_INPUT",
                                                   "NO_CONTACT"]
@@ -68,6 +71,9 @@ def test_jacobian_servo_node_follows_stops_on_bad_images_and_reports_every_cycle
     assert values[0]["steps_total"] == demo.steps
     assert math.isfinite(values[0]["condition"])
     assert [v["t"] for v in values[:4]] == pytest.approx([0.01, 0.02, 0.03, 0.04])
+    assert values[4]["status"] == "FORCE_LIMIT" and values[4]["contact_force"] >= 20.0
+    assert values[0]["contact_force"] == pytest.approx(
+        float(np.clip(demo.images[0], 0, None).sum()) * 1e3 * 25e-6, rel=1e-5)
     out = proc.output()
     for field in ("height", "encoding"):
         assert f"field '{field}'" in out, (field, out)

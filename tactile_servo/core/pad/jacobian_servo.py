@@ -24,6 +24,19 @@ Per pressure image (the pad's frame, flattened to ``p``, n tactels):
    optional square-wave excitation (``pi.excitation``) is added to it, so that the update keeps
    seeing motion along every DoF (persistent excitation).
 
+Beyond the paper, each optional (docs/jacobian_servo.md has what each one does measured):
+
+* a **scan for the start** (``search``, :mod:`tactile_servo.core.pad.start_search`) when the
+  first image does not match the first step, and the same scan after a **retreat**: a step not
+  matched within ``step_timeout_s`` sends the desired step ``recovery_steps`` back, a bounded
+  number of times per place (``~/rearm`` takes the same path);
+* a **feed-forward** of the taught velocity (``pi.feed_forward``) and a **pull** towards the
+  taught depth and roll (``pi.travel_gain_z_roll``);
+* a **path Jacobian** (:mod:`tactile_servo.core.pad.path_jacobian`): the estimate's prior at the
+  desired step, the update correcting it;
+* the **contact-force limit** (``force``, :mod:`tactile_servo.core.pad.contact_force`): the law
+  backs off above its soft limit, a watchdog lifts the pad at the limit whatever the state.
+
 Without contact (total pressure below ``contact_min``) the servo backs off: it commands
 ``back_off_speed_m_s`` away from the object (+z: the z stage's positive direction lifts the pad)
 and holds y and roll, the integral is cleared, and the step's time limit keeps running (a
@@ -34,19 +47,25 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from tactile_servo.core.config import ConfigError, check_live_change, param
 from tactile_servo.core.errors import InputError
+from tactile_servo.core.pad.contact_force import (ContactForceConfig, ContactForceLimit,
+                                                   image_force_n)
 from tactile_servo.core.pad.ncc import normalized_cross_correlation
+from tactile_servo.core.pad.start_search import SearchPhase, StartSearch, StartSearchConfig
+from tactile_servo.core.pad.path_jacobian import PathJacobian
 from tactile_servo.core.pad.tactile_jacobian import (JacobianEstimator, JacobianEstimatorConfig,
-                                                     JacobianUpdate, damped_pseudo_inverse)
+                                                     JacobianUpdate, UpdateStatus,
+                                                     damped_pseudo_inverse)
 
 __all__ = ["DemonstrationError", "Demonstration", "SequencerConfig", "StepSequencer",
-           "PiConfig", "JacobianServoConfig", "taught_y_slope", "ServoStatus", "PadServoOutput",
+           "PiConfig", "JacobianServoConfig", "taught_velocity", "taught_y_slope", "ServoStatus",
+           "PadServoOutput",
            "JacobianServo"]
 
 DOF = ("y", "z", "roll")
@@ -130,6 +149,17 @@ class SequencerConfig:
                                 "with the step this many steps back, so that the desired step "
                                 "cannot run ahead of a pad that has stopped", low=0,
                                 high=100000, integer=True)
+    max_steps_per_image: int = param(1, "beyond the paper (1 = its rule): one image may match "
+                                     "this many steps in a row (each at the threshold and "
+                                     "within the travel gate), so that a pad delayed at one "
+                                     "place catches up with the taught pace", low=1, high=1000,
+                                     integer=True)
+    recovery_steps: int = param(0, "beyond the paper (0 = its rule: a time-out ends the run): a "
+                                "step not matched within step_timeout_s sends the desired step "
+                                "back this many steps (the pad follows it back along the taught "
+                                "path) to try again", low=0, high=100000, integer=True)
+    recovery_attempts: int = param(3, "most retries from one timed-out step; one more time-out "
+                                   "there ends the run", low=0, high=1000, integer=True)
 
 
 class StepSequencer:
@@ -148,6 +178,11 @@ class StepSequencer:
         self.ncc_at_switch: list[float] = []
         self.failed_step: int | None = None
         self.last_ncc = math.nan
+        self.recoveries = 0  # retreats after a time-out, in all
+        self._retries_at: dict[int, int] = {}  # timed-out step -> retreats from it
+        # after a retreat: the step retreated to needs first_step_ncc and no travel gate, and
+        # its match takes the travel's origin anew (the object may have moved)
+        self.reacquiring = False
 
     @property
     def done(self) -> bool:
@@ -157,21 +192,38 @@ class StepSequencer:
     def desired(self) -> np.ndarray:
         return self.demo.images[min(self.index, self.demo.steps - 1)]
 
+    @property
+    def on_path(self) -> bool:
+        """Whether the servo's travel is anchored on the taught path: the first step matched,
+        and no retreat is waiting for its match."""
+        return self.travel_origin is not None and not self.reacquiring
+
+    def taught_travel(self, index: int) -> np.ndarray:
+        """The taught travel (y, z [m], roll [rad]) from the first step to step ``index``."""
+        taught = self.demo.taught_poses
+        return taught[min(index, self.demo.steps - 1)] - taught[0]
+
     def travel_lag(self, travel: np.ndarray) -> np.ndarray:
         """Taught travel to the desired step minus the servo's ``travel`` since the first
-        match (y, z) [m]; zero before the first match."""
+        match (y, z [m], roll [rad]); zero off the path (before the first match, while
+        reacquiring)."""
+        if not self.on_path:
+            return np.zeros(3)
+        return self.taught_travel(self.index) - (np.asarray(travel) - self.travel_origin)
+
+    def expected_travel(self, index: int) -> np.ndarray | None:
+        """Where the servo's travel (y, z [m], roll [rad]) puts step ``index`` (None before
+        the first match)."""
         if self.travel_origin is None:
-            return np.zeros(2)
-        taught = self.demo.taught_poses
-        expected = taught[min(self.index, self.demo.steps - 1), :2] - taught[0, :2]
-        return expected - (np.asarray(travel)[:2] - self.travel_origin)
+            return None
+        return self.travel_origin + self.taught_travel(index)
 
     def travel_error(self, travel: np.ndarray | None) -> float:
         """How far (y, z) the servo's ``travel`` since the first match is from the taught
         travel to the desired step [m]; 0 before the first match or without a travel."""
         if travel is None:
             return 0.0
-        return float(np.linalg.norm(self.travel_lag(travel)))
+        return float(np.linalg.norm(self.travel_lag(travel)[:2]))
 
     def observe(self, stamp_s: float, image: np.ndarray,
                 travel: np.ndarray | None = None) -> float:
@@ -182,28 +234,45 @@ class StepSequencer:
             return self.last_ncc
         if self.step_started_s is None:
             self.step_started_s = stamp_s
+        ncc, matched = self._match(stamp_s, image, travel)
+        if not matched:
+            self.timed_out(stamp_s)
+            return ncc
+        for _ in range(self.config.max_steps_per_image - 1):  # the same image, the next steps
+            if self.done:
+                break
+            further, matched = self._match(stamp_s, image, travel)
+            if not matched:
+                break
+            ncc = further
+        return ncc  # of the last step this image matched
+
+    def _match(self, stamp_s: float, image: np.ndarray,
+               travel: np.ndarray | None) -> tuple[float, bool]:
+        """Compare ``image`` with the desired step; advance if it matches."""
         ncc = normalized_cross_correlation(self.desired, image)
         self.last_ncc = ncc
         back = self.config.lookback_steps
         threshold = self.config.ncc_threshold
-        if self.index == 0 and self.config.first_step_ncc > 0:
+        anchoring = self.index == 0 or self.reacquiring
+        if anchoring and self.config.first_step_ncc > 0:
             threshold = self.config.first_step_ncc
         matched = ncc >= threshold and (
             back == 0 or self.index < back or
             ncc >= normalized_cross_correlation(self.demo.images[self.index - back], image))
         window = self.config.travel_window_m
-        if matched and window > 0 and self.travel_error(travel) > window:
+        if matched and window > 0 and not anchoring and self.travel_error(travel) > window:
             self.travel_rejections += 1
             matched = False
         if matched:
-            if self.index == 0 and travel is not None:
-                self.travel_origin = np.asarray(travel, dtype=float)[:2].copy()
+            if anchoring and travel is not None:  # the travel's origin at this step's match
+                self.travel_origin = (np.asarray(travel, dtype=float)
+                                      - self.taught_travel(self.index))
+            self.reacquiring = False
             self.ncc_at_switch.append(ncc)
             self.index += 1
             self.step_started_s = stamp_s
-        else:
-            self.timed_out(stamp_s)
-        return ncc
+        return ncc, matched
 
     def timed_out(self, stamp_s: float) -> bool:
         """Whether the current step has waited longer than ``step_timeout_s`` at ``stamp_s``
@@ -212,14 +281,38 @@ class StepSequencer:
             if self.step_started_s is None:
                 self.step_started_s = stamp_s
             if stamp_s - self.step_started_s > self.config.step_timeout_s:
-                self.failed_step = self.index
+                if not self._recover(stamp_s):
+                    self.failed_step = self.index
         return self.failed_step is not None
 
+    def _recover(self, stamp_s: float) -> bool:
+        """A time-out at the current step: retreat ``recovery_steps`` (never before the first
+        step once it matched: the travel's origin stays) if attempts are left there."""
+        cfg = self.config
+        retries = self._retries_at.get(self.index, 0)
+        if cfg.recovery_steps == 0 or retries >= cfg.recovery_attempts:
+            return False
+        self._retries_at[self.index] = retries + 1
+        self.recoveries += 1
+        floor = 1 if self.travel_origin is not None else 0
+        self.index = max(self.index - cfg.recovery_steps, floor)
+        self.reacquiring = self.travel_origin is not None
+        self.step_started_s = stamp_s
+        return True
+
     def rearm(self) -> bool:
-        """After a failed step: try it again, its time-out counted from the next image; False if
-        no step had failed."""
+        """After a failed step: retreat as a recovery does (``recovery_steps``; none: the failed
+        step itself) and try again, the time-out counted from the next image; False if no step
+        had failed."""
         if self.failed_step is None:
             return False
+        floor = 1 if self.travel_origin is not None else 0
+        self.index = max(self.failed_step - self.config.recovery_steps, floor) \
+            if self.config.recovery_steps else self.failed_step
+        self._retries_at.pop(self.failed_step, None)
+        if self.config.recovery_steps:  # as a recovery: the servo scans for the step
+            self.reacquiring = self.travel_origin is not None
+            self.recoveries += 1
         self.failed_step = None
         self.step_started_s = None
         return True
@@ -249,6 +342,16 @@ class PiConfig:
                                "step minus the servo's own) is added to the y velocity, so that "
                                "a pad the image no longer moves is pulled along the taught path; "
                                "0: none", unit="1/s", low=0.0, high=1e4, live=True)
+    feed_forward: bool = param(False, "beyond the paper: once the first step matched, the "
+                               "taught velocity (y, z) at the desired step is added to the "
+                               "command, so that the image feedback corrects around the taught "
+                               "motion instead of producing it (lower gains then track)",
+                               live=True)
+    travel_gain_z_roll: list[float] = param([0.0, 0.0], "beyond the paper: as travel_gain, "
+                                            "for z and roll: the pad is pulled towards the "
+                                            "taught depth and roll of the desired step (the "
+                                            "teach run's measured stages); 0: none",
+                                            unit="1/s", low=0.0, high=1e4, live=True)
     image_y_off_path: bool = param(True, "with the pull on: keep the image's own y correction "
                                    "while the travel gate's error exceeds its window (false: "
                                    "only the pull moves y until the pad is back within it)",
@@ -280,11 +383,17 @@ class JacobianServoConfig:
                                   "demonstration's own image slope along y at the desired step "
                                   "(central differences over taught_slope_m), the update "
                                   "(eq. 11-12) learning z and roll around it")
-    taught_slope_m: float = param(0.001, "half the span of the demonstration's slope along y",
+    taught_slope_m: float = param(0.001, "half the span of the demonstration's slope along y "
+                                  "and of its taught velocity (feed-forward)",
                                   unit="m", low=1e-5, high=0.1)
+    path_prior_always: bool = param(True, "with a path Jacobian: its window at the desired "
+                                    "step is the estimate's prior at every image (true), or "
+                                    "it restarts the estimate at each retreat only (false)")
     pi: PiConfig = field(default_factory=PiConfig)
     sequencer: SequencerConfig = field(default_factory=SequencerConfig)
     estimator: JacobianEstimatorConfig = field(default_factory=JacobianEstimatorConfig)
+    force: ContactForceConfig = field(default_factory=ContactForceConfig)
+    search: StartSearchConfig = field(default_factory=StartSearchConfig)
 
 
 NO_UPDATE = "NONE"  # a status's update field when no update was made at this image
@@ -298,6 +407,8 @@ class ServoStatus(enum.Enum):
     BAD_INPUT = "BAD_INPUT"  # a non-finite image: the pad stops
     BAD_JACOBIAN = "BAD_JACOBIAN"  # the estimate cannot be inverted: the pad stops
     PAUSED = "PAUSED"  # paused by the user: the pad stops
+    FORCE_LIMIT = "FORCE_LIMIT"  # the contact force reached its limit: the watchdog lifts the pad
+    SEARCHING = "SEARCHING"  # scanning along y for a step's image (the start, after a retreat)
 
 
 @dataclass(frozen=True)
@@ -310,6 +421,8 @@ class PadServoOutput:
     update: JacobianUpdate | None
     message: str = ""
     travel_error_m: float = 0.0  # the travel gate's measure for the desired step
+    contact_force_n: float = math.nan  # the image's total force (NaN: no usable image)
+    recoveries: int = 0  # the sequencer's retreats after a time-out so far
 
     def status_values(self, steps_total: int) -> dict:
         """This output as ``controller/jacobian_status`` carries it, typed (one writer: the
@@ -323,7 +436,23 @@ class PadServoOutput:
                 "update": u.status.value if u is not None else NO_UPDATE,
                 "update_norm": float(u.change_norm) if u is not None else 0.0,
                 "velocity_y": vy, "velocity_z": vz, "velocity_roll": vroll,
-                "travel_error": float(self.travel_error_m)}
+                "travel_error": float(self.travel_error_m),
+                "contact_force": float(self.contact_force_n),
+                "recoveries": int(self.recoveries)}
+
+
+def taught_velocity(demo: Demonstration, half_span_m: float) -> np.ndarray:
+    """(steps, 3) the teach run's velocity at each step (y, z [m/s]; roll 0: the teacher holds
+    it, its measured wobble is not a motion): central differences of the taught poses between
+    the steps ``half_span_m`` along y before and after it, over their time at the taught rate."""
+    y = demo.taught_poses[:, 0]
+    lo = np.searchsorted(y, y - half_span_m).clip(0, demo.steps - 1)
+    hi = (np.searchsorted(y, y + half_span_m, side="right") - 1).clip(0, demo.steps - 1)
+    v = np.zeros((demo.steps, len(DOF)))
+    ok = hi > lo
+    v[ok, :2] = ((demo.taught_poses[hi[ok], :2] - demo.taught_poses[lo[ok], :2])
+                 * demo.rate_hz / (hi[ok] - lo[ok])[:, None])
+    return v
 
 
 def taught_y_slope(demo: Demonstration, half_span_m: float) -> np.ndarray:
@@ -345,16 +474,25 @@ class JacobianServo:
     """Images in, pad velocities out; call :meth:`update` once per pressure image."""
 
     def __init__(self, J0: np.ndarray, demonstration: Demonstration,
-                 config: JacobianServoConfig):
+                 config: JacobianServoConfig, path: PathJacobian | None = None):
         self.config = config
         self.estimator = JacobianEstimator(J0, config.estimator)
         n = self.estimator.shape[0]
         if demonstration.images[0].size != n:
             raise DemonstrationError("images", f"{demonstration.images[0].size} tactels per "
                                                f"image, the Jacobian has {n} rows")
+        if path is not None and path.tactels != n:
+            raise DemonstrationError("path_jacobian", f"{path.tactels} tactels, the "
+                                                      f"demonstration has {n}")
+        self.path = path  # the prior along the taught path; None: the paper's estimate alone
+        along = demonstration.taught_poses[:, 0] - demonstration.taught_poses[0, 0]
+        self._along = along  # each step's distance along y from the taught start
         self.sequencer = StepSequencer(demonstration, config.sequencer)
+        self.force_limit = ContactForceLimit(config.force)
+        self.search = StartSearch(config.search)
         self._taught_slope = taught_y_slope(demonstration, config.taught_slope_m) \
             if config.taught_y_column else None
+        self._taught_velocity = taught_velocity(demonstration, config.taught_slope_m)
         self._use_pi(config.pi)
         self.paused = False  # a reset leaves a pause as it is
         self.reset()
@@ -371,16 +509,22 @@ class JacobianServo:
         differs."""
         self.config = check_live_change(self.config, config)
         self._use_pi(config.pi)
+        self.force_limit.config = config.force
 
     def reset(self) -> None:
         self.estimator.reset()
         self.sequencer.reset()
+        self.force_limit.reset()
+        self.search.reset()
         self._integral = np.zeros(self.estimator.shape[0])
+        self._correction = np.zeros(self.estimator.shape)  # the update's, on the path's prior
         self._last: tuple[float, np.ndarray] | None = None  # (stamp, image) of the last update
         self.velocity = np.zeros(len(DOF))  # commanded since the last image
         self.travel = np.zeros(len(DOF))  # the integral of the commanded velocity (odometry)
         self._stage = np.zeros(len(DOF))  # the travel through the stage's modelled lag
         self._start_s: float | None = None  # the first image's stamp (the excitation's phase)
+        self._recoveries_seen = 0  # the sequencer's retreats answered with a scan
+        self._search_step = 0  # the step the scan looks for
 
     def pause(self, paused: bool) -> str:
         """Pause (the pad stops, images are not used) or resume: on resume nothing learnt
@@ -397,11 +541,64 @@ class JacobianServo:
     def rearm(self) -> str:
         """After a failed step (the servo halted): servo again, the failed step retried with
         the estimate as it is; ValueError if it had not halted."""
+        failed = self.sequencer.failed_step
         if not self.sequencer.rearm():
             raise ValueError(f"not halted (step {self.sequencer.index}): nothing to re-arm")
         self._last = None
         self._integral[:] = 0.0
-        return f"re-armed at step {self.sequencer.index}"
+        return f"re-armed at step {self.sequencer.index} (failed at {failed})"
+
+    def _use_prior(self) -> None:
+        """With a path Jacobian: the estimate is the desired step's window plus the update's
+        correction (learnt on the way, carried along)."""
+        if self.path is None or not self.config.path_prior_always:
+            return
+        step = min(self.sequencer.index, self.sequencer.demo.steps - 1)
+        self._prior = self.path.at(float(self._along[step]))
+        self.estimator.J = self._prior + self._correction
+
+    def _restart_estimate(self) -> None:
+        """At a retreat, without the prior at every image: the estimate starts again from the
+        path Jacobian's window at the step retreated to (W as at the start)."""
+        if self.path is None or self.config.path_prior_always:
+            return
+        step = min(self.sequencer.index, self.sequencer.demo.steps - 1)
+        self.estimator.reset()
+        self.estimator.J = self.path.at(float(self._along[step]))
+
+    def _keep_correction(self, update: JacobianUpdate) -> None:
+        if self.path is None or not self.config.path_prior_always:
+            return
+        if update.status is UpdateStatus.RESET_DIVERGED:
+            self._correction[:] = 0.0
+        else:
+            self._correction = self.estimator.J - self._prior
+
+    def _search(self, ncc: float) -> float | None:
+        """The scan's y velocity, or None: the image law's turn. A scan begins at the start if
+        the first image is far from the first step's, and after every retreat (around where
+        the travel puts the step retreated to); it ends at the best place, or when the
+        sequencer matches the step."""
+        seq, search = self.sequencer, self.search
+        travel_y = float(self.travel[0])
+        if seq.recoveries != self._recoveries_seen:  # a retreat since the last image
+            self._recoveries_seen = seq.recoveries
+            self._integral[:] = 0.0
+            self._restart_estimate()
+            if search.config.range_m > 0:
+                centre = seq.expected_travel(seq.index)
+                search.begin(travel_y, travel_y if centre is None else float(centre[0]),
+                             retreat=True)
+                self._search_step = seq.index
+        elif seq.index == 0 and search.phase is SearchPhase.IDLE:
+            if search.needed(ncc):
+                search.begin(travel_y, travel_y)
+                self._search_step = 0
+            else:
+                search.abort()
+        if search.active and seq.index != self._search_step:
+            search.abort()  # matched on the way
+        return search.velocity_y(travel_y, ncc)
 
     def _stop(self, status: ServoStatus, ncc: float, message: str,
               update: JacobianUpdate | None = None) -> PadServoOutput:
@@ -410,6 +607,24 @@ class JacobianServo:
                               self.estimator.condition(), update, message)
 
     def update(self, stamp_s: float, image: np.ndarray) -> PadServoOutput:
+        """One image in, one command out: the law (:meth:`_follow`), then the force watchdog,
+        which no state of the law overrides (a paused or halted pad pressing too hard is
+        lifted too)."""
+        out = self._follow(stamp_s, image)
+        p = np.asarray(image, dtype=float)
+        force = self.force_limit.measure(p) if np.all(np.isfinite(p)) else math.nan
+        velocity, halted = self.force_limit.guard(out.velocity, force)
+        out = replace(out, contact_force_n=force, recoveries=self.sequencer.recoveries)
+        if not halted:
+            return out
+        self.velocity = velocity
+        self._integral[:] = 0.0
+        return replace(out, velocity=velocity.copy(), status=ServoStatus.FORCE_LIMIT,
+                       contact_force_n=force,
+                       message=f"contact force {force:.1f} N at its limit "
+                               f"{self.config.force.limit_n:g} N: lifting the pad")
+
+    def _follow(self, stamp_s: float, image: np.ndarray) -> PadServoOutput:
         cfg = self.config
         if self.paused:
             return self._stop(ServoStatus.PAUSED, math.nan, "paused: pad stopped")
@@ -423,6 +638,7 @@ class JacobianServo:
         if self._taught_slope is not None:  # the y column where the pad should be
             self.estimator.J[:, 0] = self._taught_slope[min(self.sequencer.index,
                                                             self.sequencer.demo.steps - 1)]
+        self._use_prior()
         if self._last is not None and dt > 0:
             self.travel = self.travel + self.velocity * dt
             # u(k) of eq. (5): the pose increment this servo commanded between the images, or,
@@ -434,6 +650,7 @@ class JacobianServo:
             self._stage = self._stage + u
             if cfg.update_jacobian:
                 update = self.estimator.update(p - self._last[1], u)
+                self._keep_correction(update)
         self._last = (stamp_s, p)
         if p.sum() < cfg.contact_min:
             self._integral[:] = 0.0
@@ -446,6 +663,7 @@ class JacobianServo:
                                   self.sequencer.index, math.nan, self.estimator.condition(),
                                   update, "no contact: backing off")
         ncc = self.sequencer.observe(stamp_s, image, self.travel)
+        self._use_prior()  # the desired step may have moved on
         if self.sequencer.failed_step is not None:
             return self._stop(ServoStatus.FAILED, ncc, f"step {self.sequencer.failed_step} not "
                                                        f"matched within "
@@ -453,6 +671,18 @@ class JacobianServo:
                               update)
         if self.sequencer.done:
             return self._stop(ServoStatus.COMPLETE, ncc, "every step matched", update)
+        vy = self._search(ncc)
+        if vy is not None:
+            self.sequencer.step_started_s = stamp_s  # the step's time-out counts after the scan
+            self._integral[:] = 0.0
+            scan = self.force_limit.respect(np.array([vy, 0.0, 0.0]),
+                                            image_force_n(p, cfg.force.tactel_area_m2))
+            self.velocity = np.clip(scan, -self.v_max, self.v_max)
+            return PadServoOutput(self.velocity.copy(), ServoStatus.SEARCHING,
+                                  self.sequencer.index, ncc, self.estimator.condition(), update,
+                                  f"searching step {self.sequencer.index}'s image: "
+                                  f"{self.search.phase.value}, best NCC "
+                                  f"{self.search.best_ncc:.3f}")
         e = self.sequencer.desired.astype(float).ravel() - p
         try:
             J_pinv = damped_pseudo_inverse(self.estimator.J, cfg.pi.damping)
@@ -471,14 +701,21 @@ class JacobianServo:
         if cfg.pi.travel_gain > 0:
             lag = self.sequencer.travel_lag(self.travel)
             window = cfg.sequencer.travel_window_m
-            if not cfg.pi.image_y_off_path and window > 0 and np.linalg.norm(lag) > window:
+            if not cfg.pi.image_y_off_path and window > 0 and np.linalg.norm(lag[:2]) > window:
                 v[0] = 0.0  # off the taught path: the path alone brings the pad back
             v[0] += cfg.pi.travel_gain * lag[0]
+        if any(g > 0 for g in cfg.pi.travel_gain_z_roll):
+            v[1:] += np.asarray(cfg.pi.travel_gain_z_roll) * self.sequencer.travel_lag(
+                self.travel)[1:]
+        if cfg.pi.feed_forward and self.sequencer.on_path:
+            v = v + self._taught_velocity[min(self.sequencer.index,
+                                              self.sequencer.demo.steps - 1)]
         if np.any(self.excitation > 0):
             if self._start_s is None:
                 self._start_s = stamp_s
             phase = 2.0 * math.pi * self.excitation_hz * (stamp_s - self._start_s)
             v = v + self.excitation * np.where(np.sin(phase) >= 0.0, 1.0, -1.0)
+        v = self.force_limit.respect(v, image_force_n(p, cfg.force.tactel_area_m2))
         v = np.clip(v, -self.v_max, self.v_max)
         if not np.all(np.isfinite(v)):
             return self._stop(ServoStatus.BAD_JACOBIAN, ncc, "non-finite command", update)

@@ -14,6 +14,10 @@ roll moves the face along y and z too: the IK compensates (the joint values are 
 
 The target starts at the face pose of the first measured joint state (:meth:`PadCommander.start`)
 and is pulled back to the pose reached when a limit stops the joints (no wind-up at a limit).
+Beyond a limit, a stage that cannot follow (the pad pressed against the object, the motor at
+its force) would let an integrated target run away from it, and the motor would then press with
+all it has: with ``max_lead`` the target is kept within that of the face's measured pose
+(:meth:`PadCommander.track`, the measured joints of the frame each command answers).
 """
 from __future__ import annotations
 
@@ -24,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from tactile_servo.core.commands import LAST_VALID_REPEATED, CommandAnswer
-from tactile_servo.core.config import param
+from tactile_servo.core.config import ConfigError, param
 from tactile_servo.core.errors import InputError, Rejection
 from tactile_servo.core.robot import PAD_FACE_FRAME, PAD_JOINT_NAMES, pad_urdf_path
 
@@ -110,6 +114,13 @@ class PadCommanderConfig:
                               low=1e-4, high=10.0)
     urdf_file: str = param("", "robot URDF ('' = the simulated pad robot's, from the package "
                            "share)")
+    max_lead: list[float] = param([0.0, 0.0, 0.0], "most the target pose may lead the face's "
+                                  "measured pose (y, z [m], roll [rad]); 0: no bound (the target "
+                                  "integrates the commands alone)", low=0.0, high=1.0)
+
+    def check(self):
+        if len(self.max_lead) != len(POSE_AXES):
+            raise ConfigError("max_lead", self.max_lead, f"{len(POSE_AXES)} values (y, z, roll)")
 
 
 class PadCommander:
@@ -125,6 +136,8 @@ class PadCommander:
         self.q: np.ndarray | None = None
         self.target: np.ndarray | None = None
         self.last_stamp_s: float | None = None
+        self.measured_pose: np.ndarray | None = None  # the face's, at the last track()
+        self.lead_clamps = 0  # commands whose target the measured pose bounded
 
     @property
     def started(self) -> bool:
@@ -137,6 +150,13 @@ class PadCommander:
             raise InputError("position", f"3 finite joint positions expected, got {q.tolist()}")
         self.q = np.clip(q, self.ik.lower, self.ik.upper)
         self.target = self.ik.pose(self.q)
+
+    def track(self, q_measured: np.ndarray) -> None:
+        """The measured joints of the frame the next command answers: its target stays within
+        ``max_lead`` of their face pose."""
+        q = np.asarray(q_measured, dtype=float)
+        if q.shape == (3,) and np.all(np.isfinite(q)):
+            self.measured_pose = self.ik.pose(q)
 
     def command(self, velocity: np.ndarray, stamp_s: float) -> np.ndarray:
         """The joint command for pad velocity ``velocity`` at ``stamp_s``; InputError (naming
@@ -151,6 +171,13 @@ class PadCommander:
             min(max(stamp_s - self.last_stamp_s, 0.0), self.config.max_step_s)
         self.last_stamp_s = max(stamp_s, self.last_stamp_s or -math.inf)
         target = self.target + v * dt
+        lead = np.asarray(self.config.max_lead, dtype=float)
+        if self.measured_pose is not None and np.any(lead > 0):
+            bounded = np.where(lead > 0, np.clip(target, self.measured_pose - lead,
+                                                 self.measured_pose + lead), target)
+            if not np.array_equal(bounded, target):
+                self.lead_clamps += 1
+            target = bounded
         q = self.ik.solve(target, self.q, dt)
         reached = self.ik.pose(q)
         # a limit stopped the joints: the target stays where they got (no wind-up)

@@ -118,6 +118,11 @@ class JacobianEstimatorConfig:
                               high=1e18)
     max_drift: float = param(20.0, "reset when |J - J(0)|_F exceeds this times |J(0)|_F",
                              low=0.0, high=1e9)
+    max_unexplained: float = param(0.0, "beyond the paper (0 = every update, eq. 11-12): no "
+                                   "update when the image change the estimate does not "
+                                   "explain, |dp - J u|, exceeds this times the one it "
+                                   "predicts, |J u| (a contact appearing is not the pad's "
+                                   "motion)", low=0.0, high=1e6)
 
     def check(self):
         if self.max_weight < self.initial_weight:
@@ -129,6 +134,7 @@ class UpdateStatus(enum.Enum):
     UPDATED = "UPDATED"
     SKIPPED_SMALL_STEP = "SKIPPED_SMALL_STEP"  # |u| < min_step: nothing to learn from
     RESET_DIVERGED = "RESET_DIVERGED"  # non-finite or drifted too far: back to J(0), W(0)
+    REJECTED_UNEXPLAINED = "REJECTED_UNEXPLAINED"  # the motion does not explain the change
 
 
 @dataclass(frozen=True)
@@ -174,6 +180,10 @@ class JacobianEstimator:
             residual = dp - self.J @ u
         if float(np.linalg.norm(u)) < cfg.min_step:
             return JacobianUpdate(UpdateStatus.SKIPPED_SMALL_STEP, 0.0,
+                                  float(np.linalg.norm(residual)))
+        if cfg.max_unexplained > 0 and np.all(np.isfinite(residual)) and \
+                np.linalg.norm(residual) > cfg.max_unexplained * np.linalg.norm(self.J @ u):
+            return JacobianUpdate(UpdateStatus.REJECTED_UNEXPLAINED, 0.0,
                                   float(np.linalg.norm(residual)))
         Wu = self.W @ u
         denom = cfg.rho + float(u @ Wu)

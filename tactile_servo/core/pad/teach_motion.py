@@ -8,7 +8,10 @@ the first frame ``t0``:
    images are taught at),
 2. **settle** for ``settle_s``,
 3. **traverse** ``length_m`` along +y at ``speed_m_s``: every frame whose stamp falls in this
-   phase becomes a step of the demonstration (:meth:`TeachMotion.traverse_window`),
+   phase becomes a step of the demonstration (:meth:`TeachMotion.traverse_window`); with
+   ``dither`` (a probe pass along the path, not a demonstration) sine waves of z and roll ride
+   on it, so that every window of the path shows the image's change along each DoF
+   (:mod:`tactile_servo.core.pad.path_jacobian` fits them),
 4. hold.
 
 The motion is a pad velocity (y, z, roll), like the servo's command, so the same IK runs it: at
@@ -22,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tactile_servo.core.config import param
+from tactile_servo.core.config import ConfigError, param
 
 __all__ = ["TeachMotionConfig", "TeachMotion"]
 
@@ -40,6 +43,17 @@ class TeachMotionConfig:
                             "1570 steps; the paper's object 1 had 1567)", unit="m", low=1e-4,
                             high=1.0)
     speed_m_s: float = param(0.01, "traverse speed", unit="m/s", low=1e-4, high=0.05)
+    dither: list[float] = param([0.0, 0.0, 0.0], "amplitudes of sine waves added to the "
+                                "traverse (y, z [m], roll [rad]); 0: none (a demonstration)",
+                                low=0.0, high=0.1)
+    dither_hz: list[float] = param([1.0, 3.1, 4.7], "the sine waves' frequencies (y, z, roll), "
+                                   "different so that the fit tells the DoF apart", unit="Hz",
+                                   low=0.01, high=100.0)
+
+    def check(self):
+        for name in ("dither", "dither_hz"):
+            if len(getattr(self, name)) != 3:
+                raise ConfigError(name, getattr(self, name), "3 values (y, z, roll)")
 
 
 class TeachMotion:
@@ -60,9 +74,10 @@ class TeachMotion:
         """The programmed pose offset (y, z [m], roll [rad]) ``tau_s`` after the start."""
         cfg = self.config
         z = -cfg.approach_speed_m_s * min(max(tau_s, 0.0), self.descend_end_s)
-        y = cfg.speed_m_s * min(max(tau_s - self.traverse_start_s, 0.0),
-                                self.traverse_end_s - self.traverse_start_s)
-        return np.array([y, z, 0.0])
+        into = min(max(tau_s - self.traverse_start_s, 0.0),
+                   self.traverse_end_s - self.traverse_start_s)
+        dither = np.asarray(cfg.dither) * np.sin(2.0 * np.pi * np.asarray(cfg.dither_hz) * into)
+        return np.array([cfg.speed_m_s * into, z, 0.0]) + dither
 
     def velocity(self, t_s: float) -> np.ndarray:
         """The pad velocity (y [m/s], z [m/s], roll [rad/s]) for the frame stamped ``t_s``

@@ -23,10 +23,10 @@ PAD_FRAME_ID = "pad_face"  # the pad's sensing face
 # the servo's state per image: status and update are indices in the listed values
 JACOBIAN_STATUS = NumericRecord(
     ("status", "step", "steps_total", "ncc", "condition", "update", "update_norm", "velocity_y",
-     "velocity_z", "velocity_roll", "travel_error"),
+     "velocity_z", "velocity_roll", "travel_error", "contact_force", "recoveries"),
     enums={"status": tuple(s.value for s in ServoStatus),
            "update": (NO_UPDATE, *(u.value for u in UpdateStatus))},
-    ints=("step", "steps_total"))
+    ints=("step", "steps_total", "recoveries"))
 
 
 def twist_message(stamp: Time, velocity) -> TwistStamped:
