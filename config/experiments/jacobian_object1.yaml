@@ -4,8 +4,9 @@
 # `tactile-servo probe-jacobian`), the same for objects 2 and 3. A missing demonstration is taught
 # first. The step switching is the paper's (NCC >= 0.9) with a travel gate, and the servo's y
 # is pulled along the taught path; the pad scans for the taught start, retreats and scans again
-# when a step stalls, never presses past 20 N, and the IK's target never leads the stages by
-# more than 2 mm, 1 mm, 50 mrad (all beyond the paper: docs/jacobian_servo.md).
+# when a step stalls, backs off above 12 N and is lifted by a watchdog at 20 N (the image's
+# force), and the IK's target never leads the stages by more than 2 mm, 1 mm, 50 mrad (all
+# beyond the paper: docs/jacobian_servo.md).
 #   tactile-servo experiment config/experiments/jacobian_object1.yaml --out runs/jacobian1
 experiment:
   ros__parameters:
@@ -48,7 +49,8 @@ jacobian_servo:
         travel_gain: 30.0
         # beyond the paper: the taught velocity at the desired step added to the command, the
         # image correcting around it (training, with the retreats and two steps per image:
-        # 30 of 30 runs on object 2 and 20 of 20 on object 1, against 28 and 19 without)
+        # 30 of 30 runs on object 2 and 20 of 20 on object 1, against 28 and 19 without;
+        # 29 and 20 once the scan's force back-off was added)
         feed_forward: true
       sequencer:
         ncc_threshold: 0.9

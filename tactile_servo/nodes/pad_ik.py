@@ -14,9 +14,10 @@ A twist that is not finite, asks for a motion the robot does not have, or comes 
 joint state is rejected naming the field; the last valid command is published again.
 
 With ``max_lead`` the target stays within that of the measured face pose: each twist is
-answered with the joint state of its own stamp (the frame it answers), held until that state
-has arrived, else with the newest one before it, so that the graph answers as the in-process
-loop does whichever of the two arrives first.
+answered with the joint state of its own stamp (the frame it answers), held until the next
+joint state arrives if that one is not in yet (in lockstep it is the twist's own frame's: the
+next frame waits for the answer), else with the newest one before it, so that the graph
+answers as the in-process loop does whichever of the two arrives first.
 """
 from __future__ import annotations
 
@@ -64,22 +65,28 @@ class PadIkNode(Node):
                   on_matched=self.status.matched)
 
     def on_joint_states(self, msg: JointState) -> None:
+        if self.commander.started and not self._tracking:
+            return
         try:
             index = [list(msg.name).index(n) for n in PAD_JOINT_NAMES]
             q = np.array(msg.position, dtype=float)[index]
-            if self._tracking:
-                stamp = from_time(msg.header.stamp)
-                self._states = self._states[-(self.KEPT - 1):] + [(stamp, q)]
-                ready = [t for t in self._waiting if from_time(t.header.stamp) <= stamp]
-                self._waiting = [t for t in self._waiting if from_time(t.header.stamp) > stamp]
-            if self.commander.started:
-                for t in ready if self._tracking else ():
-                    self._answer(t)
-                return
-            self.commander.start(q)
         except (ValueError, IndexError):
+            if self.commander.started:
+                return  # another robot's joint state: not the pad's
             error = InputError("name", f"needs {list(PAD_JOINT_NAMES)}, got {list(msg.name)}")
             self.status.rejects.reject(topics.JOINT_STATES, Rejection(error, STILL_WAITING))
+            return
+        if self._tracking:
+            self._states = self._states[-(self.KEPT - 1):] + [(from_time(msg.header.stamp), q)]
+        if self.commander.started:
+            # a held twist is answered by the next joint state whatever its stamp: in lockstep
+            # that is its own frame's (the next frame waits for this answer), else the newest
+            waiting, self._waiting = self._waiting, []
+            for t in waiting:
+                self._answer(t)
+            return
+        try:
+            self.commander.start(q)
         except InputError as exc:
             self.status.rejects.reject(topics.JOINT_STATES, Rejection(exc, STILL_WAITING))
 
@@ -91,15 +98,16 @@ class PadIkNode(Node):
         if self._tracking and self.commander.started and \
                 (not self._states or self._states[-1][0] < stamp):
             self._waiting.append(msg)  # its frame's joint state is still on its way
+            if len(self._waiting) > self.KEPT:  # joint states stopped: answer the oldest
+                self._answer(self._waiting.pop(0))
             return
         self._answer(msg)
 
     def _answer(self, msg: TwistStamped) -> None:
-        if self._tracking:
+        if self._tracking and self._states:
             stamp = from_time(msg.header.stamp)
             before = [q for t, q in self._states if t <= stamp]
-            if before:
-                self.commander.track(before[-1])
+            self.commander.track(before[-1] if before else self._states[-1][1])
         try:
             answer = self.commander.answer(read_pad_twist(msg), from_time(msg.header.stamp))
         except InputError as exc:  # a motion this robot does not have: as a rejected command

@@ -223,3 +223,15 @@ def test_the_probe_pass_is_the_teach_motion_with_sine_waves_riding_on_it():
     from tactile_servo.core.config import ConfigError, from_flat
     with pytest.raises(ConfigError, match="dither"):
         from_flat(TeachMotionConfig, {"dither": [0.0, 1e-4]})
+
+
+def test_the_watchdog_lifts_a_completed_pad_and_leaves_the_run_told_complete():
+    demo = heavy_demo(1.0, steps=1)
+    cfg = JacobianServoConfig(contact_min=0.0)
+    servo = JacobianServo(numeric_jacobian(), demo, cfg)
+    assert servo.update(0.0, demo.images[0]).status is ServoStatus.COMPLETE
+    cfg.force.limit_n = 0.5
+    servo.retune(cfg)
+    out = servo.update(0.01, demo.images[0])
+    assert out.status is ServoStatus.COMPLETE and "lifting" in out.message
+    assert out.velocity.tolist() == [0.0, cfg.force.lift_speed_m_s, 0.0]

@@ -123,6 +123,43 @@ def test_pad_ik_node_integrates_twists_and_rejects_what_the_robot_cannot_do(tmp_
         assert f"field '{field}'" in out, (field, out)
 
 
+def test_pad_ik_node_holds_a_twist_for_its_frames_joint_state_and_bounds_the_target(tmp_path):
+    """With max_lead: a twist stamped ahead of the newest joint state waits for the next joint
+    state (in lockstep its own frame's), then is answered; its target stays within the lead of
+    that measured pose, however long the twist asks to press down."""
+    with SkinListener() as listener:
+        h = Harness(listener, "pad/cmd_twist", TwistStamped, "joint_commands", JointState)
+        joints = listener.node.create_publisher(JointState, "joint_states", QOS)
+        with NodeProcess("pad_ik", overrides={"max_lead": [0.002, 0.001, 0.05]},
+                         log_path=tmp_path / "ik.log"):
+            h.wait_connected("pad_ik")
+            listener.wait_subscribed("pad_ik: state", joints)
+
+            def state(stamp):
+                msg = JointState(name=["pad_y", "pad_z", "pad_roll"],
+                                 position=[0.0, -0.008, 0.0])
+                msg.header.stamp = to_time(stamp)
+                return msg
+
+            while not h.received:  # the first joint state anchors, the first twist answers
+                joints.publish(state(0.0))
+                h.pub.publish(twist_message(to_time(0.0), (0.0, 0.0, 0.0)))
+                wait_until(lambda: listener.spin_once(0.01) or h.received, 1.0, poll_s=0.0)
+            count = len(h.received)
+            for k in range(1, 30):  # pressing down at 10 mm/s, the stage never moving
+                h.pub.publish(twist_message(to_time(0.01 * k), (0.0, -0.01, 0.0)))
+                held = not wait_until(lambda: listener.spin_once(0.01) or
+                                      len(h.received) > count, 0.3, poll_s=0.0)
+                joints.publish(state(0.01 * k))  # the frame's joint state, after its twist
+                assert wait_until(lambda: listener.spin_once(0.01) or len(h.received) > count,
+                                  5.0, poll_s=0.0)
+                count = len(h.received)
+                assert held, k  # no answer before its frame's joint state
+    z = [m.position[1] for m in h.received]
+    assert min(z) >= -0.008 - 0.001 - 1e-9  # never more than 1 mm below the measured stage
+    assert min(z) < -0.0085  # but it did press: the bound, not a stop
+
+
 def test_a_forward_command_order_with_a_joint_the_robot_lacks_is_refused(tmp_path):
     proc = NodeProcess("pad_ik", overrides={"forward_command.topic": "c",
                                             "forward_command.joints": ["pad_y", "elbow"]},

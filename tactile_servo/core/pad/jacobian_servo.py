@@ -585,7 +585,7 @@ class JacobianServo:
             self._recoveries_seen = seq.recoveries
             self._integral[:] = 0.0
             self._restart_estimate()
-            if search.config.range_m > 0:
+            if search.config.range_m > 0 or search.config.retreat_range_m > 0:
                 centre = seq.expected_travel(seq.index)
                 search.begin(travel_y, travel_y if centre is None else float(centre[0]),
                              retreat=True)
@@ -619,10 +619,12 @@ class JacobianServo:
             return out
         self.velocity = velocity
         self._integral[:] = 0.0
+        lifting = (f"contact force {force:.1f} N at its limit {self.config.force.limit_n:g} N: "
+                   f"lifting the pad")
+        if out.status in (ServoStatus.COMPLETE, ServoStatus.FAILED):  # the run's end stays told
+            return replace(out, velocity=velocity.copy(), message=f"{out.message}; {lifting}")
         return replace(out, velocity=velocity.copy(), status=ServoStatus.FORCE_LIMIT,
-                       contact_force_n=force,
-                       message=f"contact force {force:.1f} N at its limit "
-                               f"{self.config.force.limit_n:g} N: lifting the pad")
+                       message=lifting)
 
     def _follow(self, stamp_s: float, image: np.ndarray) -> PadServoOutput:
         cfg = self.config
