@@ -293,12 +293,17 @@ class StepSequencer:
         if cfg.recovery_steps == 0 or retries >= cfg.recovery_attempts:
             return False
         self._retries_at[self.index] = retries + 1
-        self.recoveries += 1
-        floor = 1 if self.travel_origin is not None else 0
-        self.index = max(self.index - cfg.recovery_steps, floor)
-        self.reacquiring = self.travel_origin is not None
+        self._retreat(self.index)
         self.step_started_s = stamp_s
         return True
+
+    def _retreat(self, from_step: int) -> None:
+        """Desire the step ``recovery_steps`` before ``from_step`` (never before the first step
+        once it matched: the travel's origin stays), whose match takes the origin anew."""
+        floor = 1 if self.travel_origin is not None else 0
+        self.index = max(from_step - self.config.recovery_steps, floor)
+        self.reacquiring = self.travel_origin is not None
+        self.recoveries += 1
 
     def rearm(self) -> bool:
         """After a failed step: retreat as a recovery does (``recovery_steps``; none: the failed
@@ -306,13 +311,11 @@ class StepSequencer:
         had failed."""
         if self.failed_step is None:
             return False
-        floor = 1 if self.travel_origin is not None else 0
-        self.index = max(self.failed_step - self.config.recovery_steps, floor) \
-            if self.config.recovery_steps else self.failed_step
         self._retries_at.pop(self.failed_step, None)
         if self.config.recovery_steps:  # as a recovery: the servo scans for the step
-            self.reacquiring = self.travel_origin is not None
-            self.recoveries += 1
+            self._retreat(self.failed_step)
+        else:
+            self.index = self.failed_step
         self.failed_step = None
         self.step_started_s = None
         return True
@@ -441,13 +444,19 @@ class PadServoOutput:
                 "recoveries": int(self.recoveries)}
 
 
+def _span_steps(demo: Demonstration, half_span_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """For each step, the first and last steps within ``half_span_m`` of it along y."""
+    y = demo.taught_poses[:, 0]
+    lo = np.searchsorted(y, y - half_span_m).clip(0, demo.steps - 1)
+    hi = (np.searchsorted(y, y + half_span_m, side="right") - 1).clip(0, demo.steps - 1)
+    return lo, hi
+
+
 def taught_velocity(demo: Demonstration, half_span_m: float) -> np.ndarray:
     """(steps, 3) the teach run's velocity at each step (y, z [m/s]; roll 0: the teacher holds
     it, its measured wobble is not a motion): central differences of the taught poses between
     the steps ``half_span_m`` along y before and after it, over their time at the taught rate."""
-    y = demo.taught_poses[:, 0]
-    lo = np.searchsorted(y, y - half_span_m).clip(0, demo.steps - 1)
-    hi = (np.searchsorted(y, y + half_span_m, side="right") - 1).clip(0, demo.steps - 1)
+    lo, hi = _span_steps(demo, half_span_m)
     v = np.zeros((demo.steps, len(DOF)))
     ok = hi > lo
     v[ok, :2] = ((demo.taught_poses[hi[ok], :2] - demo.taught_poses[lo[ok], :2])
@@ -461,8 +470,7 @@ def taught_y_slope(demo: Demonstration, half_span_m: float) -> np.ndarray:
     The taught joints' y is the face's along the path (the teach run holds roll at zero)."""
     y = demo.taught_poses[:, 0]
     images = demo.images.reshape(demo.steps, -1).astype(float)
-    lo = np.searchsorted(y, y - half_span_m).clip(0, demo.steps - 1)
-    hi = (np.searchsorted(y, y + half_span_m, side="right") - 1).clip(0, demo.steps - 1)
+    lo, hi = _span_steps(demo, half_span_m)
     span = y[hi] - y[lo]
     slope = np.zeros_like(images)
     ok = span > 0
