@@ -186,8 +186,9 @@ class LoopTiming:
             out.update(window.summary(name))
         # the end-to-end latency's spread, for the lockstep command delay (sim_bridge.
         # command_delay: its median and 99th percentile)
-        for q in (1, 10, 25, 75, 90):
-            out[f"e2e_p{q:02d}_ms"] = self.e2e.percentile_ms(q)
+        spread = (1, 10, 25, 75, 90)
+        for q, value in zip(spread, self.e2e.percentiles_ms(spread)):
+            out[f"e2e_p{q:02d}_ms"] = value
         return out
 
 

@@ -18,7 +18,10 @@ The ``baseline`` is the experiment as shipped (a process per node, the recorder 
 EventsExecutor reading every topic). Only the ``hop-split`` variant records publish times: the
 Jazzy EventsExecutor cannot pass message info, and the single-threaded executor that can costs
 the recorder two to three times the CPU, so that variant measures the split of a loaded loop.
-``--variants`` picks some; ``--json`` writes every row. The ``recorder-minimal`` and
+``--variants`` picks some; each runs under each of ``--loads`` (``loaded``: a CPU hog per core
+at normal priority, :class:`tactile_servo.bench.graph.CpuLoad`), with the real-time profile
+``--realtime-profile`` (default ``none``: every node at normal priority; a variant's own layout
+either way); ``--json`` writes every row. The ``recorder-minimal`` and
 ``hop-split`` variants set the start-up gate of ``bottle_sim``: they are for the bottle
 experiments.
 """
@@ -35,10 +38,10 @@ from pathlib import Path
 
 from tactile_servo.analysis.hops import CHAIN, hop_split
 from tactile_servo.core.config import ConfigError
-from tactile_servo.bench.graph import sim_loop_status
+from tactile_servo.bench.graph import LOADS, CpuLoad, sim_loop_status
 from tactile_servo.bench.soak import ProcessSampler
 from tactile_servo.ros import topics
-from tactile_servo.run import run
+from tactile_servo.run import add_realtime_profile_argument, run
 from tactile_servo.run.processes import isolate_ros_environment
 
 __all__ = ["Variant", "VARIANTS", "measure", "table", "add_arguments", "main"]
@@ -123,20 +126,21 @@ def _cpu_by_node(sampler: ProcessSampler) -> dict[str, float]:
     return out
 
 
-def run_variant(experiment: str, name: str, duration: float, out: Path) -> dict:
+def run_variant(experiment: str, name: str, duration: float, out: Path, load: str = "idle",
+                profile: str = "none") -> dict:
     v = VARIANTS[name]
     sampler = ProcessSampler(1.0)
     sampler.start()
     try:
-        with _environment(v.env):
+        with _environment(v.env), CpuLoad.of(load):
             m = run(experiment, out, layout=v.layout, duration_s=duration, realtime=True,
                     overwrite=True, sets=list(v.sets), pin_simulator=v.pin_simulator,
-                    intra_process=v.intra_process)
+                    intra_process=v.intra_process, realtime_profile=profile)
     finally:
         sampler.stop()
     loop = sim_loop_status(out / "bag")
     frames = int(loop["frames"])
-    row = {"variant": name, "frames": frames, "bottle_fell": m["bottle_fell"],
+    row = {"variant": name, "load": load, "frames": frames, "bottle_fell": m["bottle_fell"],
            "missed_percent": 100.0 * int(loop["missed_deadlines"]) / frames,
            "missed_slow_percent": 100.0 * int(loop.get("missed_slow_answer", 0)) / frames,
            "missed_early_percent": 100.0 * int(loop.get("missed_early_next", 0)) / frames,
@@ -150,15 +154,17 @@ def run_variant(experiment: str, name: str, duration: float, out: Path) -> dict:
     return row
 
 
-def measure(experiment: str, variants: list[str], rounds: int, duration: float) -> list[dict]:
+def measure(experiment: str, variants: list[str], rounds: int, duration: float,
+            loads: tuple[str, ...] = ("idle",), profile: str = "none") -> list[dict]:
     out = Path(tempfile.mkdtemp(prefix="bench_hops_"))
     rows = []
     for r in range(rounds):
-        for name in variants:
-            row = run_variant(experiment, name, duration, out / f"{name}-{r}")
+        for name, load in [(n, ld) for n in variants for ld in loads]:
+            row = run_variant(experiment, name, duration, out / f"{name}-{load}-{r}", load,
+                              profile)
             row["round"] = r
             rows.append(row)
-            print(f"round {r} {name:>16}: missed {row['missed_percent']:5.1f} % (slow "
+            print(f"round {r} {name:>16} {load:>6}: missed {row['missed_percent']:5.1f} % (slow "
                   f"{row['missed_slow_percent']:.1f}, early {row['missed_early_percent']:.1f}), "
                   f"answer p50 {row['answer_p50_ms']:.2f} / p99 {row['answer_p99_ms']:.2f} ms, "
                   f"publish lag p99 {row['publish_lag_p99_ms']:.2f} ms, fell "
@@ -173,14 +179,14 @@ def measure(experiment: str, variants: list[str], rounds: int, duration: float) 
 
 
 def table(rows: list[dict]) -> list[dict]:
-    """Per variant, the median over its rounds (and the range of the missed share)."""
+    """Per variant and load, the median over its rounds (and the range of the missed share)."""
     out = []
-    for name in dict.fromkeys(r["variant"] for r in rows):
-        mine = [r for r in rows if r["variant"] == name]
+    for name, load in dict.fromkeys((r["variant"], r["load"]) for r in rows):
+        mine = [r for r in rows if r["variant"] == name and r["load"] == load]
         med = {k: statistics.median(r[k] for r in mine) for k in (
             "missed_percent", "missed_slow_percent", "missed_early_percent", "answer_p50_ms",
             "answer_p99_ms", "publish_lag_p99_ms")}
-        out.append({"variant": name, "rounds": len(mine),
+        out.append({"variant": name, "load": load, "rounds": len(mine),
                     "missed_range": (min(r["missed_percent"] for r in mine),
                                      max(r["missed_percent"] for r in mine)),
                     "falls": sum(bool(r["bottle_fell"]) for r in mine),
@@ -196,6 +202,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rounds", type=int, default=2, help="runs per variant (default 2)")
     parser.add_argument("--duration", type=float, default=20.0,
                         help="sim seconds per run (default 20)")
+    parser.add_argument("--loads", default="idle",
+                        help=f"comma-separated, of {', '.join(LOADS)}: each variant runs under "
+                             f"each (loaded: a CPU hog per core at normal priority; default "
+                             f"idle)")
+    add_realtime_profile_argument(parser, default="none")
     parser.add_argument("--json", help="write the rows and the table to this JSON file")
 
 
@@ -204,14 +215,18 @@ def main(args: argparse.Namespace) -> int:
     unknown = [v for v in names if v not in VARIANTS]
     if unknown:
         raise ConfigError("--variants", args.variants, f"names of {', '.join(VARIANTS)}")
+    loads = tuple(v for v in args.loads.split(",") if v)
+    if not loads or any(v not in LOADS for v in loads):
+        raise ConfigError("--loads", args.loads, f"names of {', '.join(LOADS)}")
     isolate_ros_environment()
-    rows = measure(args.experiment, names, args.rounds, args.duration)
+    rows = measure(args.experiment, names, args.rounds, args.duration, loads,
+                   args.realtime_profile)
     summary = table(rows)
-    print("variant            rounds  missed % (median, range)  slow  early  answer p50  p99 "
+    print("variant            load    rounds  missed % (median, range)  slow  early  answer p50  p99 "
           " lag p99  CPU total  falls")
     for t in summary:
         lo, hi = t["missed_range"]
-        print(f"{t['variant']:<18} {t['rounds']:>6}  {t['missed_percent']:6.1f} ({lo:.1f}-"
+        print(f"{t['variant']:<18} {t['load']:<7} {t['rounds']:>6}  {t['missed_percent']:6.1f} ({lo:.1f}-"
               f"{hi:.1f})        {t['missed_slow_percent']:5.1f} {t['missed_early_percent']:5.1f}"
               f"  {t['answer_p50_ms']:9.2f} {t['answer_p99_ms']:5.2f} "
               f"{t['publish_lag_p99_ms']:7.2f}  {t['cpu_total_percent']:8.0f}  {t['falls']:>4}")

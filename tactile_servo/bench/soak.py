@@ -1,7 +1,8 @@
 """``tactile-servo bench soak``: an experiment in real time for a long while (an hour by default),
 and whether anything grows: each node process's memory and CPU, and the loop's latency.
 
-The run is the graph (a process per node) of ``--experiment`` in real time for ``--minutes``,
+The run is the graph of ``--experiment`` in real time for ``--minutes``, under the real-time
+profile (``--realtime-profile``; its layout unless ``--layout``),
 recording only ``/diagnostics``, the contact truth and the run description (an hour of skin
 frames would be gigabytes; the truth says whether the bottle stayed). Meanwhile every ``--sample-s`` seconds a
 thread reads each child process's resident memory and CPU time from ``/proc``. Afterwards the
@@ -24,7 +25,8 @@ import numpy as np
 
 from tactile_servo.analysis.recording import BagInfo, decoded_messages
 from tactile_servo.ros import topics
-from tactile_servo.run import run
+from tactile_servo.run import LAYOUTS, add_realtime_profile_argument, run
+from tactile_servo.run.realtime_profile import DEFAULT_PROFILE
 
 __all__ = ["ProcessSampler", "descendant_pids", "sample_process", "loop_minutes", "measure", "add_arguments", "main"]
 
@@ -125,14 +127,15 @@ def _compare(values: list[tuple[float, float]], first_s: float, last_from_s: flo
 
 
 def measure(experiment: str, minutes: float, out: Path, sample_s: float = 10.0,
-            compare_minutes: float | None = None, pin_simulator: int | None = None) -> dict:
+            compare_minutes: float | None = None, pin_simulator: int | None = None,
+            profile: str = DEFAULT_PROFILE, layout: str | None = None) -> dict:
     compare_s = 60.0 * (compare_minutes if compare_minutes is not None
                         else min(10.0, minutes / 3.0))
     sampler = ProcessSampler(sample_s)
     sampler.start()
     try:
         metrics = run(experiment, out, duration_s=60.0 * minutes, realtime=True, overwrite=True,
-                      pin_simulator=pin_simulator,
+                      pin_simulator=pin_simulator, realtime_profile=profile, layout=layout,
                       sets=[f"bag_recorder.topics=[{topics.DIAGNOSTICS}, "
                             f"{topics.absolute(topics.CONTACT_TRUTH)}, {topics.DESCRIPTION}]",
                             # the simulator's readers without a full recorder
@@ -143,7 +146,8 @@ def measure(experiment: str, minutes: float, out: Path, sample_s: float = 10.0,
     wall = max((r[0] for r in sampler.rows), default=0.0)
     last_from = wall - compare_s
     report: dict = {"experiment": experiment, "minutes": minutes, "compare_s": compare_s,
-                    "pin_simulator": pin_simulator,
+                    "pin_simulator": pin_simulator, "profile": profile,
+                    "layout": metrics.get("layout"),
                     "bottle_fell": metrics.get("bottle_fell"), "nodes": {}}
     by_name: dict[str, list] = {}
     for t, name, pid, rss, cpu in sampler.rows:
@@ -180,14 +184,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", help="write the report, every sample included")
     parser.add_argument("--pin-simulator", type=int, metavar="CPU",
                         help="the simulator on this CPU alone, the other nodes on the rest")
+    add_realtime_profile_argument(parser)
+    parser.add_argument("--layout", choices=LAYOUTS,
+                        help="the graph's layout (default: the profile's)")
 
 
 def main(args: argparse.Namespace) -> int:
     r = measure(args.experiment, args.minutes, Path(args.out), args.sample_s,
-                args.compare_minutes, args.pin_simulator)
+                args.compare_minutes, args.pin_simulator, args.realtime_profile, args.layout)
     first = r["compare_s"] / 60.0
-    print(f"soak: {r['experiment']} for {r['minutes']:g} min in real time; first vs last "
-          f"{first:g} min (last / first); bottle fell: {r['bottle_fell']}")
+    rows = r["minutes_rows"]  # cumulative frames; the misses per minute
+    frames = rows[-1]["frames"] if rows else 0
+    missed = sum(m["missed_in_minute"] for m in rows)
+    print(f"soak: {r['experiment']} for {r['minutes']:g} min in real time (layout "
+          f"{r['layout']}, profile {r['profile']}): missed {missed} of {frames} frames "
+          f"({100.0 * missed / max(frames, 1):.2f} %); first vs last {first:g} min (last / "
+          f"first); bottle fell: {r['bottle_fell']}")
     for name, v in r["nodes"].items():
         print(f"  {name:>24}: RSS {v['rss_mb']['first']:7.1f} -> {v['rss_mb']['last']:7.1f} MB "
               f"({v['rss_mb']['ratio']:.3f}), CPU {v['cpu_percent']['first']:5.1f} -> "

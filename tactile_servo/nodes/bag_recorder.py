@@ -81,6 +81,10 @@ class BagRecorderNode(Node):
         self.writer.write(topic, data, self.get_clock().now().nanoseconds,
                           info["source_timestamp"] if info else None)
 
+    def messages_handled(self) -> int:
+        """Messages written so far: the drain on stop serves until this stands still."""
+        return sum(t.count for t in self.writer.topics.values())
+
     def close(self) -> None:
         self.writer.close()
         counts = {t: v.count for t, v in self.writer.topics.items()}
@@ -89,8 +93,9 @@ class BagRecorderNode(Node):
 
 
 def main(args=None) -> int:
-    # on SIGINT, what is already queued is still written (the simulator's last messages go out
-    # as it stops, just before the runner stops the recorder)
+    # on SIGINT, what is already queued is still written, until nothing came for 0.3 s (the
+    # simulator's last messages go out as it stops, just before the runner stops the recorder;
+    # at normal priority beside a loaded machine it may be a second behind)
     return spin_node(BagRecorderNode, "bag_recorder", args, drain_on_stop_s=0.3)
 
 

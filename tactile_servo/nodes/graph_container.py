@@ -67,7 +67,8 @@ def main(argv: list[str] | None = None) -> int:
             chain[0].get_logger().info(f"intra-process: {topic} from {source} to {target}")
 
     return spin_nodes(classes, "graph_container", [argv[0], *argv[split:]], loop, main_index,
-                      drain_s=own.drain_s, prepare=link if own.intra_process else None)
+                      drain_s=own.drain_s, prepare=link if own.intra_process else None,
+                      node_names=names)
 
 
 if __name__ == "__main__":

@@ -70,17 +70,18 @@ class TiltControllerNode(Node):
         raise NotImplementedError
 
     def on_answer(self, msg: Odometry, answer: TiltAnswer) -> None:
-        """Hook before each command goes out: subclasses publish their status here (first, so
-        that it is out before the simulator, waiting for the command, steps on)."""
+        """Hook right after each command went out: subclasses publish their status here (after
+        it, so that in real time the loop waits for no message only the recorder reads; the
+        status carries the frame's stamp, by which the analysis orders it)."""
 
     def on_features(self, msg: Odometry) -> None:
         self.status.count(topics.FEATURES)
         answer = self.controller.answer(read_features_message(msg))
+        self.pub.publish(tilt_message(msg.header.stamp, answer.alpha, answer.rate_rad_s,
+                                      answer.roll, answer.roll_rate_rad_s))
         if answer.rejected is not None:
             self.status.rejects.reject(topics.FEATURES, answer.rejected)
         elif not answer.paused:
             self.on_answer(msg, answer)
         degraded, message = answer.state()
         self.status.set(WARN if degraded else OK, message)
-        self.pub.publish(tilt_message(msg.header.stamp, answer.alpha, answer.rate_rad_s,
-                                      answer.roll, answer.roll_rate_rad_s))

@@ -31,9 +31,13 @@ from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import CompressionType, Writer
 
-__all__ = ["qos_profile", "message_class", "leading_stamp", "stamp_ns", "message_definition",
+__all__ = ["DRAIN_LIMIT_S", "qos_profile", "message_class", "leading_stamp", "stamp_ns", "message_definition",
            "BagWriter", "BagMessage", "BagTopic", "read_messages", "bag_files", "bag_topics",
            "repair_bag", "write_metadata", "qos_yaml", "qos_from_yaml"]
+
+# the longest a stopping recorder serves its backlog (tactile_servo.ros.node_main.drain): behind
+# its topics on a loaded machine, it writes every message it was sent before it closes
+DRAIN_LIMIT_S = 30.0
 
 MCAP_NAME = "bag_0.mcap"
 _PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",

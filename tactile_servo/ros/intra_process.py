@@ -4,10 +4,11 @@ rclpy, which has none.
 In a container (``graph_container``) every message between two of its nodes still goes through
 the middleware: serialised, handed to DDS, woken up for, taken and deserialised by the
 executor, one hop each. :class:`IntraProcessBus` links each publisher with the subscriptions of
-the other nodes in the process on its topic (same type, not raw): after the middleware publish
-(so that the recorder and any other process still get the message) the subscribers' callbacks
-are called at once with the same message object, in the publisher's thread. The controller
-chain then answers a frame in one callback: features -> controller -> IK.
+the other nodes in the process on its topic (same type, not raw): the subscribers' callbacks are
+called at once with the same message object, in the publisher's thread, and then the message
+goes to the middleware (so that the recorder and any other process still get it). The
+controller chain then answers a frame in one callback: features -> controller -> IK, the joint
+command out before the copies for the recorder (a middleware publish costs 0.1-0.3 ms here).
 
 The middleware's own copy still reaches those subscriptions later; it is dropped, recognised by
 its header stamp among the last stamps delivered directly on that topic. So only stamped types
@@ -73,8 +74,8 @@ class IntraProcessBus:
         publish = pub.publish
 
         def publish_and_deliver(msg):
-            publish(msg)
             for deliver in deliveries:
                 deliver(msg)
+            publish(msg)
 
         pub.publish = publish_and_deliver

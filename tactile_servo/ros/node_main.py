@@ -1,6 +1,7 @@
 """The entry-point idiom shared by the nodes (ros2/demos style, EventsExecutor-safe)."""
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -16,10 +17,14 @@ from rclpy.signals import SignalHandlerOptions
 from threadpoolctl import threadpool_limits
 
 from tactile_servo.core.config import ConfigError
-from tactile_servo.ros.params import reject_unknown_parameters
+from tactile_servo.ros.bag import DRAIN_LIMIT_S
+from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.realtime import (PREFIX as REALTIME, RealtimeConfig, apply_realtime,
+                                        freeze_garbage, given_parameters, process_config,
+                                        realtime_config_of)
 
-__all__ = ["spin_node", "spin_nodes", "spin_until_shutdown", "BLAS_THREAD_VARIABLES",
-           "limit_blas_threads"]
+__all__ = ["spin_node", "spin_nodes", "spin_until_shutdown", "drain", "schedule_process",
+           "BLAS_THREAD_VARIABLES", "limit_blas_threads"]
 
 # where a user sets BLAS's threads; any of them set: the user's choice stands
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -76,6 +81,21 @@ def _executor_for(nodes: list[Node]):
     return (SingleThreadedExecutor if SingleThreadedExecutor in wanted else EventsExecutor)()
 
 
+def drain(executor, nodes: Sequence[Node], quiet_s: float) -> None:
+    """Serve what is still queued until the nodes have handled nothing new for ``quiet_s``
+    (a node says what it handled with ``messages_handled()``; without it: for ``quiet_s``),
+    at most :data:`DRAIN_LIMIT_S`: a recorder behind its topics writes its backlog whole."""
+    def handled() -> int:
+        return sum(n.messages_handled() for n in nodes if hasattr(n, "messages_handled"))
+
+    now = time.monotonic()
+    limit, quiet_until, seen = now + DRAIN_LIMIT_S, now + quiet_s, handled()
+    while rclpy.ok() and time.monotonic() < min(quiet_until, limit):
+        executor.spin_once(timeout_sec=0.01)
+        if (count := handled()) != seen:
+            seen, quiet_until = count, time.monotonic() + quiet_s
+
+
 def spin_node(factory: Callable[[], Node], name: str, args=None,
               loop: Callable[[Node, object], None] = spin_until_shutdown,
               drain_on_stop_s: float = 0.0) -> int:
@@ -86,7 +106,8 @@ def spin_node(factory: Callable[[], Node], name: str, args=None,
     call ``spin_once`` with a timeout. Exit codes: 0 clean, 2 invalid parameters (the message
     names the parameter and its allowed range), 3 timed out waiting for the graph.
     ``drain_on_stop_s`` > 0: SIGINT/SIGTERM stop the spinning, then queued callbacks are served
-    for that long before the node closes (the default loop only).
+    until none came for that long (:func:`drain`) before the node closes (the default loop
+    only).
     """
     if drain_on_stop_s > 0.0:
         stopper = _StopOnSignal()
@@ -95,36 +116,54 @@ def spin_node(factory: Callable[[], Node], name: str, args=None,
     return spin_nodes([factory], name, args, loop)
 
 
+def schedule_process(name: str, node_names: Sequence[str], argv: list[str]) -> RealtimeConfig:
+    """The process's ``realtime.*`` settings, read from the command line before any node
+    exists and applied, so the middleware's threads (started with the first node) inherit
+    them; what the system refuses is said in one line each, and the node runs on."""
+    cfg = process_config([realtime_config_of(given_parameters(argv, n)) for n in node_names])
+    for refusal in apply_realtime(cfg):
+        print(f"[WARN] [{name}]: {refusal}", file=sys.stderr, flush=True)
+    return cfg
+
+
 def spin_nodes(factories: Sequence[Callable[[], Node]], name: str, args=None,
                loop: Callable[[Node, object], None] = spin_until_shutdown, main: int = 0,
                drain_s: float = 0.0, own_signals: bool = False,
-               prepare: Callable[[list[Node]], object] | None = None) -> int:
+               prepare: Callable[[list[Node]], object] | None = None,
+               node_names: Sequence[str] | None = None) -> int:
     """:func:`spin_node` for several nodes in one process and one executor (composition):
     ``loop`` runs on ``factories[main]``'s node and serves every node's callbacks; when it
-    returns, the executor serves what is still queued for ``drain_s`` (the last messages of a
-    finished simulation reach the recorder beside it), then every node is closed and
+    returns, the executor serves what is still queued until nothing came for ``drain_s`` (the
+    last messages of a finished simulation reach the recorder beside it), then every node is closed and
     destroyed, last first. ``prepare(nodes)``, if given, runs once they all exist (the
-    container's intra-process links)."""
+    container's intra-process links). ``node_names``: the nodes' names (default ``[name]``),
+    whose ``realtime.*`` parameters schedule the process (:func:`schedule_process`)."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO if own_signals
                else None)
     nodes: list[Node] = []
     code = 0
     started = False
     try:
+        scheduled = schedule_process(name, node_names or [name],
+                                     list(sys.argv if args is None else args))
         for factory in factories:
             nodes.append(factory())
+            # declared here, for every node alike: read above, before the node existed
+            declared = declare_config(nodes[-1], RealtimeConfig, REALTIME)
+            if declared != scheduled and len(factories) == 1:  # e.g. a remapped node name
+                for refusal in apply_realtime(declared):
+                    nodes[-1].get_logger().warning(refusal)
             reject_unknown_parameters(nodes[-1], qos_declared=True)
         started = True
         limit_blas_threads()  # after the nodes' imports loaded their libraries
         if prepare is not None:
             prepare(nodes)
+        freeze_garbage(scheduled)
         executor = _executor_for(nodes)
         for node in nodes:
             executor.add_node(node)
         loop(nodes[main], executor)
-        end = time.monotonic() + drain_s
-        while rclpy.ok() and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.01)
+        drain(executor, nodes, drain_s)
     except ValueError as exc:
         # at start-up: ConfigError and the cores' checks of their configuration; later only a
         # ConfigError is a parameter's fault (e.g. clock.start_when_subscribed), anything else
@@ -145,6 +184,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], name: str, args=None,
         if rclpy.ok():
             raise
     finally:
+        gc.unfreeze()  # what the loop froze may go once the nodes do
         for node in reversed(nodes):
             close = getattr(node, "close", None)
             if close:

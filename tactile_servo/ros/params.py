@@ -131,6 +131,9 @@ def _wildcard_only_keys(node: Node, argv: list[str]) -> set[str]:
 
 
 QOS_OVERRIDES = "qos_overrides."  # rclpy's QoS override parameters (declared per subscription)
+# every node's process scheduling (tactile_servo.ros.realtime), declared by node_main once the
+# node exists: a node's own check in its constructor comes before
+PROCESS_PARAMETERS = "realtime."
 _OVERRIDABLE = QoSOverridingOptions([QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH,
                                      QoSPolicyKind.RELIABILITY, QoSPolicyKind.DURABILITY])
 
@@ -141,10 +144,10 @@ def reject_unknown_parameters(node: Node, qos_declared: bool = False,
     node never declared (ROS would silently ignore the typo). A key that only a wildcard section
     (``/**:``) gives is meant for whichever nodes declare it: ignored here, with a warning.
     ``qos_declared``: the node has made its subscriptions, so ``qos_overrides.*`` are checked
-    too (before, they are not yet declared). ``argv``: the process's (``sys.argv``)."""
+    too, and ``realtime.*`` (before, neither is declared yet). ``argv``: the process's (``sys.argv``)."""
     declared = set(node._parameters)  # noqa: SLF001
     unknown = sorted(n for n in set(node._parameter_overrides) - declared  # noqa: SLF001
-                     if qos_declared or not n.startswith(QOS_OVERRIDES))
+                     if qos_declared or not n.startswith((QOS_OVERRIDES, PROCESS_PARAMETERS)))
     shared = _wildcard_only_keys(node, sys.argv if argv is None else argv)
     for name in [n for n in unknown if n in shared]:
         unknown.remove(name)

@@ -20,22 +20,26 @@ from pathlib import Path
 from tactile_servo.run.graph import LAYOUTS, run_graph
 from tactile_servo.run.in_process import run_in_process
 from tactile_servo.run.lifecycle import RunPlan
+from tactile_servo.run.realtime_profile import DEFAULT_PROFILE, NO_PROFILE, load_profile
 
 __all__ = ["run", "DRIVERS", "LAYOUTS", "add_arguments", "add_driver_arguments",
-           "add_seeds_argument", "main"]
+           "add_realtime_profile_argument", "add_seeds_argument", "main"]
 
 DRIVERS = ("graph", "in-process")
 
 
 def run(experiment: str | Path, out: str | Path | None = None, *, driver: str = "graph",
-        layout: str = "processes", seed: int | None = None, duration_s: float | None = None,
+        layout: str | None = None, seed: int | None = None, duration_s: float | None = None,
         sets: list[str] = (), realtime: bool = False, progress: bool = False,
         overwrite: bool = False, figures: bool = True, pin_simulator: int | None = None,
-        intra_process: bool = False) -> dict:
+        intra_process: bool = False, realtime_profile: str = DEFAULT_PROFILE) -> dict:
     """Run an experiment file (relative: config/) and return its metrics; with ``out``, the
     run's files go there (the graph needs it: the bag). A collection run the experiment needs
     first runs with the same driver. ``figures=False`` (in process) leaves the plots and the
-    series file out of ``out``: a study's thousand runs are read from their metrics."""
+    series file out of ``out``: a study's thousand runs are read from their metrics.
+    ``layout`` (graph): default a process per node, or with ``realtime`` the profile's;
+    ``realtime_profile`` (graph, ``realtime``): the profile file (relative: config/) or
+    ``"none"`` (every node at normal priority)."""
     if driver not in DRIVERS:
         raise ValueError(f"driver {driver!r}: one of {DRIVERS}")
     if not figures and driver != "in-process":
@@ -52,8 +56,9 @@ def run(experiment: str | Path, out: str | Path | None = None, *, driver: str = 
         return run_in_process(plan, out, again, sets, progress, overwrite, figures)
     if out is None:
         raise ValueError("the graph driver records a bag: give an output folder")
+    profile = load_profile(realtime_profile) if realtime else None
     return run_graph(plan, out, again, sets, realtime, progress, overwrite, layout,
-                     pin_simulator, intra_process)
+                     pin_simulator, intra_process, profile)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -64,7 +69,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, help="sim seconds (default: the file's)")
     parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                         help="override a node parameter (YAML value); repeatable")
-    parser.add_argument("--realtime", action="store_true", help="run against the wall clock")
+    parser.add_argument("--realtime", action="store_true",
+                        help="run against the wall clock, under the real-time profile")
+    add_realtime_profile_argument(parser)
     add_driver_arguments(parser)
     parser.add_argument("--overwrite", action="store_true",
                         help="replace the bag, metrics and plot of a previous run in --out")
@@ -77,13 +84,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "besides the middleware")
 
 
+def add_realtime_profile_argument(parser: argparse.ArgumentParser,
+                                  default: str = DEFAULT_PROFILE) -> None:
+    """``--realtime-profile``, as every command that runs experiments in real time takes it."""
+    shown = default if default == NO_PROFILE else f"config/{default}"
+    parser.add_argument("--realtime-profile", default=default, metavar="FILE|none",
+                        help=f"real time: each node's scheduling by its role, and the default "
+                             f"layout (default {shown}; {NO_PROFILE}: every node at normal "
+                             f"priority, by default a process per node)")
+
+
 def add_driver_arguments(parser: argparse.ArgumentParser, driver_help: str = "") -> None:
     """``--driver`` and ``--layout``, as every command that runs experiments takes them."""
-    parser.add_argument("--layout", choices=LAYOUTS, default="processes",
-                        help="graph driver: every node its own process (default, what ros2 run "
-                             "does), all in one process with one executor (single-process), or "
-                             "the controller chain in one process beside the simulator and the "
-                             "recorder (chain)")
+    parser.add_argument("--layout", choices=LAYOUTS, default=None,
+                        help="graph driver: every node its own process (the default, what ros2 "
+                             "run does; in real time the profile's layout), all in one process "
+                             "with one executor (single-process), or the controller chain in "
+                             "one process beside the simulator and the recorder (chain)")
     parser.add_argument("--driver", choices=DRIVERS, default="graph",
                         help=driver_help or "graph: every node its own process, recorded to a "
                         "bag (default); in-process: the same core objects in one process, no "
@@ -111,7 +128,8 @@ def main(args: argparse.Namespace) -> int:
         metrics = run(args.experiment, args.out, driver=args.driver, layout=args.layout,
                       seed=args.seed, duration_s=args.duration, sets=args.set,
                       realtime=args.realtime, progress=True, overwrite=args.overwrite,
-                      pin_simulator=args.pin_simulator, intra_process=args.intra_process)
+                      pin_simulator=args.pin_simulator, intra_process=args.intra_process,
+                      realtime_profile=args.realtime_profile)
     except KeyboardInterrupt:
         print("interrupted: every node was stopped", file=sys.stderr)
         return 130

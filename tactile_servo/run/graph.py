@@ -26,9 +26,10 @@ import yaml
 
 from tactile_servo.analysis.report import analyze_bag
 from tactile_servo.core.config import ConfigError
-from tactile_servo.ros.bag import repair_bag
+from tactile_servo.ros.bag import DRAIN_LIMIT_S, repair_bag
 from tactile_servo.run.lifecycle import (Runner, RunPlan, clear_output, collected_data_sets,
                                          run_overrides)
+from tactile_servo.run.realtime_profile import RealtimeProfile
 from tactile_servo.run.processes import (NodeProcess, isolate_ros_environment, stop_all,
                                          wait_until)
 from tactile_servo.spec.experiment import Experiment, nest_params
@@ -53,8 +54,8 @@ def overrides_file(overrides: dict[str, dict], path: Path) -> Path:
 
 def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = (),
               realtime: bool = False, progress: bool = True, overwrite: bool = False,
-              layout: str = "processes", pin_simulator: int | None = None,
-              intra_process: bool = False) -> dict:
+              layout: str | None = None, pin_simulator: int | None = None,
+              intra_process: bool = False, profile: RealtimeProfile | None = None) -> dict:
     """Run the experiment's node graph and score it from its bag. ``layout``: ``processes``
     (every node its own process, what ``ros2 run`` does), ``single-process`` (every node in one
     ``graph_container`` process with one executor) or ``chain`` (every node but the simulator
@@ -62,7 +63,17 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
     first. ``pin_simulator``: the simulator's process runs on that CPU alone and every other
     process on the other CPUs (a layout with the simulator in a process of its own).
     ``intra_process``: the containers hand messages between their nodes over directly
-    (``graph_container --intra-process``; layouts ``chain`` and ``single-process``)."""
+    (``graph_container --intra-process``; layouts ``chain`` and ``single-process``).
+    ``profile``: with ``realtime``, every node's ``realtime.*`` by its role
+    (:mod:`tactile_servo.run.realtime_profile`), and the layout unless one is given (then
+    also the profile's intra-process delivery; an experiment with process faults keeps a
+    process per node)."""
+    exp = plan.experiment
+    profile = profile if realtime else None
+    if layout is None:
+        from_profile = profile is not None and not exp.run.process_faults
+        layout = profile.layout if from_profile else "processes"
+        intra_process = intra_process or (from_profile and profile.intra_process)
     if layout not in LAYOUTS:
         raise ValueError(f"layout {layout!r}: one of {LAYOUTS}")
     cpus = sorted(os.sched_getaffinity(0))
@@ -79,7 +90,7 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
     # on machines without ROS
     from tactile_servo.ros.graph_watch import GraphWatch
 
-    exp, seed, duration = plan.experiment, plan.seed, plan.duration_s
+    seed, duration = plan.seed, plan.duration_s
     run = exp.run
     out = Path(out)
     if run.process_faults and (layout != "processes" or not realtime):
@@ -90,8 +101,9 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
     (out / "logs").mkdir(parents=True, exist_ok=True)
     bag = out / "bag"
     clear_output(out, bag, overwrite)
+    scheduling = profile.overrides(exp.nodes, run.simulator, run.recorder) if profile else {}
     overrides = run_overrides(exp, seed=seed, duration_s=duration, realtime=realtime,
-                              sets=sets, bag=bag)
+                              sets=sets, bag=bag, scheduling=scheduling)
     edges = {topic: (1, 1) for topic in run.wait_for_edges}  # topic -> (publishers, subscribers)
     sim = run.simulator
     procs: dict[str, NodeProcess] = {}
@@ -151,7 +163,10 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
             if sys.exc_info()[0] is not None:  # failing (a node exited, Ctrl-C): all at once
                 codes = dict(zip(names, stop_all([procs[n] for n in names])))
             else:  # the run's end: the simulator first, then the recorder, the chain
-                codes = {n: procs[n].stop() for n in names}
+                # (the recorder writes its backlog before it closes: tactile_servo.ros.
+                # node_main.drain)
+                codes = {n: procs[n].stop(DRAIN_LIMIT_S if n == run.recorder else 5.0)
+                         for n in names}
     if sim_code != 0 or any(c != 0 for n, c in codes.items() if n not in faults.down):
         raise RuntimeError(f"nodes exited with {codes}; logs in {out / 'logs'}:\n"
                            + procs[sim].output()[-2000:])

@@ -41,10 +41,12 @@ class RunPlan:
 
 
 def run_overrides(exp: Experiment, *, seed: int, duration_s: float, realtime: bool,
-                  sets: list[str], bag: Path | None) -> dict[str, dict]:
+                  sets: list[str], bag: Path | None,
+                  scheduling: dict[str, dict] | None = None) -> dict[str, dict]:
     """Every node's parameter overrides for one run: sim time for ``sim_time_nodes``; the
-    simulator's clock, duration, seed and start-up gate; the recorder's folder; the file's
-    overrides for the clock mode; then the user's ``--set``."""
+    simulator's clock, duration, seed and start-up gate; the recorder's folder; the
+    ``scheduling`` (a real-time profile's ``realtime.*`` per node); the file's overrides for the
+    clock mode; then the user's ``--set``."""
     run = exp.run
     overrides = {n: {"use_sim_time": True} if n in run.sim_time_nodes else {} for n in exp.nodes}
     overrides[run.simulator].update({
@@ -53,6 +55,8 @@ def run_overrides(exp: Experiment, *, seed: int, duration_s: float, realtime: bo
         run.seed_param: seed, "clock.start_when_subscribed": list(run.start_when_subscribed)})
     if run.recorder and bag is not None:
         overrides[run.recorder]["output_dir"] = str(bag)
+    for node, params in (scheduling or {}).items():
+        overrides[node].update(params)
     mode_sets = run.realtime_sets if realtime else run.lockstep_sets
     for node, params in parse_sets(list(mode_sets) + list(sets), exp).items():
         overrides[node].update(params)

@@ -115,14 +115,15 @@ class NodeProcess:
     """One node executable as a child process: ``<exe> --ros-args --params-file F -p k:=v``.
 
     Stops with SIGINT (the nodes' clean shutdown path), then SIGTERM, then SIGKILL. Output goes
-    to ``log_path`` (or is inherited).
+    to ``log_path`` (or is inherited). ``wrapper``: a command that runs the executable (e.g.
+    ``setpriv ... --``, which execs it: the process is still the node's).
     """
 
     def __init__(self, executable: str, params_files: Sequence[str | Path] = (),
                  overrides: dict | None = None, remaps: dict | None = None,
                  log_path: str | Path | None = None, env: dict | None = None,
-                 extra_args: Sequence[str] = ()):
-        args = [find_node_executable(executable), *extra_args, "--ros-args"]
+                 extra_args: Sequence[str] = (), wrapper: Sequence[str] = ()):
+        args = [*wrapper, find_node_executable(executable), *extra_args, "--ros-args"]
         for f in params_files:
             args += ["--params-file", str(f)]
         for k, v in (overrides or {}).items():

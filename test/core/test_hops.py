@@ -77,18 +77,20 @@ def test_a_bag_without_publish_times_is_refused(tmp_path):
         hop_split(tmp_path / "bag")
 
 
-def test_the_table_takes_each_variants_median_over_its_rounds():
+def test_the_table_takes_each_variants_median_over_its_rounds_per_load():
     from tactile_servo.bench.hops import table
 
-    def row(variant, missed, fell=False):
-        return {"variant": variant, "missed_percent": missed, "missed_slow_percent": missed / 2,
+    def row(variant, missed, fell=False, load="idle"):
+        return {"variant": variant, "load": load, "missed_percent": missed, "missed_slow_percent": missed / 2,
                 "missed_early_percent": 1.0, "answer_p50_ms": 2.0, "answer_p99_ms": missed,
                 "publish_lag_p99_ms": 1.0, "bottle_fell": fell,
                 "cpu_percent": {"a": 50.0, "b": missed}}
 
     rows = [row("base", 40.0), row("intra", 10.0), row("base", 60.0, True), row("intra", 30.0),
-            row("base", 50.0)]
-    base, intra = table(rows)
+            row("base", 50.0), row("base", 5.0, load="loaded")]
+    base, intra, loaded = table(rows)
+    assert (loaded["variant"], loaded["load"], loaded["rounds"]) == ("base", "loaded", 1)
+    assert loaded["missed_percent"] == 5.0 and base["load"] == "idle"
     assert base["variant"] == "base" and base["rounds"] == 3 and base["falls"] == 1
     assert base["missed_percent"] == 50.0 and base["missed_range"] == (40.0, 60.0)
     assert base["cpu_total_percent"] == 100.0

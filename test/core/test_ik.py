@@ -39,8 +39,9 @@ def test_pinocchio_and_pybullet_agree_on_forward_kinematics(ik):
 
 def test_jacobian_matches_finite_differences(ik):
     q = Q0 + np.array([0.1, -0.2, 0.3, 0.2, 0.1, 0.0, 0.0])
-    J = ik._jacobian(q)
     p0, R0 = ik.forward(q)
+    err, J = ik._error_and_jacobian(q, p0, R0)  # one pass: the error at q itself is zero
+    assert np.allclose(err, 0.0, atol=1e-12)
     h = 1e-7
     for col, i in enumerate(ik.active):
         dq = q.copy()
@@ -147,8 +148,8 @@ def test_a_target_met_only_in_least_squares_stops_iterating_at_its_optimum():
     stalled = ForearmIk(arm_urdf_path(), IkConfig(), ARM_JOINT_NAMES, Q0)
     full = ForearmIk(arm_urdf_path(), IkConfig(stall_ratio=0.0), ARM_JOINT_NAMES, Q0)
     calls = []
-    task_error = stalled._task_error
-    stalled._task_error = lambda *a: calls.append(1) or task_error(*a)
+    evaluate = stalled._error_and_jacobian
+    stalled._error_and_jacobian = lambda *a: calls.append(1) or evaluate(*a)
     target = stalled.reference_position + np.array([0.003, 0.0, 0.003])
     q_stalled = stalled.solve(0.05, Q0, math.inf, target)
     q_full = full.solve(0.05, Q0, math.inf, target)

@@ -9,7 +9,7 @@ from tactile_servo.spec.experiment import load_experiment
 def test_a_short_soak_samples_every_node_and_reads_the_loop_per_minute(tmp_path):
     experiment = "config/experiments/bottle_pid.yaml"
     report = measure(experiment, minutes=1.05, out=tmp_path / "soak", sample_s=2.0,
-                     compare_minutes=0.3)
+                     compare_minutes=0.3, layout="processes")  # every node its own process
     nodes = load_experiment(experiment).nodes
     assert set(nodes) <= set(report["nodes"]), report["nodes"].keys()
     for name in nodes:

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dposv as _dposv
 
 from tactile_servo.core.bottle.trajectory import ReferenceTrajectoryConfig, reference_offset
 from tactile_servo.core.commands import LAST_VALID_REPEATED, CommandAnswer
@@ -95,8 +96,13 @@ class ForearmIk:
         p, R = self.forward(self.q_initial)
         self.reference_position = p
         self.reference_rotation = R
-        w = [config.position_weight] * 3 + [config.orientation_weight] * 3
-        self.W = np.diag(w)
+        self._w = np.array([config.position_weight] * 3 + [config.orientation_weight] * 3)
+        # the active joints' Jacobian columns: a slice where they are contiguous (no copy)
+        first = int(self.v_index[0])
+        contiguous = np.array_equal(self.v_index, np.arange(first, first + len(self.v_index)))
+        self._v_columns = slice(first, first + len(self.v_index)) if contiguous else self.v_index
+        self._damping = config.damping * np.eye(len(self.active))
+        self._full_q = pin.neutral(self.model)  # reused: the joints not commanded stay neutral
         self._last_key: tuple | None = None  # the last successful solve's inputs and result
         self._last_q: np.ndarray | None = None
 
@@ -160,17 +166,17 @@ class ForearmIk:
             raise IkError("pose.position", "is not finite")
         R_des = self.target_rotation(alpha_rad, roll_rad)
         q = np.array(q_previous, dtype=float)
-        err = self._task_error(q, p_ref, R_des)
+        # one kinematics pass per iteration gives both the error and the Jacobian at q
+        err, J = self._error_and_jacobian(q, p_ref, R_des)
         with np.errstate(over="ignore", invalid="ignore"):  # a huge target: NaN, refused below
             for _ in range(cfg.iterations):
                 size = float(err @ err)
                 if size < cfg.tolerance**2:
                     break
-                J = self._jacobian(q)
-                H = J.T @ self.W @ J + cfg.damping * np.eye(len(self.active))
-                q[self.active] += np.linalg.solve(H, J.T @ self.W @ err)
-                q = np.clip(q, self.lower, self.upper)
-                err = self._task_error(q, p_ref, R_des)
+                JtW = J.T * self._w
+                q[self.active] += _solve_spd(JtW @ J + self._damping, JtW @ err)
+                np.clip(q, self.lower, self.upper, out=q)
+                err, J = self._error_and_jacobian(q, p_ref, R_des)
                 if size - float(err @ err) < cfg.stall_ratio * size:
                     break  # at the least-squares optimum: more iterations change nothing
         position_error = float(np.linalg.norm(err[:3]))
@@ -186,16 +192,26 @@ class ForearmIk:
         self._last_key, self._last_q = key, q_out.copy()
         return q_out
 
-    def _task_error(self, q, p_ref, R_des) -> np.ndarray:
-        p, R = self.forward(q)
-        return np.concatenate([p_ref - p, pin.log3(R_des @ R.T)])
-
-    def _jacobian(self, q) -> np.ndarray:
-        full = self._pin_q(q)
-        pin.computeJointJacobians(self.model, self.data, full)
-        pin.updateFramePlacements(self.model, self.data)
+    def _error_and_jacobian(self, q, p_ref, R_des) -> tuple[np.ndarray, np.ndarray]:
+        """The task error and the task frame's Jacobian (active joints) at ``q``, from one
+        forward-kinematics pass."""
+        self._full_q[self.q_index] = q
+        pin.computeJointJacobians(self.model, self.data, self._full_q)
+        placement = pin.updateFramePlacement(self.model, self.data, self.frame)
+        err = np.empty(6)
+        np.subtract(p_ref, placement.translation, out=err[:3])
+        err[3:] = pin.log3(np.dot(R_des, placement.rotation.T))
         J = pin.getFrameJacobian(self.model, self.data, self.frame, pin.LOCAL_WORLD_ALIGNED)
-        return J[:, self.v_index]
+        return err, J[:, self._v_columns]
+
+
+def _solve_spd(H: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``H x = b`` for the damped normal equations (symmetric positive definite by
+    construction) by Cholesky, LAPACK called directly: a fifth of numpy's general solve's
+    time at 5 x 5 (its checks dominate); LU where H is singular (no damping, a singular
+    Jacobian), which raises as before."""
+    _, x, info = _dposv(H, b)
+    return x if info == 0 else np.linalg.solve(H, b)
 
 
 @dataclass

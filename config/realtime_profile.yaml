@@ -1,0 +1,27 @@
+# The real-time profile `tactile-servo experiment --realtime` applies (tactile_servo.run.
+# realtime_profile; `--realtime-profile none`: every node at normal priority). Each role is a
+# node's `realtime.*` parameters (tactile_servo.ros.realtime.RealtimeConfig); docs/realtime.md
+# has the permissions they need and the measurements behind these choices.
+
+# the graph layout a real-time run uses unless --layout says otherwise (an experiment whose
+# process_faults kill node processes keeps a process per node): the controller chain in one
+# process, its messages handed over directly (docs/realtime.md: it missed the fewest frames)
+layout: chain
+intra_process: true
+
+# the controller chain (features, controller, IK, the teacher): first on the machine
+control:
+  policy: fifo
+  priority: 80
+  lock_memory: true
+  cpu_affinity: []
+
+# the simulator (on a real robot, the skin driver): next
+simulator:
+  policy: fifo
+  priority: 70
+  lock_memory: true
+  cpu_affinity: []
+
+# at normal priority, besides the recorder: what only watches the loop
+observers: [tactile_foxglove_bridge, scene_publisher]
