@@ -9,19 +9,20 @@
 layout: chain
 intra_process: true
 
-# the controller chain (features, controller, IK, the teacher): first on the machine
+# the controller chain (features, controller, IK, the teacher): first on the machine, on a CPU
+# of its own (beside the simulator's, it missed 3 to 10 times fewer frames: docs/realtime.md)
 control:
   policy: fifo
   priority: 80
   lock_memory: true
-  cpu_affinity: []
+  cpu_affinity: [1]
 
-# the simulator (on a real robot, the skin driver): next
+# the simulator (on a real robot, the skin driver): next, on the other CPU
 simulator:
   policy: fifo
   priority: 70
   lock_memory: true
-  cpu_affinity: []
+  cpu_affinity: [0]
 
 # at normal priority, besides the recorder: what only watches the loop
 observers: [tactile_foxglove_bridge, scene_publisher]

@@ -75,8 +75,9 @@ class CpuLoad:
         return cls() if load == "loaded" else contextlib.nullcontext()
 
     def __enter__(self):
-        self.procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
-                      for _ in range(self.count)]
+        # each spins until its parent is gone: a bench killed without its clean-up leaves none
+        spin = f"import os\nwhile os.getppid() == {os.getpid()}: pass"
+        self.procs = [subprocess.Popen([sys.executable, "-c", spin]) for _ in range(self.count)]
         return self
 
     def __exit__(self, *exc):

@@ -12,14 +12,18 @@ import functools
 
 import yaml
 
-from tactile_servo.core.config import ConfigError, is_wildcard_section
+from tactile_servo.core.config import ConfigError, flatten, is_wildcard_section
 from tactile_servo.paths import config_dir
+from tactile_servo.ros.realtime import PREFIX as REALTIME_PREFIX
+from tactile_servo.ros.realtime import RealtimeConfig
 
 __all__ = ["declared_parameters", "parameter_defaults", "check_declared", "is_declared",
            "is_wildcard_section", "ROS_PARAMETERS"]
 
-# declared by rclpy itself on every node (use_sim_time) or per subscription (qos_overrides)
-ROS_PARAMETERS = ("use_sim_time", "start_type_description_service")
+# declared by rclpy itself on every node (use_sim_time) or per subscription (qos_overrides), and
+# by the entry point on every node of this package (its process's scheduling, realtime.*)
+ROS_PARAMETERS = ("use_sim_time", "start_type_description_service",
+                  *(REALTIME_PREFIX + i.name for i in flatten(RealtimeConfig)))
 ROS_PREFIXES = ("qos_overrides.",)
 
 
