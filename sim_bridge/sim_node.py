@@ -42,6 +42,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -453,6 +454,25 @@ def run_sim_node(node: SimNode, executor) -> None:
         if rclpy.ok():  # the final, complete figures (after the log: SIGINT may race it)
             try:
                 node.publish_diagnostics(final=True)
+                wait_for_acknowledgements(node)
             except Exception:
                 if rclpy.ok():  # not the shutdown race: a real error
                     raise
+
+
+FINAL_ACK_TIMEOUT_S = 5.0  # the longest the simulator waits for its readers at the end
+
+
+def wait_for_acknowledgements(node: SimNode) -> None:
+    """Until every reader has acknowledged every message of the run, at most
+    :data:`FINAL_ACK_TIMEOUT_S`: a reader behind its topics (the recorder at normal priority on
+    a loaded machine) would otherwise lose the last ones, the final loop status among them, when
+    this process exits and its writers go."""
+    deadline = time.monotonic() + FINAL_ACK_TIMEOUT_S
+    for pub in node.publishers:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0.0 or not pub.wait_for_all_acked(Duration(seconds=remaining)):
+            node.get_logger().warning(
+                f"not every reader acknowledged {pub.topic_name} within "
+                f"{FINAL_ACK_TIMEOUT_S:g} s of the end: a slow one may miss the last messages")
+            return

@@ -8,6 +8,7 @@ No rclpy import: this module only prepares environments and manages child proces
 """
 from __future__ import annotations
 
+import ctypes
 import fcntl
 import json
 import os
@@ -136,7 +137,7 @@ class NodeProcess:
         self._log = open(self.log_path, "wb") if self.log_path else None
         self.proc = subprocess.Popen(args, env=isolate_ros_environment(dict(env or os.environ)),
                                      stdout=self._log, stderr=subprocess.STDOUT if self._log else None,
-                                     start_new_session=True)
+                                     start_new_session=True, preexec_fn=_end_with_parent)
 
     def poll(self) -> int | None:
         return self.proc.poll()
@@ -195,6 +196,15 @@ class NodeProcess:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def _end_with_parent() -> None:
+    """In the child before it runs the node: SIGTERM when the runner dies without stopping it
+    (killed, timed out). An orphaned node would run on, at its real-time priority too."""
+    ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+_PR_SET_PDEATHSIG = 1  # <sys/prctl.h>
 
 
 def _ros_literal(v) -> str:
