@@ -48,6 +48,7 @@
   <test_depend>python3-websockets</test_depend>
   <test_depend>python3-colcon-common-extensions</test_depend>
   <test_depend>python3-cvxpy-pip</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
   <!-- No rosdep key: mcap-ros2-support (an independent bag reader) and osqp (an independent
        QP solver): the pip extra `test`; py-spy (`tactile-servo bench profile`): the pip extra
        `profile`. -->

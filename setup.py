@@ -69,6 +69,7 @@ setup(
             "colcon-common-extensions",
             "osqp>=1.0",  # an independent QP solver to check the DDMPC's against
             "cvxpy>=1.4",  # the straightforward DDMPC formulation (bench ddmpc, its test)
+            "hypothesis>=6",  # the fuzzed inputs: command lines, experiment files
         ],
         # tactile-servo bench profile: each node process sampled from outside
         "profile": ["py-spy>=0.3"],

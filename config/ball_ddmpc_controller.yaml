@@ -34,23 +34,23 @@ ball_ddmpc_controller:
         horizon: 50
         # samples N of the data used (the newest N of the dataset); allowed [2, 100000]
         data_length: 200
-        # Q weight of the normalised position error; allowed [0, inf]
+        # Q weight of the normalised position error; allowed [0, 1e+09]
         q_position: 1.0
-        # Q weight of the normalised velocity error; allowed [0, inf]
+        # Q weight of the normalised velocity error; allowed [0, 1e+09]
         q_velocity: 0.1
         # normalisation of the input in the cost and the QP: R weighs u / input_scale_rad, as Q
         # weighs the normalised outputs; 1: the paper's cost as written (R on u in rad, where R of
         # order 1 is about 1e-4 of the output terms) [rad]; allowed [1e-06, 1] rad
         input_scale_rad: 0.01
-        # weight R of the normalised input's deviation from u^s; allowed [0, inf]
+        # weight R of the normalised input's deviation from u^s; allowed [0, 1e+09]
         r_input: 0.1
         # weight of the normalised input's change between samples, sum over k = 0..L-1 of |u_k -
         # u_k-1|^2 (u_-1: the input in force), beyond the paper; 0: the paper's cost; allowed [0,
-        # inf]
+        # 1e+09]
         r_input_change: 0.0
-        # lambda_h: regularisation of h (times the normalised eps_bar); allowed [0, inf]
+        # lambda_h: regularisation of h (times the normalised eps_bar); allowed [0, 1e+09]
         lambda_h: 1000.0
-        # lambda_sigma: penalty of the (normalised) slack; allowed [0, inf]
+        # lambda_sigma: penalty of the (normalised) slack; allowed [0, 1e+09]
         lambda_sigma: 1000.0
         # input box |alpha| <= u_max [rad]; allowed [0, 1.5] rad
         u_max_rad: 0.25

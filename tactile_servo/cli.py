@@ -11,12 +11,12 @@ import sys
 import warnings
 from types import ModuleType
 
-import yaml
-
 from tactile_servo import run
 from tactile_servo.analysis import ddmpc_dataset, report
 from tactile_servo.bench import calibration_map as bench_calibration_map
 from tactile_servo.bench import ddmpc as bench_ddmpc
+from tactile_servo.bench import fuzz_bags as bench_fuzz_bags
+from tactile_servo.bench import fuzz_experiments as bench_fuzz_experiments
 from tactile_servo.bench import graph as bench_graph
 from tactile_servo.bench import hops as bench_hops
 from tactile_servo.bench import profile as bench_profile
@@ -25,24 +25,14 @@ from tactile_servo.bench import skin as bench_skin
 from tactile_servo.bench import skin_noise as bench_skin_noise
 from tactile_servo.bench import soak as bench_soak
 from tactile_servo.bench import sweep as bench_sweep
-from tactile_servo.core.bottle.ddmpc import DatasetError
-from tactile_servo.core.config import ConfigError
-from tactile_servo.core.errors import InputError
-from tactile_servo.run.processes import NodeExitedError
+from tactile_servo.run.user_errors import USER_ERRORS
 from tactile_servo.spec.experiment import one_line
-from tactile_servo.spec.run_description import DescriptionError
+from tactile_servo.reproduce import command as reproduce
 from tactile_servo.studies import compare, regulation, sweep, tracking_range, tune
 from tactile_servo.tools import (add_tf, ddmpc_law, demo, fit_jacobian, launch_files, params,
                                  probe_jacobian, replay, skin_calibration)
 
 __all__ = ["COMMANDS", "USER_ERRORS", "build_parser", "main"]
-
-# what a user's input can get wrong (a file, a parameter, a bag, a node that refused its
-# parameters, data that cannot serve a DDMPC, e.g. a collection that lost the body in its
-# window): reported in one line with exit code 2; anything else is a bug and keeps its
-# traceback
-USER_ERRORS = (ConfigError, InputError, DescriptionError, NodeExitedError, OSError,
-               yaml.YAMLError, DatasetError)
 
 Table = dict[str, tuple["ModuleType | Table", str]]
 
@@ -54,6 +44,8 @@ COMMANDS: Table = {
                        "compare their outputs with the recorded ones"),
     "add-tf": (add_tf, "copy a bag with /tf computed from its joint states (for Foxglove's "
                        "3-D panel where tf2_msgs is not installed)"),
+    "reproduce": (reproduce, "does the simulation show what the papers showed: every claim's "
+                             "runs, scored, in one report (report.html, claims.json)"),
     "compare": (compare, "run experiments on the same seeds or scenarios, tabulate, plot"),
     "sweep": (sweep, "an experiment over a scenario set and a parameter space, in parallel on "
                      "Dask"),
@@ -92,6 +84,11 @@ COMMANDS: Table = {
                     "(py-spy, sampled from outside)"),
         "realtime": (bench_realtime, "experiments in real time on several seeds: falls, RMS "
                                      "error, the loop's end-to-end latency"),
+        "fuzz-bags": (bench_fuzz_bags, "damaged copies of a bag analysed: refused in one line, "
+                                       "or every outcome right or unknown (counts)"),
+        "fuzz-experiments": (bench_fuzz_experiments, "experiment files mutated from the "
+                                                     "shipped ones, run in process: ran, "
+                                                     "refused in one line, tracebacks"),
         "calibration-map": (bench_calibration_map, "where the PID and the DDMPC keep the bottle "
                                                    "over the skin's read-out and the arm's lag, "
                                                    "and where paper 000's claims hold"),

@@ -23,6 +23,8 @@ from tactile_servo.core.bottle.dataset_quality import dataset_quality
 from tactile_servo.core.bottle.ddmpc import Dataset, DatasetError
 from tactile_servo.core.bottle.hankel import persistency_rank
 from tactile_servo.core.bottle.system_order import estimate_order
+from tactile_servo.spec.arguments import (COUNT, COUNT_OR_ZERO, FINITE, METRES, SECONDS,
+                                          SECONDS_OR_ZERO)
 
 __all__ = ["DatasetSpec", "pairs_from_series", "pairs_from_run", "pairs_from_bag",
            "estimate_noise_bound", "dataset_from_run", "dataset_from_bag", "quality_summary",
@@ -70,6 +72,10 @@ def pairs_from_series(stamps: np.ndarray, position: np.ndarray, velocity: np.nda
     idx = np.arange(phase, len(stamps), d)
     idx = idx[(stamps[idx] >= spec.start_s) & (stamps[idx] <= spec.end_s)]
     idx = idx[idx >= d]  # each instant needs the command of the previous one
+    if not idx.size:
+        raise DatasetError(f"no control instant in the window ({spec.start_s:g}, "
+                           f"{spec.end_s:g}) s of a run of {len(stamps)} frames: a longer run, "
+                           f"or another window")
     if not np.all(contact[idx]):
         lost = stamps[idx][~contact[idx].astype(bool)]
         raise DatasetError(f"the body (bottle, ball) was not in contact at {len(lost)} control "
@@ -132,7 +138,11 @@ def dataset_from_run(series: BottleSeries, spec: DatasetSpec, horizon: int,
                                                   source)[1])
     order, how = spec.order, "set"
     if order == 0:
-        est = estimate_order(u, y, noise_std=eps_bar / 3.0, min_order=y.shape[1])
+        try:
+            est = estimate_order(u, y, noise_std=eps_bar / 3.0, min_order=y.shape[1])
+        except ValueError as exc:  # too few samples to see an order in
+            raise DatasetError(f"{source}: no system order from these data ({exc}): a longer "
+                               f"window, or dataset.order set") from None
         order = est.order
         how = ("from the Hankel singular values "
                + " ".join(f"{v:.3g}" for v in est.singular_values[:8])
@@ -161,21 +171,22 @@ def dataset_from_run(series: BottleSeries, spec: DatasetSpec, horizon: int,
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", help="the run's bag folder (or .mcap file)")
     parser.add_argument("--out", required=True, help="dataset file (.npz)")
-    parser.add_argument("--sample-every", type=int, default=2, help="feature samples per "
+    parser.add_argument("--sample-every", type=COUNT, default=2, help="feature samples per "
                         "control instant (the controller's sample_every)")
-    parser.add_argument("--order", type=int, default=0,
+    parser.add_argument("--order", type=COUNT_OR_ZERO, default=0,
                         help="system order n (0: from the data's Hankel singular values)")
-    parser.add_argument("--outputs", type=int, default=2, choices=(1, 2, 4),
+    parser.add_argument("--outputs", type=COUNT, default=2, choices=(1, 2, 4),
                         help="p: 2 = (c, c_dot); 4 = (c, c_dot, l, l_dot) with --inputs 2")
-    parser.add_argument("--inputs", type=int, default=1, choices=(1, 2),
+    parser.add_argument("--inputs", type=COUNT, default=1, choices=(1, 2),
                         help="m: 1 = the tilt, 2 = pitch and roll (the ball)")
-    parser.add_argument("--reference", type=float, default=0.13, help="c_ref [m]")
-    parser.add_argument("--reference-lateral", type=float, default=0.0,
+    parser.add_argument("--reference", type=METRES, default=0.13, help="c_ref [m]")
+    parser.add_argument("--reference-lateral", type=FINITE, default=0.0,
                         help="l_ref [m] (two inputs)")
-    parser.add_argument("--start", type=float, default=0.0, help="window start, sim time [s]")
-    parser.add_argument("--end", type=float, default=float("inf"), help="window end [s]")
-    parser.add_argument("--horizon", type=int, default=50, help="L, for the excitation check")
-    parser.add_argument("--used-samples", type=int, default=200,
+    parser.add_argument("--start", type=SECONDS_OR_ZERO, default=0.0,
+                        help="window start, sim time [s]")
+    parser.add_argument("--end", type=SECONDS, default=float("inf"), help="window end [s]")
+    parser.add_argument("--horizon", type=COUNT, default=50, help="L, for the excitation check")
+    parser.add_argument("--used-samples", type=COUNT, default=200,
                         help="N the controller uses (the newest): the quality is judged on "
                              "them (0: on the whole window)")
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tactile_servo.core.errors import InputError
 from tactile_servo.core.pad.jacobian_servo import Demonstration
 from tactile_servo.core.pad.ncc import normalized_cross_correlation
 from tactile_servo.core.pad.teach_motion import TeachMotion
@@ -34,8 +35,10 @@ def cut_demonstration(exp: Experiment, overrides: dict, s, source: str, target: 
     the taught poses), written to ``target``."""
     frames = teach_frames(s, exp, overrides)
     if frames.size < 2:
-        raise ValueError(f"{exp.path}: the teach run recorded {frames.size} frames in its "
-                         f"traverse window {teach_window(s, exp, overrides)}")
+        start, end = teach_window(s, exp, overrides)
+        raise InputError(f"{exp.path}: the teach run", f"it recorded {frames.size} frames in "
+                         f"its traverse window ({start:g}, {end:g}) s: run it for at least "
+                         f"{end:g} s of sim time")
     t = s.t_image[frames]
     index = np.searchsorted(s.t_joints, t)
     if np.any(index >= len(s.t_joints)) or not np.allclose(s.t_joints[index], t, atol=1e-9):

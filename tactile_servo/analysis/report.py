@@ -17,12 +17,15 @@ import sys
 import time
 from pathlib import Path
 
+from tactile_servo.analysis.coverage import UNKNOWN, mark_timing_unknown, mark_unknown
 from tactile_servo.analysis.products import finish_run
 from tactile_servo.analysis.recording import BagInfo, read_description
 from tactile_servo.analysis.scoring import analyse_series, analysis_of
 from tactile_servo.paths import resolve_config_path
+from tactile_servo.ros.bag import BagError, metadata_counts
 from tactile_servo.spec.experiment import load_experiment
 from tactile_servo.spec.run_description import RunDescription
+from tactile_servo.spec.arguments import SEED
 
 __all__ = ["analyze_bag", "write_report", "REPORT_NAME", "add_arguments", "main"]
 
@@ -43,18 +46,32 @@ def analyze_bag(bag: str | Path, out: str | Path | None,
     info = BagInfo()
     analysis = analysis_of(exp)
     series = analysis.series_from_bag(bag, info)
+    if not info.counts:
+        raise BagError(bag, "no message could be read" + (
+            f": {info.damage[0].text()}" if info.damage else ""))
     # the simulator's loop wall time (cumulative in every loop status: the last one recorded)
     wall = float(info.loop.get("loop_wall_s", 0.0))
     out = Path(out) if out is not None else None
     started = time.time()  # the report shows the figures made from here on
-    metrics = analyse_series(series, exp, out, seed=desc.seed, duration_s=desc.duration_s,
-                             wall_time_s=wall, overrides=desc.overrides)
-    metrics["layout"] = desc.layout
     # cut short: the samples end before the sim time the run was asked for (a recorder that
-    # died); the simulator's final loop status is no test, a recorder may miss it at the end
+    # died, a damaged file); the simulator's final loop status is no test, a recorder may miss
+    # it at the end. Scored over what the bag covers; what it cannot decide is unknown.
     cut_short = series.end_s < desc.duration_s - EDGE_TOLERANCE_S
+    covered = max(series.end_s, 0.0) if cut_short else desc.duration_s
+    metrics = analyse_series(series, exp, out, seed=desc.seed, duration_s=covered,
+                             wall_time_s=wall, overrides=desc.overrides)
+    metrics["duration_s"] = desc.duration_s
+    metrics["layout"] = desc.layout
     if cut_short:
         metrics["bag_ends_s"] = series.end_s
+        mark_unknown(metrics, series.end_s, desc.duration_s)
+    if info.stamps_out_of_order:
+        metrics["stamps_out_of_order"] = dict(info.stamps_out_of_order)
+        mark_timing_unknown(metrics, "header stamps out of order or duplicated on " + ", ".join(
+            f"{t} ({n})" for t, n in sorted(info.stamps_out_of_order.items())))
+    damaged = _damage(bag, info)
+    if damaged:
+        metrics["bag_damaged"] = damaged
     if series.start_s > EDGE_TOLERANCE_S:  # the recorder missed the run's beginning
         metrics["bag_starts_s"] = series.start_s
     if info.process_faults:
@@ -68,15 +85,34 @@ def analyze_bag(bag: str | Path, out: str | Path | None,
     return metrics
 
 
-def _rows(metrics: dict, prefix: str = "") -> list[tuple[str, str]]:
-    """The metrics as (dotted name, value) rows; message counts stay one row each."""
+def _damage(bag: Path, info: BagInfo) -> dict | None:
+    """Where the bag stops being sound, and the messages its metadata counts that were not
+    read (None: sound and complete)."""
+    expected = metadata_counts(bag) if bag.is_dir() else None
+    missing = {topic: n - info.counts.get(topic, 0) for topic, n in (expected or {}).items()
+               if info.counts.get(topic, 0) < n}
+    if not info.damage and not missing:
+        return None
+    out: dict = {"where": [d.text() for d in info.damage]}
+    if missing:
+        out["messages_not_read"] = missing
+    return out
+
+
+def _rows(metrics: dict, prefix: str = "", unknown: dict | None = None
+          ) -> list[tuple[str, str]]:
+    """The metrics as (dotted name, value) rows; message counts stay one row each; an outcome
+    the bag cannot decide reads "unknown"."""
+    unknown = metrics.get(UNKNOWN, {}) if unknown is None else unknown
     rows = []
     for key, value in metrics.items():
         name = f"{prefix}{key}"
         if isinstance(value, dict) and value:
-            rows += _rows(value, name + ".")
+            rows += _rows(value, name + ".", unknown)
         elif isinstance(value, float):
             rows.append((name, f"{value:.6g}"))
+        elif value is None and name in unknown:
+            rows.append((name, "unknown"))
         else:
             rows.append((name, json.dumps(value)))
     return rows
@@ -100,6 +136,17 @@ def write_report(out: Path, metrics: dict, desc: RunDescription, bag: Path,
         parts.append(f"<p class='warn'>The bag was cut short: it ends at sim time "
                      f"{metrics['bag_ends_s']:.3f} s of {desc.duration_s:g} s. Everything below "
                      f"covers the run up to there.</p>")
+    if metrics.get("bag_damaged"):
+        damaged = metrics["bag_damaged"]
+        missing = damaged.get("messages_not_read", {})
+        parts.append("<p class='warn'>The bag is damaged: " + esc("; ".join(damaged["where"]))
+                     + (f". Its metadata counts {sum(missing.values())} messages more than "
+                        f"could be read." if missing else "") + "</p>")
+    unknown = metrics.get(UNKNOWN) or {}
+    if unknown:
+        parts.append("<p class='warn'>Unknown, because the bag does not cover it:</p><ul>"
+                     + "".join(f"<li><code>{esc(k)}</code>: unknown ({esc(v)})</li>"
+                               for k, v in unknown.items()) + "</ul>")
     if "bag_starts_s" in metrics:
         parts.append(f"<p class='warn'>The bag starts late: its first sample is at sim time "
                      f"{metrics['bag_starts_s']:.3f} s (the recorder subscribed after the "
@@ -125,7 +172,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="folder for metrics.json, PNGs, report.html")
     parser.add_argument("--experiment", help="for a bag without a run description: the "
                         "experiment file it was recorded with")
-    parser.add_argument("--seed", type=int, help="with --experiment: the run's seed")
+    parser.add_argument("--seed", type=SEED, help="with --experiment: the run's seed")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -138,8 +185,10 @@ def main(args: argparse.Namespace) -> int:
     out = Path(args.out)
     metrics = analyze_bag(args.bag, out, description)
     if "bag_ends_s" in metrics:
-        print(f"the bag was cut short: it ends at sim time {metrics['bag_ends_s']:.3f} s",
-              file=sys.stderr)
+        print(f"the bag was cut short: it ends at sim time {metrics['bag_ends_s']:.3f} s; "
+              f"unknown: {', '.join(metrics.get(UNKNOWN) or {}) or 'nothing'}", file=sys.stderr)
+    for where in (metrics.get("bag_damaged") or {}).get("where", []):
+        print(f"the bag is damaged: {where}", file=sys.stderr)
     print(json.dumps({k: v for k, v in metrics.items() if not isinstance(v, (dict, list))},
                      indent=2))
     print(f"wrote {out / 'metrics.json'}, {out / REPORT_NAME} and plots in {out}")

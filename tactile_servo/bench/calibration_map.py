@@ -48,11 +48,14 @@ from tactile_servo.paths import resolve_config_path
 from tactile_servo.run import add_seeds_argument, run
 from tactile_servo.spec.experiment import load_experiment
 from tactile_servo.studies.dispatch import RunTask, cluster_client, dispatch
+from tactile_servo.studies.objective import fell
 from tactile_servo.studies.tune import tune
 from sim_bridge.bottle.skin import ReadoutConfig
+from tactile_servo.spec.arguments import COUNT, COUNT_OR_ZERO, NONNEGATIVE, WORKERS, Numbers
 
-__all__ = ["SCALE_ONE", "CLAIMS", "MapSpec", "point_sets", "retuned_experiments",
-           "point_summary", "claims", "calibration_map", "add_arguments", "main"]
+__all__ = ["SCALE_ONE", "CLAIMS", "MapSpec", "point_id", "point_sets", "retuned_experiments",
+           "point_summary", "claims", "map_tasks", "point_fir_noise", "map_result",
+           "calibration_map", "add_arguments", "main"]
 
 READOUT = "bottle_sim.sim.skin.readout."
 LAG = "bottle_sim.sim.world.arm.tracking_time_constant_s"
@@ -147,7 +150,7 @@ def point_summary(rows: list[dict], seeds: list[int], ladder: list[float]) -> di
         return [r for r in rows if r["task"].point["case"] == name]
 
     def kept(rs):
-        return sum(r["status"] == "ok" and not r["metrics"]["bottle_fell"] for r in rs)
+        return sum(r["status"] == "ok" and not fell(r["metrics"]) for r in rs)
 
     def metric(rs, key):
         return _mean(r["metrics"].get(key) for r in rs if r["status"] == "ok")
@@ -244,6 +247,47 @@ def retuned_experiments(spec: MapSpec, scale: float, lag_s: float, out: Path,
     return files
 
 
+def map_tasks(spec: MapSpec, per_point: dict[str, dict[str, str]], out: Path) -> list[RunTask]:
+    """Every run of the map: each point's experiments (``per_point[point id]``: key -> file)
+    on every case and seed."""
+    return [task for s, lag in spec.points()
+            for path in per_point[point_id(s, lag)].values()
+            for task in _run_tasks(spec, path, s, lag, out)]
+
+
+def point_fir_noise(spec: MapSpec) -> dict[str, float | None]:
+    """The FIR noise figure of every point (None where the rolling motion lost the bottle)."""
+    return {point_id(s, lag): _fir_noise(s, lag) for s, lag in spec.points()}
+
+
+def map_result(spec: MapSpec, per_point: dict[str, dict[str, str]],
+               fir: dict[str, float | None], rows: list[dict], out: Path) -> dict:
+    """The map from its runs' rows (:func:`map_tasks`, dispatched): ``DIR/map.json``,
+    ``DIR/map.md`` and ``DIR/phase.png``; returns the map."""
+    first = next(iter(per_point.values()))
+    names = {k: load_experiment(resolve_config_path(p)).name for k, p in first.items()}
+    points = []
+    for s, lag in spec.points():
+        pid = point_id(s, lag)
+        entry = {"id": pid, "scale": s, "lag_s": lag, "sets": point_sets(s, lag),
+                 "fir_noise": fir[pid], "experiments": per_point[pid], "controllers": {}}
+        for key in first:
+            mine = [r for r in rows if r["task"].point["point"] == pid
+                    and r["task"].point["experiment"] == names[key]]
+            if mine:
+                entry["controllers"][key] = point_summary(mine, spec.seeds, spec.ladder_n_s)
+        c = entry["controllers"]
+        entry["claims"] = claims(entry["fir_noise"], c.get("pid"), c.get("ddmpc"))
+        points.append(entry)
+    result = {"spec": asdict(spec), "experiments": names, "claims": CLAIMS,
+              "kept_share": KEPT_SHARE, "points": points}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "map.json").write_text(json.dumps(result, indent=2))
+    (out / "map.md").write_text(markdown(result))
+    plot_phase_diagram(result, out / "phase.png")
+    return result
+
+
 def calibration_map(spec: MapSpec, out: str | Path, workers: int | None = None,
                     scheduler: str | None = None, progress: bool = True) -> dict:
     """The map (module docstring): runs what is not on disk yet, then summarises."""
@@ -254,43 +298,19 @@ def calibration_map(spec: MapSpec, out: str | Path, workers: int | None = None,
     for s, lag in spec.points():
         per_point[point_id(s, lag)] = retuned_experiments(
             spec, s, lag, out, workers, scheduler, progress) if spec.retune_budget else shipped
-    names = {k: load_experiment(resolve_config_path(p)).name for k, p in shipped.items()}
-    if spec.retune_budget:
-        names = {k: load_experiment(resolve_config_path(p)).name
-                 for k, p in next(iter(per_point.values())).items()}
     fir = {}
     for s, lag in tqdm(spec.points(), desc="FIR noise", unit="point", disable=not progress):
         fir[point_id(s, lag)] = _fir_noise(s, lag)
     client, cluster = cluster_client(scheduler, workers or 2)
     try:
-        tasks = [task for s, lag in spec.points()
-                 for path in per_point[point_id(s, lag)].values()
-                 for task in _run_tasks(spec, path, s, lag, out)]
+        tasks = map_tasks(spec, per_point, out)
         with tqdm(total=len(tasks), unit="run", desc="map", disable=not progress) as bar:
             rows = dispatch(client, tasks, out, False, bar)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    points = []
-    for s, lag in spec.points():
-        pid = point_id(s, lag)
-        entry = {"id": pid, "scale": s, "lag_s": lag, "sets": point_sets(s, lag),
-                 "fir_noise": fir[pid], "experiments": per_point[pid], "controllers": {}}
-        for key in shipped:
-            mine = [r for r in rows if r["task"].point["point"] == pid
-                    and r["task"].point["experiment"] == names[key]]
-            if mine:
-                entry["controllers"][key] = point_summary(mine, spec.seeds, spec.ladder_n_s)
-        c = entry["controllers"]
-        entry["claims"] = claims(entry["fir_noise"], c.get("pid"), c.get("ddmpc"))
-        points.append(entry)
-    result = {"spec": asdict(spec), "experiments": names, "claims": CLAIMS,
-              "kept_share": KEPT_SHARE, "points": points}
-    (out / "map.json").write_text(json.dumps(result, indent=2))
-    (out / "map.md").write_text(markdown(result))
-    plot_phase_diagram(result, out / "phase.png")
-    return result
+    return map_result(spec, per_point, fir, rows, out)
 
 
 def _mm(v) -> str:
@@ -335,37 +355,30 @@ def markdown(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _floats(text: str) -> list[float]:
-    try:
-        return [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated numbers, e.g. 0.5,1")
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     d = MapSpec()
     parser.add_argument("--out", required=True, help="DIR: map.json, map.md, phase.png, runs")
-    parser.add_argument("--scales", type=_floats, default=d.scales,
+    parser.add_argument("--scales", type=Numbers(NONNEGATIVE), default=d.scales,
                         help="read-out scales s (1: the shipped skin)")
-    parser.add_argument("--lags", type=_floats, default=d.lags_s,
+    parser.add_argument("--lags", type=Numbers(NONNEGATIVE), default=d.lags_s,
                         help="arm tracking time constants [s]")
     add_seeds_argument(parser)
-    parser.add_argument("--ladder", type=_floats, default=d.ladder_n_s,
+    parser.add_argument("--ladder", type=Numbers(NONNEGATIVE), default=d.ladder_n_s,
                         help="push sizes of the ladder [N s]")
     parser.add_argument("--pid", default=d.pid, help="the PID's experiment file")
     parser.add_argument("--ddmpc", default=d.ddmpc, help="the DDMPC's experiment file")
-    parser.add_argument("--retune", type=int, default=0, metavar="BUDGET",
+    parser.add_argument("--retune", type=COUNT_OR_ZERO, default=0, metavar="BUDGET",
                         help="at each point, collect the DDMPC's data there and tune both "
                              "controllers there with this run budget each (default 0: the "
                              "shipped controllers everywhere)")
-    parser.add_argument("--retune-count", type=int, default=d.retune_count,
+    parser.add_argument("--retune-count", type=COUNT, default=d.retune_count,
                         help="training scenarios per tuning point (default 6)")
-    parser.add_argument("--effort-weight", type=float, default=0.0,
+    parser.add_argument("--effort-weight", type=NONNEGATIVE, default=0.0,
                         help="the tuning objective's weight of the command's effort (tune "
                              "--effort-weight)")
     parser.add_argument("--collect", default=d.collect,
                         help="the DDMPC's collection experiment (with --retune)")
-    parser.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
+    parser.add_argument("--workers", type=WORKERS, default=None, help="local workers (default 2)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="an existing Dask scheduler instead of a local cluster")
 

@@ -50,6 +50,7 @@ from tactile_servo.core.bottle.hankel import hankel
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.spec.ball_nodes import BallDdmpcControllerParams
 from tactile_servo.spec.experiment import load_experiment
+from tactile_servo.spec.arguments import COUNT
 
 __all__ = ["measure", "add_arguments", "main"]
 
@@ -268,7 +269,7 @@ def measure(dataset_path: str, sizes: list[tuple[int, int]], steps: int,
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", help="write the rows to this JSON file")
-    parser.add_argument("--steps", type=int, default=300, help="control steps per configuration")
+    parser.add_argument("--steps", type=COUNT, default=300, help="control steps per configuration")
     parser.add_argument("--case", choices=sorted(CASES), default="bottle",
                         help="bottle (m = 1, p = 2) or ball (m = 2, p = 4): the dataset, "
                              "sizes and solvers below default to the case's")
@@ -276,7 +277,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="NxL configurations (default: the case's; bottle: N 200/400/800 x "
                              "L 25/50/100, ball: 400x50)")
     parser.add_argument("--dataset", default=None, help="default: the case's")
-    parser.add_argument("--reference-every", type=int, default=10,
+    parser.add_argument("--reference-every", type=COUNT, default=10,
                         help="compare the first input with the tight reference on every k-th "
                              "step (default 10)")
 

@@ -38,6 +38,7 @@ from tactile_servo.core.config import ConfigError
 from tactile_servo.run import LAYOUTS, add_realtime_profile_argument, run
 from tactile_servo.run.realtime_profile import DEFAULT_PROFILE
 from tactile_servo.run.processes import isolate_ros_environment
+from tactile_servo.spec.arguments import SECONDS
 
 __all__ = ["sim_loop_status", "recorder_figures", "CpuLoad", "LOADS", "measure", "add_arguments",
            "main"]
@@ -183,10 +184,10 @@ def measure(experiment: str, duration: float, lockstep_duration: float,
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", help="write the rows to this JSON file")
     parser.add_argument("--experiment", default="config/experiments/bottle_ddmpc.yaml")
-    parser.add_argument("--duration", type=float, default=60.0,
+    parser.add_argument("--duration", type=SECONDS, default=60.0,
                         help="sim seconds per real-time run (default 60; 0: lockstep rows "
                              "only)")
-    parser.add_argument("--lockstep-duration", type=float, default=20.0,
+    parser.add_argument("--lockstep-duration", type=SECONDS, default=20.0,
                         help="sim seconds per lockstep run (default 20; 0: none)")
     parser.add_argument("--layouts", default=",".join((PROFILE_LAYOUT, *LAYOUTS)),
                         help=f"real-time rows: comma-separated, of {PROFILE_LAYOUT} (the "

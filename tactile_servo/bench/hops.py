@@ -43,6 +43,7 @@ from tactile_servo.bench.soak import ProcessSampler
 from tactile_servo.ros import topics
 from tactile_servo.run import add_realtime_profile_argument, run
 from tactile_servo.run.processes import isolate_ros_environment
+from tactile_servo.spec.arguments import COUNT, SECONDS
 
 __all__ = ["Variant", "VARIANTS", "measure", "table", "add_arguments", "main"]
 
@@ -189,7 +190,7 @@ def table(rows: list[dict]) -> list[dict]:
         out.append({"variant": name, "load": load, "rounds": len(mine),
                     "missed_range": (min(r["missed_percent"] for r in mine),
                                      max(r["missed_percent"] for r in mine)),
-                    "falls": sum(bool(r["bottle_fell"]) for r in mine),
+                    "falls": sum(r["bottle_fell"] is not False for r in mine),
                     "cpu_total_percent": statistics.median(
                         sum(r["cpu_percent"].values()) for r in mine), **med})
     return out
@@ -199,8 +200,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--experiment", default="config/experiments/bottle_ddmpc.yaml")
     parser.add_argument("--variants", default=",".join(VARIANTS),
                         help=f"comma-separated, of {', '.join(VARIANTS)} (default: all)")
-    parser.add_argument("--rounds", type=int, default=2, help="runs per variant (default 2)")
-    parser.add_argument("--duration", type=float, default=20.0,
+    parser.add_argument("--rounds", type=COUNT, default=2, help="runs per variant (default 2)")
+    parser.add_argument("--duration", type=SECONDS, default=20.0,
                         help="sim seconds per run (default 20)")
     parser.add_argument("--loads", default="idle",
                         help=f"comma-separated, of {', '.join(LOADS)}: each variant runs under "

@@ -24,6 +24,7 @@ from pathlib import Path
 from tactile_servo.bench.soak import descendant_pids, sample_process
 from tactile_servo.run import run
 from tactile_servo.run.processes import isolate_ros_environment
+from tactile_servo.spec.arguments import SECONDS, SECONDS_OR_ZERO
 
 __all__ = ["stack_shares", "measure", "add_arguments", "main"]
 
@@ -94,8 +95,8 @@ def measure(experiment: str, seconds: float, out: Path, idle: bool, start_s: flo
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--experiment", default="config/experiments/bottle_ddmpc.yaml")
-    parser.add_argument("--seconds", type=float, default=10.0, help="seconds sampled")
-    parser.add_argument("--start-s", type=float, default=8.0,
+    parser.add_argument("--seconds", type=SECONDS, default=10.0, help="seconds sampled")
+    parser.add_argument("--start-s", type=SECONDS_OR_ZERO, default=8.0,
                         help="wall seconds to wait for the graph before sampling")
     parser.add_argument("--idle", action="store_true", help="count waiting samples too")
     parser.add_argument("--out", default="runs/profile", help="folder for the raw profiles")

@@ -20,6 +20,7 @@ from pathlib import Path
 from tactile_servo.bench.graph import sim_loop_status
 from tactile_servo.run import add_seeds_argument, run
 from tactile_servo.run.processes import isolate_ros_environment
+from tactile_servo.spec.arguments import SECONDS
 
 __all__ = ["PERCENTILES", "measure", "summary", "add_arguments", "main"]
 
@@ -47,7 +48,7 @@ def summary(rows: list[dict]) -> dict[str, dict]:
     out: dict[str, dict] = {}
     for name in dict.fromkeys(r["experiment"] for r in rows):
         mine = [r for r in rows if r["experiment"] == name]
-        out[name] = {"runs": len(mine), "falls": sum(bool(r["bottle_fell"]) for r in mine)}
+        out[name] = {"runs": len(mine), "falls": sum(r["bottle_fell"] is not False for r in mine)}
         for p in PERCENTILES:
             out[name][f"e2e_{p}_ms"] = statistics.median(r[f"e2e_{p}_ms"] for r in mine)
     return out
@@ -74,7 +75,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         default=["config/experiments/bottle_pid.yaml",
                                  "config/experiments/bottle_ddmpc.yaml"])
     add_seeds_argument(parser)
-    parser.add_argument("--duration", type=float, default=None,
+    parser.add_argument("--duration", type=SECONDS, default=None,
                         help="sim seconds (default: the experiment's)")
     parser.add_argument("--json", help="write the rows and the summary to this JSON file")
 

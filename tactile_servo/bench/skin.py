@@ -19,6 +19,7 @@ from sim_bridge.bottle.simulation import BottleSimulation, BottleSimulationConfi
 from sim_bridge.physics import reference_steps_per_s
 from tactile_servo.core.skin_layout import SkinLayout, make_calibration
 from tactile_servo.paths import resolve_config_path
+from tactile_servo.spec.arguments import SECONDS
 
 __all__ = ["SkinBenchRow", "measure", "add_arguments", "main"]
 
@@ -80,7 +81,7 @@ def measure(duration_s: float = 5.0, warmup_s: float = 0.5, seed: int = 1,
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", help="write the rows to this JSON file")
-    parser.add_argument("--duration", type=float, default=5.0,
+    parser.add_argument("--duration", type=SECONDS, default=5.0,
                         help="sim seconds measured per configuration (default 5)")
 
 

@@ -27,6 +27,7 @@ from tactile_servo.analysis.recording import BagInfo, decoded_messages
 from tactile_servo.ros import topics
 from tactile_servo.run import LAYOUTS, add_realtime_profile_argument, run
 from tactile_servo.run.realtime_profile import DEFAULT_PROFILE
+from tactile_servo.spec.arguments import CPU, POSITIVE, SECONDS
 
 __all__ = ["ProcessSampler", "descendant_pids", "sample_process", "loop_minutes", "measure", "add_arguments", "main"]
 
@@ -174,15 +175,15 @@ def measure(experiment: str, minutes: float, out: Path, sample_s: float = 10.0,
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--experiment", default="config/experiments/bottle_ddmpc.yaml")
-    parser.add_argument("--minutes", type=float, default=60.0, help="real-time minutes to run")
-    parser.add_argument("--sample-s", type=float, default=10.0,
+    parser.add_argument("--minutes", type=POSITIVE, default=60.0, help="real-time minutes to run")
+    parser.add_argument("--sample-s", type=SECONDS, default=10.0,
                         help="seconds between process samples (default 10)")
-    parser.add_argument("--compare-minutes", type=float,
+    parser.add_argument("--compare-minutes", type=POSITIVE,
                         help="the first and last minutes compared (default 10, or a third of "
                              "a shorter run)")
     parser.add_argument("--out", default="runs/soak", help="the run's folder (its bag)")
     parser.add_argument("--json", help="write the report, every sample included")
-    parser.add_argument("--pin-simulator", type=int, metavar="CPU",
+    parser.add_argument("--pin-simulator", type=CPU, metavar="CPU",
                         help="the simulator on this CPU alone, the other nodes on the rest")
     add_realtime_profile_argument(parser)
     parser.add_argument("--layout", choices=LAYOUTS,

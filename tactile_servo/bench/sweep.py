@@ -23,6 +23,7 @@ from tactile_servo.paths import resolve_config_path
 from tactile_servo.run import LAYOUTS
 from tactile_servo.spec.scenarios import load_scenario_set
 from tactile_servo.studies.dispatch import cluster_client, dispatch, make_tasks
+from tactile_servo.spec.arguments import COUNT
 
 __all__ = ["measure", "add_arguments", "main"]
 
@@ -63,9 +64,9 @@ def measure(experiment: str, runs: int, graph: bool, graph_runs: int | None = No
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--experiment", default="config/experiments/bottle_pid.yaml")
-    parser.add_argument("--runs", type=int, default=200, help="runs per sweep (scenarios)")
+    parser.add_argument("--runs", type=COUNT, default=200, help="runs per sweep (scenarios)")
     parser.add_argument("--graph", action="store_true", help="also with the node graph per run")
-    parser.add_argument("--graph-runs", type=int, default=None,
+    parser.add_argument("--graph-runs", type=COUNT, default=None,
                         help="runs per sweep of the graph (default: --runs)")
     parser.add_argument("--no-in-process", dest="in_process", action="store_false",
                         help="only the graph (with --graph)")

@@ -202,6 +202,8 @@ def from_flat(cls: type, values: dict[str, Any], prefix: str = "") -> Any:
             if ftype is float and isinstance(v, int) and not isinstance(v, bool):
                 v = float(v)
             if typing.get_origin(ftype) is list:
+                if not isinstance(v, (list, tuple)):
+                    raise ConfigError(name, v, "a list")
                 v = list(v)
                 if typing.get_args(ftype) == (float,):
                     v = [float(x) if isinstance(x, int) and not isinstance(x, bool) else x

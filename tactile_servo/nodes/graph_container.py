@@ -26,6 +26,7 @@ from sim_bridge.sim_node import run_sim_node
 from tactile_servo.nodes.registry import NODES, node_class
 from tactile_servo.ros.intra_process import IntraProcessBus
 from tactile_servo.ros.node_main import spin_nodes, spin_until_shutdown
+from tactile_servo.spec.arguments import SECONDS_OR_ZERO
 
 __all__ = ["main"]
 
@@ -39,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--simulator", default="",
                         help="the node whose loop drives the process (default: the first "
                              "simulator among --nodes, else plain spinning)")
-    parser.add_argument("--drain-s", type=float, default=0.5,
+    parser.add_argument("--drain-s", type=SECONDS_OR_ZERO, default=0.5,
                         help="after the loop ends, serve queued messages this long [s] "
                              "(default 0.5)")
     parser.add_argument("--intra-process", action="store_true",

@@ -27,11 +27,13 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 import yaml
-from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import CompressionType, Writer
 
-__all__ = ["DRAIN_LIMIT_S", "qos_profile", "message_class", "leading_stamp", "stamp_ns", "message_definition",
+from tactile_servo.core.errors import InputError
+
+__all__ = ["DRAIN_LIMIT_S", "MCAP_MAGIC", "BagError", "BagDamage", "metadata_counts",
+           "qos_profile", "message_class", "leading_stamp", "stamp_ns", "message_definition",
            "BagWriter", "BagMessage", "BagTopic", "read_messages", "bag_files", "bag_topics",
            "repair_bag", "write_metadata", "qos_yaml", "qos_from_yaml"]
 
@@ -289,7 +291,7 @@ def bag_topics(folder_or_file: str | Path) -> dict[str, BagTopic]:
         with open(path, "rb") as f:
             try:
                 summary = make_reader(f).get_summary()
-            except (EndOfFile, McapError, struct.error, ValueError):
+            except Exception:  # noqa: BLE001 - an unsound summary: read the records instead
                 summary = None
         if summary is not None and summary.statistics is not None:
             counts = summary.statistics.channel_message_counts
@@ -297,44 +299,101 @@ def bag_topics(folder_or_file: str | Path) -> dict[str, BagTopic]:
                 add(channel.topic, summary.schemas[channel.schema_id].name,
                     dict(channel.metadata), counts.get(cid, 0))
             continue
-        for m in _read_file(path, False):
+        for m in _read_file(path, False, None):
             add(m.topic, m.type, m.channel_metadata, 1)
     return topics
 
 
-def read_messages(folder_or_file: str | Path, log_time_order: bool = False
-                  ) -> Iterator[BagMessage]:
+MCAP_MAGIC = b"\x89MCAP0\r\n"  # the first (and last) 8 bytes of every MCAP file
+
+
+class BagError(InputError):
+    """A file that is not a recording at all (refused in one line: nothing in it to read)."""
+
+    def __init__(self, path: str | Path, reason: str):
+        super().__init__(str(path), reason)
+
+
+@dataclass(frozen=True)
+class BagDamage:
+    """Where a bag stops being readable: its file, the byte offset, why, and how many messages
+    of that file were read before."""
+
+    file: str
+    offset: int
+    reason: str
+    messages: int
+
+    def text(self) -> str:
+        return (f"{Path(self.file).name} is unreadable from byte {self.offset} on "
+                f"({self.reason}); {self.messages} messages read before")
+
+
+def metadata_counts(folder: str | Path) -> dict[str, int] | None:
+    """Each topic's message count as the bag's ``metadata.yaml`` gives it (None: no readable
+    metadata, e.g. a bare .mcap file or a recorder that died before writing it)."""
+    meta = Path(folder) / "metadata.yaml"
+    if not meta.is_file():
+        return None
+    try:
+        info = (yaml.safe_load(meta.read_text()) or {}).get("rosbag2_bagfile_information", {})
+        return {t["topic_metadata"]["name"]: int(t["message_count"])
+                for t in info.get("topics_with_message_count", [])}
+    except (yaml.YAMLError, AttributeError, KeyError, TypeError, ValueError):
+        return None
+
+
+def read_messages(folder_or_file: str | Path, log_time_order: bool = False,
+                  damage: list[BagDamage] | None = None) -> Iterator[BagMessage]:
     """Every message of a bag, in file order (default: read as it streams, up to the last
-    complete record, so a file whose writer was killed reads to where it died) or, with
+    sound record, so a file whose writer was killed reads to where it died) or, with
     ``log_time_order``, by log time within each file (needs the file's summary: a file without
-    one is read in file order)."""
+    one is read in file order). A file whose first bytes are not MCAP's is no recording
+    (:class:`BagError`); where a file stops being readable (a truncated tail, a chunk whose
+    checksum fails, a record that does not parse) reading it stops, and ``damage`` (if given)
+    gets a :class:`BagDamage`."""
     for path in bag_files(folder_or_file):
-        yield from _read_file(path, log_time_order)
+        yield from _read_file(path, log_time_order, damage)
 
 
-def _read_file(path: Path, log_time_order: bool) -> Iterator[BagMessage]:
+def _read_file(path: Path, log_time_order: bool,
+               damage: list[BagDamage] | None) -> Iterator[BagMessage]:
     with open(path, "rb") as f:
-        if log_time_order:
-            try:
-                reader = make_reader(f)
-                summary = reader.get_summary()
-            except (EndOfFile, McapError, struct.error, ValueError):
-                summary = None  # no usable summary: stream it
-            if summary is not None:
-                for schema, channel, message in reader.iter_messages(log_time_order=True):
-                    yield BagMessage(channel.topic, schema.name, message.log_time,
-                                     message.data, dict(channel.metadata),
-                                     message.publish_time)
-                return
-            f.seek(0)
-        reader = NonSeekingReader(f, validate_crcs=False)
+        head = f.read(len(MCAP_MAGIC))
+        if head != MCAP_MAGIC[:len(head)]:
+            raise BagError(path, "not an MCAP recording (its first bytes are not MCAP's magic)")
+        if len(head) < len(MCAP_MAGIC):  # a writer killed before its first flush
+            if damage is not None:
+                damage.append(BagDamage(str(path), len(head), "it ends inside MCAP's magic", 0))
+            return
+        f.seek(0)
+        count = 0
         try:
+            reader = None
+            if log_time_order:
+                try:
+                    reader = make_reader(f)
+                    if reader.get_summary() is None:
+                        reader = None
+                except Exception:  # noqa: BLE001 - no usable summary: stream it
+                    reader = None
+                if reader is None:
+                    f.seek(0)
             # file order: log-time order would read to the end before yielding anything
-            for schema, channel, message in reader.iter_messages(log_time_order=False):
+            messages = (reader.iter_messages(log_time_order=True) if reader is not None else
+                        NonSeekingReader(f, validate_crcs=True).iter_messages(
+                            log_time_order=False))
+            for schema, channel, message in messages:
                 yield BagMessage(channel.topic, schema.name, message.log_time, message.data,
                                  dict(channel.metadata), message.publish_time)
-        except (EndOfFile, McapError, struct.error, ValueError):
-            return  # the truncated tail of a killed recording: stop there
+                count += 1
+        # any error of the parser (its own, a checksum, a decompressor's, a record that points
+        # nowhere) means the file is unsound from here: the consumer's errors are raised at its
+        # own yield, not here
+        except Exception as exc:  # noqa: BLE001
+            if damage is not None:
+                damage.append(BagDamage(str(path), f.tell(), f"{type(exc).__name__}: "
+                                        f"{str(exc)[:120]}", count))
 
 
 def repair_bag(folder: str | Path) -> int:

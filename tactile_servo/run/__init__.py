@@ -21,6 +21,7 @@ from tactile_servo.run.graph import LAYOUTS, run_graph
 from tactile_servo.run.in_process import run_in_process
 from tactile_servo.run.lifecycle import RunPlan
 from tactile_servo.run.realtime_profile import DEFAULT_PROFILE, NO_PROFILE, load_profile
+from tactile_servo.spec.arguments import CPU, SECONDS, SEED, Numbers
 
 __all__ = ["run", "DRIVERS", "LAYOUTS", "add_arguments", "add_driver_arguments",
            "add_realtime_profile_argument", "add_seeds_argument", "main"]
@@ -65,8 +66,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("experiment", help="config/experiments/NAME.yaml (relative: config/)")
     parser.add_argument("--out", required=True,
                         help="output folder (bag/, metrics.json, plots)")
-    parser.add_argument("--seed", type=int, help="simulation seed (default: the file's)")
-    parser.add_argument("--duration", type=float, help="sim seconds (default: the file's)")
+    parser.add_argument("--seed", type=SEED, help="simulation seed (default: the file's)")
+    parser.add_argument("--duration", type=SECONDS, help="sim seconds (default: the file's)")
     parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                         help="override a node parameter (YAML value); repeatable")
     parser.add_argument("--realtime", action="store_true",
@@ -75,7 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_driver_arguments(parser)
     parser.add_argument("--overwrite", action="store_true",
                         help="replace the bag, metrics and plot of a previous run in --out")
-    parser.add_argument("--pin-simulator", type=int, metavar="CPU",
+    parser.add_argument("--pin-simulator", type=CPU, metavar="CPU",
                         help="graph driver: the simulator's process on this CPU alone, every "
                              "other process on the other CPUs")
     parser.add_argument("--intra-process", action="store_true",
@@ -107,17 +108,9 @@ def add_driver_arguments(parser: argparse.ArgumentParser, driver_help: str = "")
                         "ROS, no bag (the same metrics, for tuning and sweeps)")
 
 
-def seed_list(text: str) -> list[int]:
-    """A ``--seeds`` value: comma-separated integers."""
-    try:
-        return [int(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated integers, e.g. 1,2,3")
-
-
 def add_seeds_argument(parser: argparse.ArgumentParser, default: str = "1,2,3,4,5") -> None:
     """``--seeds``, as every command that runs experiments on several seeds takes it."""
-    parser.add_argument("--seeds", type=seed_list, default=default,
+    parser.add_argument("--seeds", type=Numbers(SEED), default=default,
                         help=f"comma-separated simulation seeds (default {default})")
 
 

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+from tactile_servo.core.config import ConfigError
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.spec.experiment import Experiment, load_experiment, parse_sets
 
@@ -73,6 +74,8 @@ def collected_data_sets(exp: Experiment, out: Path, sets: list[str], runner: Run
         return []
     override = [s for s in sets if s.startswith(run.collect_param + "=")]
     name = override[-1].partition("=")[2] if override else exp.param(run.collect_param, "")
+    if not isinstance(name, str):
+        raise ConfigError(f"{exp.path}: {run.collect_param}", name, "a dataset file's path")
     try:
         if name and resolve_config_path(name).is_file():
             return []

@@ -265,6 +265,8 @@ def _read_file(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict, lis
         raise ConfigError(f"{path}", None, f"a YAML experiment file ({one_line(exc)})") from exc
     section, params = _sections(doc, path)
     base = section.pop("extends", "")
+    if not isinstance(base, str):
+        raise ConfigError(f"{path}: experiment.extends", base, "an experiment file's path")
     if not base:
         return section, params, [path]
     base_path = resolve_config_path(base)

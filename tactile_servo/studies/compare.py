@@ -34,6 +34,7 @@ from tactile_servo.studies.comparison import (BALL_METRICS, aggregate, ball_figu
                                               metrics_figure, pad_figures, pad_markdown,
                                               scenario_figure)
 from tactile_servo.studies.sweep import run_sweep
+from tactile_servo.spec.arguments import COUNT, SECONDS
 
 __all__ = ["compare", "compare_on_scenarios", "add_arguments", "main"]
 
@@ -189,7 +190,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True,
                         help="DIR/<experiment>/seed-<k>/, tables, figures")
     parser.add_argument("--overwrite", action="store_true")
-    parser.add_argument("--duration", type=float, default=None,
+    parser.add_argument("--duration", type=SECONDS, default=None,
                         help="sim seconds of every run of --seeds (default: each file's)")
     parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                         help="override a parameter in every experiment that runs NODE")
@@ -198,7 +199,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenarios", default=None, metavar="SET.yaml",
                         help="instead of --seeds: the scenarios of a set "
                              "(config/scenarios/...), each experiment a sweep on Dask")
-    parser.add_argument("--count", type=int, default=None,
+    parser.add_argument("--count", type=COUNT, default=None,
                         help="the first K scenarios of the set")
     parser.add_argument("--graph", action="store_true",
                         help="with --scenarios: the node graph per run")

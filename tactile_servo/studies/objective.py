@@ -8,8 +8,9 @@ __all__ = ["objective", "pad_objective", "fell", "EFFORT_SCALE_RAD_S", "ERROR_SC
 
 def fell(metrics: dict) -> bool:
     """Whether a balancing run lost its body: the bottle's ``bottle_fell``, the ball's
-    ``fell``."""
-    return bool(metrics.get("bottle_fell", metrics.get("fell")))
+    ``fell``; a run whose bag cannot tell (None: it ends early) did not keep it either."""
+    key = "bottle_fell" if "bottle_fell" in metrics else "fell"
+    return metrics[key] is not False
 
 
 # the effort term's scale: the command's total variation (at the common 50 Hz) per second of

@@ -28,6 +28,7 @@ from tactile_servo.paths import resolve_config_path
 from tactile_servo.run.in_process import run_pad_loop
 from tactile_servo.spec.experiment import load_experiment, parse_sets
 from tactile_servo.studies.regulation_plots import plot_basins
+from tactile_servo.spec.arguments import WORKERS
 
 __all__ = ["RegulationSpec", "regulation_run", "regulation_study", "add_arguments", "main"]
 
@@ -122,7 +123,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--experiment", default="experiments/jacobian_object1.yaml")
     parser.add_argument("--steps", default="0,800",
                         help="comma-separated taught steps to reach (default 0,800)")
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--workers", type=WORKERS, default=2)
     parser.add_argument("--out", required=True, help="DIR for regulation.json and basins.png")
 
 

@@ -44,6 +44,7 @@ from tactile_servo.studies.objective import objective
 from tactile_servo.studies.records import check_definition, write_csv
 from tactile_servo.studies.search import bayes_search
 from tactile_servo.studies.spaces import Space, grid_points, parse_grid, parse_space, random_points
+from tactile_servo.spec.arguments import COUNT, COUNT_OR_ZERO, SECONDS, SEED, WORKERS
 
 __all__ = ["SweepResult", "run_sweep", "add_arguments", "main"]
 
@@ -117,7 +118,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("experiment", help="experiment file (config/experiments/...)")
     parser.add_argument("--scenarios", required=True,
                         help="scenario set (config/scenarios/...)")
-    parser.add_argument("--count", type=int, default=None,
+    parser.add_argument("--count", type=COUNT, default=None,
                         help="the first K scenarios of the set (default: the set's count)")
     parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                         help="a fixed override of every run, over the scenario's values "
@@ -127,20 +128,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--space", action="append", default=[],
                         metavar="NODE.PARAM=LOW:HIGH[:log]",
                         help="a dimension of a random or Bayesian search")
-    parser.add_argument("--random", type=int, default=0, metavar="N",
+    parser.add_argument("--random", type=COUNT_OR_ZERO, default=0, metavar="N",
                         help="N random points of --space")
     parser.add_argument("--search", choices=("bayes",),
                         help="Optuna's TPE, ask-and-tell, on --space")
-    parser.add_argument("--budget", type=int, default=0, help="runs the search may spend")
-    parser.add_argument("--search-seed", type=int, default=0)
+    parser.add_argument("--budget", type=COUNT_OR_ZERO, default=0, help="runs the search may spend")
+    parser.add_argument("--search-seed", type=SEED, default=0)
     parser.add_argument("--graph", action="store_true",
                         help="run the node graph per task (default: the in-process pipeline)")
     parser.add_argument("--layout", choices=LAYOUTS, default="processes",
                         help="--graph: the graph's layout per run (as tactile-servo experiment "
                              "--layout)")
-    parser.add_argument("--timeout", type=float, default=600.0,
+    parser.add_argument("--timeout", type=SECONDS, default=600.0,
                         help="wall seconds a run may take before it is killed and recorded")
-    parser.add_argument("--workers", type=int, default=None,
+    parser.add_argument("--workers", type=WORKERS, default=None,
                         help="local worker processes (default: one per core)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="an existing Dask scheduler (tcp://host:port) instead of a local "

@@ -33,6 +33,7 @@ from tactile_servo.paths import resolve_config_path
 from tactile_servo.run.in_process import run_pad_loop
 from tactile_servo.spec.experiment import load_experiment, parse_sets
 from tactile_servo.studies.tracking_range_plots import plot_tracking_range
+from tactile_servo.spec.arguments import WORKERS
 
 __all__ = ["TrackingRangeSpec", "tracking_run", "tracking_range_study", "add_arguments", "main"]
 
@@ -117,7 +118,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the per-window Jacobians (tactile-servo fit-jacobian --window-m)")
     parser.add_argument("--places-mm", default="0,10,20,30,40,50,60,70,80,90,100,110,120,130,140",
                         help="comma-separated places along the path [mm]")
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--workers", type=WORKERS, default=2)
     parser.add_argument("--out", required=True, help="DIR for tracking_range.json and .png")
 
 

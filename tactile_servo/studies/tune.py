@@ -34,6 +34,7 @@ from tactile_servo.spec.scenarios import load_scenario_set
 from tactile_servo.studies.objective import fell, objective
 from tactile_servo.studies.spaces import Space, parse_space
 from tactile_servo.studies.sweep import run_sweep
+from tactile_servo.spec.arguments import COUNT, NONNEGATIVE, SEED, WORKERS
 
 __all__ = ["SPACES", "DDMPC_SPACE", "EXPERIMENTS", "tune", "main"]
 
@@ -235,13 +236,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("controller", choices=sorted(EXPERIMENTS),
                         help="the controller to tune (its experiment: bottle_<controller>.yaml, "
                              "ball_pid.yaml, ball_ddmpc.yaml)")
-    parser.add_argument("--budget", type=int, default=200, help="runs the search may spend")
-    parser.add_argument("--count", type=int, default=10, help="training scenarios per point")
+    parser.add_argument("--budget", type=COUNT, default=200, help="runs the search may spend")
+    parser.add_argument("--count", type=COUNT, default=10, help="training scenarios per point")
     parser.add_argument("--scenarios", default=None,
                         help="training set (default: bottle_train.yaml, ball_train.yaml for "
                              "the ball)")
-    parser.add_argument("--search-seed", type=int, default=0)
-    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--search-seed", type=SEED, default=0)
+    parser.add_argument("--workers", type=WORKERS, default=None)
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS")
     parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                         help="a fixed override of every run (e.g. the skin to tune at), "
@@ -249,7 +250,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--from-file", action="store_true",
                         help="the first trial is the experiment file's own values (a warm "
                              "start; give it to every controller compared)")
-    parser.add_argument("--effort-weight", type=float, default=0.0,
+    parser.add_argument("--effort-weight", type=NONNEGATIVE, default=0.0,
                         help="the objective's weight of the command's effort (total variation "
                              "per second) against the RMS position error (default 0: the "
                              "error alone); give both controllers the same")

@@ -9,20 +9,25 @@ by :func:`tactile_servo.ros.codecs.tf_message_cdr`) at the same log time.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from tactile_servo.core.robot import urdf_path
 from tactile_servo.core.robot_frames import RobotFrames
 from tactile_servo.ros import topics
-from tactile_servo.ros.bag import BagWriter, bag_topics, qos_profile, read_messages
+from tactile_servo.ros.bag import BagDamage, BagWriter, bag_topics, qos_profile, read_messages
+from tactile_servo.spec.arguments import COUNT
 
 __all__ = ["add_tf", "add_arguments", "main"]
 
 JOINT_STATES = topics.absolute(topics.JOINT_STATES)
 
 
-def add_tf(bag: str | Path, target: str | Path, urdf: str | Path, every: int = 1) -> int:
-    """Copy ``bag`` to ``target`` with /tf added; returns the number of TF messages."""
+def add_tf(bag: str | Path, target: str | Path, urdf: str | Path, every: int = 1,
+           damage: list[BagDamage] | None = None) -> int:
+    """Copy ``bag`` to ``target`` with /tf added; returns the number of TF messages. A bag
+    damaged part-way is copied as far as it is sound (``damage`` gets where it stops)."""
+    damage = [] if damage is None else damage
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
@@ -46,7 +51,7 @@ def add_tf(bag: str | Path, target: str | Path, urdf: str | Path, every: int = 1
     count = seen = 0
     static_written = False
     try:
-        for m in read_messages(bag):
+        for m in read_messages(bag, damage=damage):
             if not static_written:  # the fixed joints, once, at the bag's start
                 writer.write(topics.TF_STATIC, tf_message_cdr(m.log_time_ns * 1e-9,
                                                               frames.static_transforms()),
@@ -58,7 +63,13 @@ def add_tf(bag: str | Path, target: str | Path, urdf: str | Path, every: int = 1
             seen += 1
             if (seen - 1) % every:
                 continue
-            msg = deserialize_message(m.data, JointState)
+            try:
+                msg = deserialize_message(m.data, JointState)
+            except Exception as exc:  # noqa: BLE001 - damaged bytes: the copy stops here
+                damage.append(BagDamage(str(bag), -1, f"a joint state at log time "
+                                        f"{m.log_time_ns} ns does not decode "
+                                        f"({type(exc).__name__})", seen - 1))
+                break
             writer.write(topics.TF, tf_message_cdr(from_time(msg.header.stamp),
                                                    frames.moving_transforms(
                 list(msg.name), list(msg.position))), m.log_time_ns)
@@ -74,12 +85,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--urdf", default="trx_arm.urdf",
                         help="the robot's URDF (package urdf folder or a path; pad_robot.urdf "
                              "for paper 001), default trx_arm.urdf")
-    parser.add_argument("--every", type=int, default=1,
+    parser.add_argument("--every", type=COUNT, default=1,
                         help="a /tf for every k-th joint state")
 
 
 def main(args: argparse.Namespace) -> int:
     urdf = urdf_path(args.urdf)
-    n = add_tf(args.bag, args.out, urdf, args.every)
+    damage: list[BagDamage] = []
+    n = add_tf(args.bag, args.out, urdf, args.every, damage)
+    for d in damage:
+        print(f"the bag is damaged: {d.text()}; copied up to there", file=sys.stderr)
     print(f"wrote {args.out}: the bag with {n} /tf messages from {JOINT_STATES} ({urdf.name})")
     return 0

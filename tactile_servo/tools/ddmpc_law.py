@@ -47,6 +47,7 @@ from tactile_servo.run.in_process import BottleChain
 from tactile_servo.run.lifecycle import run_overrides
 from tactile_servo.spec.bottle_nodes import ForearmIkParams, TactileFeaturesParams
 from tactile_servo.spec.experiment import Experiment, load_experiment, parse_sets
+from tactile_servo.spec.arguments import COUNT, POSITIVE, SECONDS
 
 __all__ = ["PLANT_SEEDS", "NO_PUSHES", "LawReport", "controller_of", "plant_step_response",
            "law_report", "add_arguments", "main"]
@@ -293,15 +294,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a DDMPC experiment file (default: bottle_ddmpc.yaml)")
     parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                         help="override a parameter (repeatable)")
-    parser.add_argument("--amplitude", type=float, default=0.005,
+    parser.add_argument("--amplitude", type=POSITIVE, default=0.005,
                         help="the input step [rad] (default 0.005)")
-    parser.add_argument("--plant-seeds", type=int, default=6,
+    parser.add_argument("--plant-seeds", type=COUNT, default=6,
                         help="paired runs the plant's step is averaged over (default 6)")
     parser.add_argument("--run", help="a run folder (bag or series) to fit the plant to "
                                       "(default: the experiment in process, no pushes)")
-    parser.add_argument("--run-duration", type=float, default=10.0,
+    parser.add_argument("--run-duration", type=SECONDS, default=10.0,
                         help="sim seconds of that run (default 10)")
-    parser.add_argument("--arx-order", type=int, default=10, help="the plant's ARX order")
+    parser.add_argument("--arx-order", type=COUNT, default=10, help="the plant's ARX order")
     parser.add_argument("--no-plant", action="store_true", help="skip the plant's step")
     parser.add_argument("--no-modes", action="store_true", help="skip the closed-loop modes")
     parser.add_argument("--out", help="folder for law.json and law.png")

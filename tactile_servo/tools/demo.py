@@ -22,13 +22,14 @@ from tactile_servo.core.bottle.features import centre_of_pressure
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.ros import topics
 from tactile_servo.run.processes import NodeProcess, isolate_ros_environment, wait_until
+from tactile_servo.spec.arguments import SECONDS
 
 __all__ = ["add_arguments", "main"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="demo_out", help="output folder (default demo_out)")
-    parser.add_argument("--duration", type=float, default=4.0,
+    parser.add_argument("--duration", type=SECONDS, default=4.0,
                         help="sim seconds (default 4)")
 
 

@@ -26,6 +26,7 @@ from tactile_servo.core.pad.path_jacobian import PathJacobian, fit_path_jacobian
 from tactile_servo.core.pad.tactile_jacobian import JacobianFile, initial_jacobian
 from tactile_servo.core.robot import pad_urdf_path
 from tactile_servo.paths import resolve_config_path
+from tactile_servo.spec.arguments import COUNT_OR_ZERO, METRES
 
 __all__ = ["fit_teach_jacobian", "fit_probe_pass", "add_arguments", "main"]
 
@@ -68,13 +69,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--columns-from", default="jacobians/start_region_all.npz",
                         help="the z and roll columns' Jacobian (default: the start region's "
                              "probes)")
-    parser.add_argument("--lag", type=int, default=10,
+    parser.add_argument("--lag", type=COUNT_OR_ZERO, default=10,
                         help="steps between the two ends of each motion (default 10: 1 mm "
                              "at the teach speed, well above the read-out noise)")
-    parser.add_argument("--window-m", type=float, default=None,
+    parser.add_argument("--window-m", type=METRES, default=None,
                         help="fit a probe pass per window: the half width along y [m] "
                              "(default: one Jacobian over the whole run)")
-    parser.add_argument("--spacing-m", type=float, default=0.0005,
+    parser.add_argument("--spacing-m", type=METRES, default=0.0005,
                         help="with --window-m: a window every this along y [m] "
                              "(default 0.5 mm)")
     parser.add_argument("--out", required=True, help="the .npz to write")

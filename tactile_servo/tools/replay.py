@@ -33,6 +33,7 @@ from tactile_servo.analysis.recording import read_description
 from tactile_servo.analysis.report import analyze_bag
 from tactile_servo.run.processes import isolate_ros_environment
 from tactile_servo.spec.experiment import nest_params, parse_sets
+from tactile_servo.spec.arguments import SECONDS
 
 __all__ = ["replay_nodes", "message_differences", "add_arguments", "main"]
 
@@ -141,7 +142,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="parameter override for a replayed node (YAML value), repeatable")
     parser.add_argument("--out", required=True,
                         help="folder for the new bag, replay.json, report")
-    parser.add_argument("--answer-timeout", type=float, default=2.0, metavar="S",
+    parser.add_argument("--answer-timeout", type=SECONDS, default=2.0, metavar="S",
                         help="longest wait for the outputs an input had in the recording "
                              "(default 2 s)")
 

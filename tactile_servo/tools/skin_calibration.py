@@ -6,6 +6,7 @@ import argparse
 
 from tactile_servo.core.skin_layout import SkinLayout, make_calibration
 from tactile_servo.paths import resolve_config_path
+from tactile_servo.spec.arguments import COUNT_OR_ZERO, SEED
 
 __all__ = ["add_arguments", "main"]
 
@@ -14,8 +15,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("action", choices=("calibrate",),
                         help="calibrate: write an emulated 3D-scan calibration file")
     parser.add_argument("--layout", default="skin/forearm_layout.yaml")
-    parser.add_argument("--seed", type=int, required=True)
-    parser.add_argument("--dead", type=int, default=3, help="number of dead tactels")
+    parser.add_argument("--seed", type=SEED, required=True)
+    parser.add_argument("--dead", type=COUNT_OR_ZERO, default=3, help="number of dead tactels")
     parser.add_argument("--out", required=True)
 
 

@@ -76,3 +76,45 @@ def test_writer_refuses_to_overwrite(tmp_path):
     write_some(tmp_path / "bag", n=1)
     with pytest.raises(FileExistsError):
         BagWriter(tmp_path / "bag")
+
+
+def test_a_file_that_is_no_recording_is_refused_naming_it(tmp_path):
+    from tactile_servo.ros.bag import BagError
+
+    (tmp_path / "bag").mkdir()
+    (tmp_path / "bag" / "bag_0.mcap").write_bytes(np.random.default_rng(3).bytes(100_000))
+    with pytest.raises(BagError, match="bag_0.mcap.*not an MCAP recording"):
+        list(read_messages(tmp_path / "bag"))
+
+
+def test_a_damaged_file_reads_up_to_the_damage_and_says_where(tmp_path):
+    """A flipped byte in a chunk fails its checksum: the messages before it are read, the
+    damage names the file and the offset; a sound file reports none."""
+    from mcap.reader import make_reader
+
+    from tactile_servo.ros.bag import metadata_counts
+
+    writer = BagWriter(tmp_path / "bag", flush_period_s=1e9)
+    writer.add_topic("/joint_states", "sensor_msgs/msg/JointState")
+    for k in range(60):
+        writer.write("/joint_states", serialize_message(JointState(position=[0.1 * k])), k)
+        if k % 20 == 19:
+            writer.flush()  # three chunks
+    writer.close()
+    damage = []
+    assert len(list(read_messages(tmp_path / "bag", damage=damage))) == 60 and damage == []
+    assert metadata_counts(tmp_path / "bag") == {"/joint_states": 60}
+    path = tmp_path / "bag" / "bag_0.mcap"
+    with open(path, "rb") as f:
+        second = make_reader(f).get_summary().chunk_indexes[1]
+    data = bytearray(path.read_bytes())
+    data[second.chunk_start_offset + second.chunk_length // 2] ^= 0xFF  # its compressed records
+    path.write_bytes(bytes(data))
+    got = list(read_messages(tmp_path / "bag", damage=damage))
+    assert 0 < len(got) < 60 and [m.log_time_ns for m in got] == list(range(len(got)))
+    assert len(damage) == 1 and damage[0].messages == len(got)
+    assert damage[0].file.endswith("bag_0.mcap") and damage[0].offset > 0
+    for order in (False, True):  # in log-time order through the summary, the same rule
+        damage = []
+        n = len(list(read_messages(tmp_path / "bag", log_time_order=order, damage=damage)))
+        assert n < 60 and len(damage) == 1

@@ -22,7 +22,7 @@ PACKAGES = ("tactile_servo", "sim_bridge")
 LAYERS = ["tactile_servo.paths", "tactile_servo.core", "tactile_servo.ros", "tactile_servo.spec",
           "sim_bridge", "tactile_servo.analysis", "tactile_servo.nodes", "tactile_servo.run",
           "tactile_servo.studies", "tactile_servo.bench", "tactile_servo.tools",
-          "tactile_servo.cli"]
+          "tactile_servo.reproduce", "tactile_servo.cli"]
 # what ROS is: rclpy and the interface packages it talks in (from the ros extra)
 ROS = ("rclpy", "rcl_interfaces", "builtin_interfaces", "std_msgs", "sensor_msgs",
        "geometry_msgs", "nav_msgs", "diagnostic_msgs", "trajectory_msgs", "visualization_msgs",
@@ -224,7 +224,7 @@ ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "pyyaml": "py
                "tqdm": "python3-tqdm", "dask[distributed]": None, "optuna": None,
                "foxglove-sdk": None, "rosbags": "python3-rosbags-pip",
                "pytest": "python3-pytest", "mcap-ros2-support": None,
-               "websockets": "python3-websockets",
+               "hypothesis": "python3-hypothesis", "websockets": "python3-websockets",
                "colcon-common-extensions": "python3-colcon-common-extensions", "osqp": None,
                "cvxpy": "python3-cvxpy-pip", "threadpoolctl": None}
 

@@ -346,7 +346,8 @@ def test_metrics_from_the_bag_alone_equal_the_live_ones(tmp_path, graph_run, nam
 
 def test_a_bag_cut_short_is_analysed_as_far_as_it_goes(tmp_path, graph_run):
     """The bag file cut at 60 % of its bytes, as a killed recorder leaves it (no summary, no
-    metadata.yaml): the analysis covers what is there and says where it ends."""
+    metadata.yaml): the analysis covers what is there, says where it ends, and leaves what it
+    cannot decide unknown."""
     from tactile_servo.analysis.report import analyze_bag
 
     out, live = graph_run("bottle_pid")
@@ -358,6 +359,44 @@ def test_a_bag_cut_short_is_analysed_as_far_as_it_goes(tmp_path, graph_run):
     assert metrics["message_counts"]["/skin/frame"] < live["message_counts"]["/skin/frame"]
     page = (tmp_path / "report" / "report.html").read_text()
     assert f"ends at sim time {metrics['bag_ends_s']:.3f} s of 3 s" in page
+    # what the bag cannot decide is unknown, in words; time on the skin is what it covers
+    assert live["bottle_fell"] is False and metrics["bottle_fell"] is None
+    assert "no fall up to there" in metrics["unknown"]["bottle_fell"]
+    assert "<code>bottle_fell</code>: unknown" in page
+    assert metrics["time_on_skin_s"] <= metrics["bag_ends_s"] < live["time_on_skin_s"]
+    assert "is unreadable from byte" in " ".join(metrics["bag_damaged"]["where"])
+
+
+def test_damaged_copies_of_a_recorded_bag_are_refused_in_one_line_or_analysed_honestly(
+        graph_run):
+    """The fast form of ``tactile-servo bench fuzz-bags``: copies of a recorded run's bag cut,
+    with flipped bytes, reordered chunks and stamps out of order; no outcome contradicts the
+    untouched run's (each is right or unknown), no traceback."""
+    from tactile_servo.bench.fuzz_bags import MUTATIONS, fuzz_bags
+
+    out, live = graph_run("bottle_pid")
+    counts = fuzz_bags(out / "bag", cases=48, seed=7, progress=False)
+    assert counts.false == 0 and counts.tracebacks == 0, counts.examples
+    assert counts.cases == 48 and set(counts.per_mutation) == set(MUTATIONS)
+    assert counts.honest > 0 and counts.refused > 0  # both kinds of answer were exercised
+
+
+def test_add_tf_on_damaged_bags_copies_what_is_sound_or_refuses_in_one_line(
+        tmp_path, graph_run, capsys):
+    import numpy as np
+
+    from tactile_servo.bench.fuzz_bags import MUTATIONS, mutate
+    from tactile_servo.cli import main as cli_main
+
+    out, _ = graph_run("bottle_pid")
+    rng = np.random.default_rng(11)
+    for k in range(12):
+        case = tmp_path / f"case-{k}"
+        mutate(out / "bag", MUTATIONS[k % len(MUTATIONS)], rng, case)
+        code = cli_main(["add-tf", str(case), "--out", str(tmp_path / f"tf-{k}")])
+        err = [line for line in capsys.readouterr().err.splitlines()
+               if line.startswith("tactile-servo ")]
+        assert code == 0 or (code == 2 and len(err) == 1), (k, code, err)
 
 
 def test_replaying_nodes_on_a_bag_gives_their_recorded_outputs_until_a_parameter_changes(

@@ -131,6 +131,11 @@ class Dataset:
                    fields["eps_bar"], str(fields["source"]), quality)
 
 
+# the cost's weights: squared in the QP, so a weight near the float range overflows it; far
+# beyond any tuned value (the tuner's DDMPC space, studies/tune.py: up to 1e7)
+WEIGHT_MAX = 1e9
+
+
 @dataclass
 class DdmpcConfig:
     horizon: int = param(50, "prediction horizon L (samples)", low=1, high=2000, integer=True)
@@ -138,22 +143,25 @@ class DdmpcConfig:
                              low=2, high=100000, integer=True)
     # weights act on outputs normalised by y_scale and on inputs normalised by input_scale_rad
     # (dimensionless); chosen on the bottle (README)
-    q_position: float = param(1.0, "Q weight of the normalised position error", low=0.0)
-    q_velocity: float = param(0.1, "Q weight of the normalised velocity error", low=0.0)
+    q_position: float = param(1.0, "Q weight of the normalised position error", low=0.0,
+                              high=WEIGHT_MAX)
+    q_velocity: float = param(0.1, "Q weight of the normalised velocity error", low=0.0,
+                              high=WEIGHT_MAX)
     input_scale_rad: float = param(
         0.01, "normalisation of the input in the cost and the QP: R weighs u / input_scale_rad, "
         "as Q weighs the normalised outputs; 1: the paper's cost as written (R on u in rad, "
         "where R of order 1 is about 1e-4 of the output terms)", unit="rad", low=1e-6,
         high=1.0)
-    r_input: float = param(0.1, "weight R of the normalised input's deviation from u^s", low=0.0)
+    r_input: float = param(0.1, "weight R of the normalised input's deviation from u^s",
+                           low=0.0, high=WEIGHT_MAX)
     r_input_change: float = param(
         0.0, "weight of the normalised input's change between samples, sum over k = 0..L-1 of "
         "|u_k - u_k-1|^2 (u_-1: the input in force), beyond the paper; 0: the paper's cost",
-        low=0.0)
+        low=0.0, high=WEIGHT_MAX)
     lambda_h: float = param(1000.0, "lambda_h: regularisation of h (times the normalised "
-                            "eps_bar)", low=0.0)
+                            "eps_bar)", low=0.0, high=WEIGHT_MAX)
     lambda_sigma: float = param(1.0e3, "lambda_sigma: penalty of the (normalised) slack",
-                                low=0.0)
+                                low=0.0, high=WEIGHT_MAX)
     u_max_rad: float = param(0.25, "input box |alpha| <= u_max", unit="rad", low=0.0, high=1.5)
     du_max_rad: float = param(0.0133, "input rate |alpha_k - alpha_k-1| <= du_max per sample "
                               "(0.0133 at 150 Hz: the PID's 2 rad/s)", unit="rad", low=0.0,
