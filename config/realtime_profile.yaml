@@ -9,17 +9,22 @@
 layout: chain
 intra_process: true
 
+# round robin, not fifo: threads of one priority on one CPU take turns (100 ms slices), so a
+# middleware thread that spins cannot starve the executor beside it or a peer process on its
+# CPU (seen with fifo: a run that never connected, a simulator that never exited; no
+# difference in a healthy run: docs/realtime.md)
+
 # the controller chain (features, controller, IK, the teacher): first on the machine, on a CPU
 # of its own (beside the simulator's, it missed 3 to 10 times fewer frames: docs/realtime.md)
 control:
-  policy: fifo
+  policy: rr
   priority: 80
   lock_memory: true
   cpu_affinity: [1]
 
 # the simulator (on a real robot, the skin driver): next, on the other CPU
 simulator:
-  policy: fifo
+  policy: rr
   priority: 70
   lock_memory: true
   cpu_affinity: [0]

@@ -143,8 +143,14 @@ def run_graph(plan: RunPlan, out: str | Path, runner: Runner, sets: list[str] = 
                     _pin(procs, sim, pin_simulator, cpus)
             watch.follow_clock(duration, progress)
             faults = ProcessFaults(exp, watch, procs, overrides, out / "logs")
+            stall = _StallWatch(run.stall_timeout_s)
             while procs[sim].poll() is None:
                 watch.spin(0.05 if faults.idle else 0.002)
+                if stall.stalled(watch.sim_time):
+                    _fail(procs, f"sim time stood at {watch.sim_time:.3f} s for "
+                                 f"{run.stall_timeout_s:g} s of wall time with the simulator "
+                                 f"running (experiment.stall_timeout_s): a node is stuck; "
+                                 f"logs in {out / 'logs'}")
                 faults.inject()
                 for name, proc in procs.items():
                     if name != sim and name not in faults.down:
@@ -262,6 +268,21 @@ def _all_running(procs: dict[str, NodeProcess]) -> bool:
     for name, proc in procs.items():
         proc.check_running(name)
     return False
+
+
+class _StallWatch:
+    """Whether sim time has stood still for ``timeout_s`` of wall time (from the first call)."""
+
+    def __init__(self, timeout_s: float):
+        self.timeout_s = timeout_s
+        self.sim_time = -1.0
+        self.since = time.monotonic()
+
+    def stalled(self, sim_time: float) -> bool:
+        now = time.monotonic()
+        if sim_time != self.sim_time:
+            self.sim_time, self.since = sim_time, now
+        return now - self.since > self.timeout_s
 
 
 def _fail(procs: dict[str, NodeProcess], message: str):

@@ -148,6 +148,11 @@ class ExperimentConfig:
     process_faults: list[str] = param(
         [], "fault injection by the runner: 'node@T' kills the node (SIGKILL) at sim time T, "
         "'node@T+R' restarts it R wall seconds later (every node its own process only)")
+    stall_timeout_s: float = param(
+        60.0, "the runner stops a run (an error naming the sim time) whose simulator is alive "
+        "but whose sim time has not advanced for this long: a stuck node instead of a hang "
+        "(above the simulator's own clock.start_timeout_s, whose error says more)",
+        unit="s", low=1.0)
     analysis: AnalysisConfig = field(default_factory=AnalysisConfig)
     dataset: DatasetCutConfig = field(default_factory=DatasetCutConfig)
     demonstration: DemonstrationCutConfig = field(default_factory=DemonstrationCutConfig)

@@ -22,17 +22,24 @@ from tqdm import tqdm
 
 from tactile_servo.nodes.registry import node_class
 from tactile_servo.ros import topics
-from tactile_servo.ros.bag import (BagWriter, bag_topics, leading_stamp, message_class,
-                                   qos_profile, read_messages, stamp_ns)
+from tactile_servo.ros.bag import (BagError, BagWriter, bag_topics, leading_stamp,
+                                   message_class, qos_profile, read_messages, stamp_ns)
 from tactile_servo.ros.codecs import STAMP_LABEL
 from tactile_servo.ros.params import reject_unknown_parameters
 from tactile_servo.ros.qos import qos_from_offered
 from tactile_servo.spec.run_description import RunDescription
 
-__all__ = ["LockstepFeeder"]
+__all__ = ["LockstepFeeder", "ReplayStalled", "STALLED_INPUTS"]
 
 NOT_OUTPUTS = {topics.ROSOUT, topics.PARAMETER_EVENTS, topics.DIAGNOSTICS}  # logs, status
 DISCOVERY_TIMEOUT_S = 30.0
+# inputs in a row whose answers all timed out: the nodes have stopped answering (each such
+# input costs the whole answer timeout, so a bag's remaining thousands would take hours)
+STALLED_INPUTS = 20
+
+
+class ReplayStalled(RuntimeError):
+    """The replayed nodes answered none of :data:`STALLED_INPUTS` inputs in a row."""
 
 
 class LockstepFeeder:
@@ -87,9 +94,12 @@ class LockstepFeeder:
         """Feed the bag; write ``target`` (the bag with the outputs replaced). Returns the
         recorded and the replayed outputs (deserialised, per topic) and the shortfalls."""
         recorded = {t: [] for t in self.outputs}
+        order = _InputOrder(self.bag)
         for m in read_messages(self.bag):
             if m.topic in recorded:
                 recorded[m.topic].append(m.data)
+            elif m.topic in self.publishers:
+                order.check(m)
         answers = _Answers(recorded, self.types)
         writer = BagWriter(target)
         in_bag = self.bag_topics
@@ -105,17 +115,30 @@ class LockstepFeeder:
                    desc="replay", disable=not progress)
         log_ns = 0
 
+        unanswered = 0  # inputs in a row whose answers timed out
+
         def settle(expected: dict[str, int]) -> None:
             """Until the outputs have ``expected`` messages (or the timeout); the new ones go
             into the new bag at the current log time."""
+            nonlocal unanswered
             deadline = time.monotonic() + answer_timeout_s
+            before = sum(len(v) for v in self.received.values())
             while any(len(self.received[t]) < n for t, n in expected.items()):
                 if time.monotonic() > deadline:
                     for t, n in expected.items():
                         if len(self.received[t]) < n:
                             shortfalls[t] = shortfalls.get(t, 0) + 1
+                    got = sum(len(v) for v in self.received.values()) > before
+                    unanswered = 0 if got else unanswered + 1
+                    if unanswered >= STALLED_INPUTS:
+                        raise ReplayStalled(
+                            f"the replayed nodes answered none of {STALLED_INPUTS} inputs in a "
+                            f"row within {answer_timeout_s:g} s each: replay stopped; answers "
+                            f"missing so far {shortfalls} (the new bag holds what came)")
                     break
                 self.executor.spin_once(timeout_sec=0.002)
+            else:
+                unanswered = 0
             self.executor.spin_once(timeout_sec=0.0)
             for t in self.outputs:
                 for data in self.received[t][written[t]:]:
@@ -184,6 +207,30 @@ def record_stamps_ns(type_name: str, messages: list[bytes]) -> np.ndarray | None
                for m in decoded):
         return None
     return np.array([round(m.data[0] * 1e9) for m in decoded], dtype=np.int64)
+
+
+class _InputOrder:
+    """Lockstep feeds an input once the outputs stamped before it have come: a stamped input
+    whose stamps go backwards would wait for answers to inputs not yet fed, so such a bag is
+    refused (:class:`~tactile_servo.ros.bag.BagError`, naming the topic)."""
+
+    def __init__(self, bag: Path):
+        self.bag = bag
+        self.latest: dict[str, int] = {}
+        self.counts: dict[str, int] = {}
+        self.stamped: dict[str, bool] = {}
+
+    def check(self, m) -> None:
+        self.counts[m.topic] = self.counts.get(m.topic, 0) + 1
+        if not self.stamped.setdefault(m.type, leading_stamp(m.type)):
+            return
+        stamp = stamp_ns(m.data)
+        if stamp < self.latest.get(m.topic, -1):
+            raise BagError(self.bag, f"the stamps of {m.topic} go backwards at its message "
+                           f"{self.counts[m.topic]} ({stamp} ns after "
+                           f"{self.latest[m.topic]} ns): a lockstep replay feeds inputs in "
+                           f"stamp order")
+        self.latest[m.topic] = stamp
 
 
 class _Answers:

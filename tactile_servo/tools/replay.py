@@ -8,7 +8,9 @@ from the bag in its order, and their outputs are recorded. Lockstep: before each
 out, the outputs the recording had before it must have come (or ``--answer-timeout`` passed, a
 shortfall the report counts), so the nodes see the inputs exactly as paced as in the run, at
 any machine speed. With the simulator not among them the loop is open: a controller answers
-the recorded features, whatever it commands.
+the recorded features, whatever it commands. A bag whose input stamps go backwards is refused
+(lockstep needs their order); nodes that stop answering (``STALLED_INPUTS`` inputs in a row,
+:mod:`tactile_servo.tools.lockstep_feeder`) stop the replay with exit code 1.
 
 Writes ``DIR/bag`` (the original bag with the named nodes' outputs replaced by the new ones and
 the description updated, so ``tactile-servo analyze`` reads it), ``DIR/replay.json`` (per
@@ -148,9 +150,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from tactile_servo.tools.lockstep_feeder import ReplayStalled  # rclpy: replaying needs it
+
     names = [n for n in args.nodes.split(",") if n]
     t0 = time.monotonic()
-    report = replay_nodes(args.bag, names, args.out, args.set, args.answer_timeout)
+    try:
+        report = replay_nodes(args.bag, names, args.out, args.set, args.answer_timeout)
+    except ReplayStalled as exc:
+        print(f"tactile-servo replay: {exc}", file=sys.stderr)
+        return 1
     print(f"replayed {', '.join(names)} on {args.bag} in {time.monotonic() - t0:.1f} s "
           f"(inputs: {', '.join(report['inputs'])})")
     for topic, d in report["topics"].items():

@@ -207,3 +207,24 @@ def test_a_lift_window_is_neither_a_fall_nor_an_error():
     excused = compute_metrics(**common, excused_windows_s=[(1.0, 1.8)])
     assert plain.bottle_fell and not excused.bottle_fell
     assert excused.rms_position_error_m == 0.0
+
+
+def test_the_runner_calls_a_run_stuck_once_sim_time_stands_still_for_the_stall_timeout(
+        monkeypatch):
+    """The runner's stall watch: sim time that moves keeps it quiet however slowly it moves;
+    sim time that stands still for longer than ``experiment.stall_timeout_s`` of wall time is
+    a stuck run (a node spinning at real-time priority once left a run waiting for good)."""
+    from tactile_servo.run import graph
+
+    now = [100.0]
+    monkeypatch.setattr(graph.time, "monotonic", lambda: now[0])
+    watch = graph._StallWatch(60.0)
+    for k in range(10):  # slow but moving: a frame every 50 s of wall time
+        now[0] += 50.0
+        assert not watch.stalled(0.004 * k)
+    last = 0.004 * 9
+    now[0] += 59.0
+    assert not watch.stalled(last)  # 59 s at the same sim time
+    now[0] += 2.0
+    assert watch.stalled(last)  # 61 s
+    assert not watch.stalled(last + 0.004)  # moving again
