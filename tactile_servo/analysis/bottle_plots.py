@@ -54,7 +54,8 @@ def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path,
         for start, end, _ in spans:
             ax.axvspan(start, max(end, start + 0.02), color="C3", alpha=0.15, lw=0)
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
+        if ax.get_legend_handles_labels()[0]:  # a bag cut before a panel's first sample: none
+            ax.legend(loc="upper right", fontsize=8)
     for start, _, kind in spans:
         axes[0].annotate(kind, (start, 1.0), xycoords=("data", "axes fraction"), fontsize=7,
                          color="C3", va="top", rotation=90)

@@ -51,7 +51,7 @@ def velocity_noise(s: BottleSeries, fir_order: int = 31, cutoff_hz: float = 10.0
     edges = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(int), [0]])))
     for a, b in zip(edges[::2], edges[1::2]):  # each stretch in contact: [a, b)
         t, c = t_all[a:b], c_all[a:b]
-        if len(t) < fir_order + 2:
+        if len(t) < fir_order + 2 or np.any(np.diff(t) <= 0.0):  # too short, or stamps unsound
             continue
         raw = np.diff(c) / np.diff(t)
         mid = 0.5 * (t[1:] + t[:-1])
@@ -59,6 +59,8 @@ def velocity_noise(s: BottleSeries, fir_order: int = 31, cutoff_hz: float = 10.0
         fir_raw = np.convolve(raw, taps)[:len(raw)]
         fir_true = np.convolve(true, taps)[:len(true)]
         use = (np.arange(len(raw)) >= fir_order) & (mid >= start_s)
+        if not use.any():  # all of it before start_s (a bag cut short)
+            continue
         ts.append(mid[use]); vt.append(true[use]); vr.append(raw[use])
         vf.append(np.stack([fir_raw[use], fir_true[use]]))
     if not ts:

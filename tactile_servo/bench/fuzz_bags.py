@@ -5,7 +5,7 @@ Each case is the recorded bag ``BAG`` (a run's rosbag2 folder) made worse one wa
 (:data:`MUTATIONS`): cut at a random byte; a few bytes flipped anywhere; its chunks put in
 another order; header stamps of some messages moved out of order or duplicated. The case is
 analysed as ``tactile-servo analyze`` does (:func:`tactile_servo.analysis.report.analyze_bag`,
-without figures) and judged against the untouched bag's analysis (:func:`false_outcomes`):
+its figures and report page included unless ``--no-report``) and judged against the untouched bag's analysis (:func:`false_outcomes`):
 
 * **refused**: a user error (exit 2 at the command line) whose message is one line;
 * **honest**: metrics whose every outcome (a fall, a completion, whether each push settled) is
@@ -69,9 +69,8 @@ def _chunk_spans(data: bytes) -> list[tuple[int, int]]:
     """(start, end) of each chunk with the records after it up to the next chunk."""
     summary = make_reader(io.BytesIO(data)).get_summary()
     starts = sorted(c.chunk_start_offset for c in summary.chunk_indexes)
-    data_end = summary.statistics and max(c.chunk_start_offset + c.chunk_length
-                                          for c in summary.chunk_indexes)
-    ends = starts[1:] + [int(data_end)]
+    data_end = max(c.chunk_start_offset + c.chunk_length for c in summary.chunk_indexes)
+    ends = starts[1:] + [data_end]
     return list(zip(starts, ends))
 
 
@@ -149,8 +148,9 @@ def _one_line(exc: BaseException) -> bool:
 
 
 def fuzz_bags(bag: str | Path, cases: int, seed: int = 0, progress: bool = True,
-              mutations: tuple[str, ...] = MUTATIONS) -> FuzzCounts:
-    """``cases`` damaged copies of ``bag`` analysed and judged (module docstring)."""
+              mutations: tuple[str, ...] = MUTATIONS, report: bool = True) -> FuzzCounts:
+    """``cases`` damaged copies of ``bag`` analysed and judged (module docstring); with
+    ``report``, each as ``tactile-servo analyze`` does it, its figures and page included."""
     bag = Path(bag)
     truth = analyze_bag(bag, None)
     rng = np.random.default_rng(seed)
@@ -161,7 +161,7 @@ def fuzz_bags(bag: str | Path, cases: int, seed: int = 0, progress: bool = True,
             case = Path(tmp) / f"case-{k}"
             mutate(bag, kind, rng, case)
             try:
-                got = analyze_bag(case, None)
+                got = analyze_bag(case, case / "report" if report else None)
             except USER_ERRORS as exc:
                 if _one_line(exc):
                     counts.add(kind, "refused")
@@ -181,10 +181,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cases", type=COUNT, default=500, help="damaged copies (default 500)")
     parser.add_argument("--seed", type=SEED, default=0, help="the mutations' seed")
     parser.add_argument("--json", help="write the counts to this JSON file")
+    parser.add_argument("--no-report", action="store_true",
+                        help="metrics only: no figures or report page per case (faster)")
 
 
 def main(args: argparse.Namespace) -> int:
-    counts = fuzz_bags(args.bag, args.cases, args.seed)
+    counts = fuzz_bags(args.bag, args.cases, args.seed, report=not args.no_report)
     print(f"{counts.cases} damaged bags: {counts.refused} refused in one line, "
           f"{counts.honest} honest, {counts.false} false outcomes, {counts.tracebacks} "
           f"tracebacks")

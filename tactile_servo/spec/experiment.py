@@ -291,10 +291,17 @@ def _sections(doc: Any, path: Path) -> tuple[dict, dict]:
         raise ConfigError(f"{path}: experiment", None, "an 'experiment:' section")
     sections = {}
     for name, sec in doc.items():
-        if sec is not None and not isinstance(sec, dict) or not isinstance(
-                (sec or {}).get("ros__parameters") or {}, dict):
-            raise ConfigError(f"{path}: {name}", None, f"a '{name}: ros__parameters:' mapping")
-        sections[name] = flatten_params((sec or {}).get("ros__parameters") or {})
+        # as rcl reads a parameter file: a node's section holds ros__parameters and nothing
+        # else, and that is a mapping (or empty)
+        params = sec.get("ros__parameters") if isinstance(sec, dict) else None
+        if sec is not None and (not isinstance(sec, dict) or set(sec) - {"ros__parameters"}) \
+                or params is not None and not isinstance(params, dict):
+            # what is wrong: its keys, or what ros__parameters holds
+            shown = (sorted(sec) if set(sec) - {"ros__parameters"} else params) \
+                if isinstance(sec, dict) else sec
+            raise ConfigError(f"{path}: {name}", shown, f"a '{name}: ros__parameters:' mapping "
+                              f"and nothing else")
+        sections[name] = flatten_params(params or {})
     return sections.pop("experiment"), sections
 
 

@@ -22,7 +22,7 @@ from tqdm import tqdm
 
 from tactile_servo.nodes.registry import node_class
 from tactile_servo.ros import topics
-from tactile_servo.ros.bag import (BagError, BagWriter, bag_topics, leading_stamp,
+from tactile_servo.ros.bag import (BagDamage, BagError, BagWriter, bag_topics, leading_stamp,
                                    message_class, qos_profile, read_messages, stamp_ns)
 from tactile_servo.ros.codecs import STAMP_LABEL
 from tactile_servo.ros.params import reject_unknown_parameters
@@ -33,13 +33,14 @@ __all__ = ["LockstepFeeder", "ReplayStalled", "STALLED_INPUTS"]
 
 NOT_OUTPUTS = {topics.ROSOUT, topics.PARAMETER_EVENTS, topics.DIAGNOSTICS}  # logs, status
 DISCOVERY_TIMEOUT_S = 30.0
-# inputs in a row whose answers all timed out: the nodes have stopped answering (each such
-# input costs the whole answer timeout, so a bag's remaining thousands would take hours)
+# inputs in a row whose answers timed out: the replay cannot go on in lockstep (each such
+# input costs the whole answer timeout, so a bag's remaining thousands would take hours; a
+# sound replay has none)
 STALLED_INPUTS = 20
 
 
 class ReplayStalled(RuntimeError):
-    """The replayed nodes answered none of :data:`STALLED_INPUTS` inputs in a row."""
+    """:data:`STALLED_INPUTS` inputs in a row lacked their answers."""
 
 
 class LockstepFeeder:
@@ -95,7 +96,8 @@ class LockstepFeeder:
         recorded and the replayed outputs (deserialised, per topic) and the shortfalls."""
         recorded = {t: [] for t in self.outputs}
         order = _InputOrder(self.bag)
-        for m in read_messages(self.bag):
+        self.damage: list[BagDamage] = []  # where the bag stops being readable: fed up to there
+        for m in read_messages(self.bag, damage=self.damage):
             if m.topic in recorded:
                 recorded[m.topic].append(m.data)
             elif m.topic in self.publishers:
@@ -122,19 +124,18 @@ class LockstepFeeder:
             into the new bag at the current log time."""
             nonlocal unanswered
             deadline = time.monotonic() + answer_timeout_s
-            before = sum(len(v) for v in self.received.values())
             while any(len(self.received[t]) < n for t, n in expected.items()):
                 if time.monotonic() > deadline:
                     for t, n in expected.items():
                         if len(self.received[t]) < n:
                             shortfalls[t] = shortfalls.get(t, 0) + 1
-                    got = sum(len(v) for v in self.received.values()) > before
-                    unanswered = 0 if got else unanswered + 1
+                    unanswered += 1
                     if unanswered >= STALLED_INPUTS:
                         raise ReplayStalled(
-                            f"the replayed nodes answered none of {STALLED_INPUTS} inputs in a "
-                            f"row within {answer_timeout_s:g} s each: replay stopped; answers "
-                            f"missing so far {shortfalls} (the new bag holds what came)")
+                            f"{STALLED_INPUTS} inputs in a row lacked the answers the "
+                            f"recording had within {answer_timeout_s:g} s each (the nodes stopped "
+                            f"answering, or the recording's stamps do not fit its inputs): "
+                            f"replay stopped; answers missing {shortfalls}")
                     break
                 self.executor.spin_once(timeout_sec=0.002)
             else:

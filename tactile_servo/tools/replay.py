@@ -8,7 +8,8 @@ from the bag in its order, and their outputs are recorded. Lockstep: before each
 out, the outputs the recording had before it must have come (or ``--answer-timeout`` passed, a
 shortfall the report counts), so the nodes see the inputs exactly as paced as in the run, at
 any machine speed. With the simulator not among them the loop is open: a controller answers
-the recorded features, whatever it commands. A bag whose input stamps go backwards is refused
+the recorded features, whatever it commands. A damaged bag is replayed up to where it stops
+being readable (``bag_damaged`` in the report). A bag whose input stamps go backwards is refused
 (lockstep needs their order); nodes that stop answering (``STALLED_INPUTS`` inputs in a row,
 :mod:`tactile_servo.tools.lockstep_feeder`) stop the replay with exit code 1.
 
@@ -128,6 +129,7 @@ def replay_nodes(bag: str | Path, names: list[str], out: str | Path, sets: list[
             out / "bag", replace(desc, overrides=overrides), answer_timeout_s, progress)
     report = {"bag": str(bag), "nodes": names, "sets": list(sets),
               "inputs": feeder.inputs, "answer_timeouts": shortfalls,
+              "bag_damaged": [d.text() for d in feeder.damage],
               "topics": {t: message_differences(recorded.get(t, []), replayed.get(t, []))
                          for t in feeder.outputs}}
     (out / "replay.json").write_text(json.dumps(report, indent=2, default=str))
@@ -165,6 +167,8 @@ def main(args: argparse.Namespace) -> int:
         worst = ", ".join(f"{k} {v:.3g}" for k, v in list(d["max_abs_difference"].items())[:3])
         print(f"  {topic}: {d['replayed']} replayed of {d['recorded']} recorded, "
               f"{d['equal']} equal" + (f"; largest differences: {worst}" if worst else ""))
+    for text in report["bag_damaged"]:
+        print(f"  the bag is damaged: {text}; replayed what comes before", file=sys.stderr)
     if report["answer_timeouts"]:
         print(f"  answers that did not come within {args.answer_timeout:g} s: "
               f"{report['answer_timeouts']}", file=sys.stderr)

@@ -140,19 +140,20 @@ def test_solver_failure_and_time_budget_fall_back_to_the_last_plan(solver):
     rng = np.random.default_rng(4)
     data, system = dataset(rng, eps=0.01)
     base = dict(horizon=10, data_length=120, du_max_rad=0.02, u_max_rad=0.1, solver=solver)
-    # a budget no solve misses, even on a loaded machine: the first plan is solved in time
-    ctrl = Ddmpc(data, DdmpcConfig(**base, time_budget_s=10.0), [0.0], [0.0, 0.0])
+    ctrl = Ddmpc(data, DdmpcConfig(**base, time_budget_s=0.003), [0.0], [0.0, 0.0])
+    ticks = iter(np.arange(0.0, 100.0, 0.001))  # the solve's clock: each solve takes 1 ms
+    ctrl.clock = lambda: next(ticks)
     u_past, y_past = np.zeros(3), np.full((3, 2), 0.3)
     first = ctrl.step(u_past, y_past)
     assert first.ok and first.status is StepStatus.SOLVED
     assert first.solver_status == SOLVED[solver]
     plan = first.planned_u[:, 0]
-    ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5)  # no solve is that fast
+    ctrl.config = DdmpcConfig(**base, time_budget_s=5e-4)  # under the 1 ms a solve takes
     late = ctrl.step(np.full(3, first.u[0]), y_past)
     assert not late.ok and late.status is StepStatus.FALLBACK_OVER_TIME_BUDGET
     assert late.solver_status == SOLVED[solver]  # solved, but too late
     assert late.u[0] == pytest.approx(np.clip(plan[1], first.u[0] - 0.02, first.u[0] + 0.02))
-    ctrl.config = DdmpcConfig(**base, time_budget_s=1e-5, enforce_time_budget=False)
+    ctrl.config = DdmpcConfig(**base, time_budget_s=5e-4, enforce_time_budget=False)
     used = ctrl.step(np.full(3, late.u[0]), y_past)
     assert used.ok and used.status is StepStatus.SOLVED_OVER_TIME_BUDGET
     failing = Ddmpc(data, DdmpcConfig(**base, max_iter=1), [0.0], [0.0, 0.0])

@@ -54,7 +54,7 @@ def _required(parser, tmp: Path) -> list[str]:
         if a.option_strings and a.required:
             argv += [a.option_strings[0]] + _placeholder(a, tmp)
         elif not a.option_strings and a.dest != "help" and a.nargs != 0:
-            argv += _placeholder(a, tmp) * (1 if a.nargs in (None, "?") else 1)
+            argv += _placeholder(a, tmp)
     return argv
 
 
@@ -162,3 +162,25 @@ def test_a_mutated_experiment_file_runs_or_is_refused_in_one_line(tmp_path, caps
         assert (tmp_path / "run" / "metrics.json").is_file()
     else:
         assert code == 2 and len(errors) == 1, captured.err[-2000:]
+
+
+@pytest.mark.parametrize("section, named", [
+    ("experiment:\n  ros__parameters:\n    extends: experiments/bottle_pid.yaml\n"
+     "  ros__parameters_extra: abc\n", "experiment"),
+    ("bottle_sim:\n  ros__parameters: []\n", "bottle_sim"),
+    ("bottle_sim: 3\n", "bottle_sim"),
+])
+def test_a_node_section_that_is_not_only_its_parameters_is_refused_naming_it(
+        tmp_path, capsys, section, named):
+    """What rcl would refuse in a parameter file: a key beside ``ros__parameters`` (it reads as
+    a namespace with a value), or parameters that are no mapping. A run would otherwise go on
+    without them, silently."""
+    head = "" if section.startswith("experiment") else \
+        "experiment:\n  ros__parameters:\n    extends: experiments/bottle_pid.yaml\n"
+    path = tmp_path / "bad.yaml"
+    path.write_text(head + section)
+    code = cli_main(["experiment", str(path), "--driver", "in-process", "--duration", "0.1",
+                     "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and f"bad.yaml: {named}'" in err[0], err
+    assert not (tmp_path / "run" / "metrics.json").exists()

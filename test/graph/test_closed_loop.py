@@ -1,5 +1,7 @@
 """The closed loop as a ROS graph (every node its own process), lockstep: tactile-servo experiment."""
 import json
+import struct
+import sys
 
 import numpy as np
 import pytest
@@ -397,6 +399,75 @@ def test_add_tf_on_damaged_bags_copies_what_is_sound_or_refuses_in_one_line(
         err = [line for line in capsys.readouterr().err.splitlines()
                if line.startswith("tactile-servo ")]
         assert code == 0 or (code == 2 and len(err) == 1), (k, code, err)
+
+
+def test_replay_on_damaged_copies_of_a_bag_replays_what_is_sound_or_refuses_in_one_line(
+        tmp_path, graph_run):
+    """``tactile-servo replay`` (a process of its own, as a user runs it) on copies of a bag
+    cut, flipped, with chunks reordered and stamps out of order: it replays the readable part
+    (saying where the bag is damaged) with every replayed message equal to the recorded one,
+    or refuses in one line (exit 2: stamps of an input going backwards, no description)."""
+    import subprocess
+
+    import numpy as np
+
+    from tactile_servo.bench.fuzz_bags import MUTATIONS, mutate
+
+    out, _ = graph_run("bottle_pid")
+    rng = np.random.default_rng(5)
+    answers = {"replayed": 0, "refused": 0}
+    for k in range(8):
+        kind = MUTATIONS[k % len(MUTATIONS)]
+        case, target = tmp_path / f"case-{k}", tmp_path / f"replay-{k}"
+        mutate(out / "bag", kind, rng, case)
+        # the timeout only keeps a hang from hanging the suite: a replay here takes seconds
+        result = subprocess.run([sys.executable, "-m", "tactile_servo.cli", "replay", str(case),
+                                 "--nodes", "tactile_features", "--out", str(target),
+                                 "--answer-timeout", "0.5"],
+                                capture_output=True, text=True, timeout=600)
+        said = [line for line in result.stderr.splitlines() if line.startswith("tactile-servo")]
+        if result.returncode == 2:
+            assert len(said) == 1 and "Traceback" not in result.stderr, (k, kind, result.stderr)
+            answers["refused"] += 1
+            continue
+        assert result.returncode == 0, (k, kind, result.stderr[-2000:])
+        report = json.loads((target / "replay.json").read_text())
+        assert report["answer_timeouts"] == {}, (k, kind)
+        features = report["topics"]["/tactile/features"]
+        assert features["equal"] == features["recorded"] == features["replayed"], (k, kind)
+        assert bool(report["bag_damaged"]) == ("the bag is damaged" in result.stderr)
+        answers["replayed"] += 1
+    assert answers["replayed"] and answers["refused"], answers
+
+
+def test_replay_stops_when_the_recorded_answers_cannot_come(tmp_path, graph_run):
+    """A bag whose features are stamped a second before the frames that made them: each frame
+    waits for answers to frames not yet fed. The replay stops after a run of timed-out inputs
+    (ReplayStalled, exit 1 at the command line) instead of waiting out every one."""
+    from tactile_servo.ros import topics
+    from tactile_servo.ros.bag import BagWriter, bag_topics, read_messages
+    from tactile_servo.tools.lockstep_feeder import STALLED_INPUTS, ReplayStalled
+    from tactile_servo.tools.replay import replay_nodes
+
+    out, _ = graph_run("bottle_pid")
+    bag = tmp_path / "early"
+    writer = BagWriter(bag, flush_period_s=1e9)
+    for topic, info in bag_topics(out / "bag").items():
+        writer.add_topic(topic, info.type, info.qos)
+    shifted = 0
+    for m in read_messages(out / "bag"):
+        data = m.data
+        if m.topic == "/" + topics.FEATURES:
+            sec, nsec = struct.unpack("<iI", data[4:12])
+            t = max(sec + nsec * 1e-9 - 1.0, 0.0)
+            data = data[:4] + struct.pack("<iI", int(t), round((t % 1.0) * 1e9) % 10**9) + data[12:]
+            shifted += 1
+        writer.write(m.topic, data, m.log_time_ns, m.publish_time_ns)
+    writer.close()
+    assert shifted == 750
+    with pytest.raises(ReplayStalled, match=f"{STALLED_INPUTS} inputs in a row"):
+        replay_nodes(bag, ["tactile_features"], tmp_path / "replay", answer_timeout_s=0.05,
+                     progress=False)
 
 
 def test_replaying_nodes_on_a_bag_gives_their_recorded_outputs_until_a_parameter_changes(

@@ -228,6 +228,7 @@ class Ddmpc:
     def __init__(self, dataset: Dataset, config: DdmpcConfig, u_s: np.ndarray,
                  y_s: np.ndarray, y_scale: np.ndarray | None = None):
         self.config = config
+        self.clock = time.perf_counter  # times each solve against the budget (tests step it)
         n, L = dataset.order, config.horizon
         N = min(config.data_length, len(dataset.u))
         u_p = np.asarray(dataset.u[-N:], dtype=float).reshape(N, -1)
@@ -344,9 +345,9 @@ class Ddmpc:
         """Solve for past inputs ``u_past`` (n, m) and outputs ``y_past`` (n, p); returns
         (h or None, status, iterations, seconds)."""
         _, g, _, b, _, _, _ = self.qp_matrices(u_past, y_past)
-        start = time.perf_counter()
+        start = self.clock()
         h, status, iterations = self.backend.solve(g, b)
-        seconds = time.perf_counter() - start
+        seconds = self.clock() - start
         return h, status, iterations, seconds
 
     def predict(self, h: np.ndarray, y_past: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
