@@ -249,11 +249,15 @@ def to_ros_yaml(cfg_or_cls: Any, node_name: str, header: str = "") -> str:
 
 
 def flatten_params(tree: dict, prefix: str = "") -> dict[str, Any]:
-    """Nested parameter dicts -> dotted names (what ROS does with a params file)."""
+    """Nested parameter dicts -> dotted names (what ROS does with a params file). An empty
+    group is refused: in place of a value it would set nothing, and the default would run."""
     out = {}
     for key, value in (tree or {}).items():
         name = f"{prefix}{key}"
         if isinstance(value, dict):
+            if not value:
+                raise ConfigError(name, value, "a value, or a group of parameters (an empty "
+                                  "group sets nothing)")
             out.update(flatten_params(value, name + "."))
         else:
             out[name] = value
