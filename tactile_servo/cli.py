@@ -19,6 +19,7 @@ from tactile_servo.bench import fuzz_bags as bench_fuzz_bags
 from tactile_servo.bench import fuzz_experiments as bench_fuzz_experiments
 from tactile_servo.bench import graph as bench_graph
 from tactile_servo.bench import hops as bench_hops
+from tactile_servo.bench import mutation as bench_mutation
 from tactile_servo.bench import profile as bench_profile
 from tactile_servo.bench import realtime as bench_realtime
 from tactile_servo.bench import skin as bench_skin
@@ -89,6 +90,8 @@ COMMANDS: Table = {
         "fuzz-experiments": (bench_fuzz_experiments, "experiment files mutated from the "
                                                      "shipped ones, run in process: ran, "
                                                      "refused in one line, tracebacks"),
+        "mutation": (bench_mutation, "one-line mutants of the core modules against their "
+                                     "tests: killed, survivors"),
         "calibration-map": (bench_calibration_map, "where the PID and the DDMPC keep the bottle "
                                                    "over the skin's read-out and the arm's lag, "
                                                    "and where paper 000's claims hold"),

@@ -81,6 +81,8 @@ DDMPC_WALL_CLOCK = {"solve_time_ms", "max_slack_ratio", "over_time_budget"}
 def _same(graph: dict, in_process: dict, rel: float, settle_s: float):
     """Every metric but the wall-clock ones agrees: floats within ``rel``, settling times within
     ``settle_s``, everything else exactly."""
+    assert set(graph) - WALL_CLOCK == set(in_process) - WALL_CLOCK, \
+        set(graph) ^ set(in_process)
     for key in set(graph) - WALL_CLOCK:
         g, p = graph[key], in_process[key]
         if key == "ddmpc":  # the rest is the controller's
@@ -202,6 +204,35 @@ FAULTS_SOON = ["bottle_sim.sim.faults.skin_pause_at_s=[1.0]",
                "bottle_sim.sim.faults.lift_at_s=[2.5]", "bottle_sim.sim.faults.lift_s=0.5"]
 
 
+def _truth_by_rosbags(bag) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(stamp [s], c [m], gap [m]) of every /sim/contact_truth message, read and deserialised
+    by rosbags (not by this package's reader or codecs), in stamp order."""
+    from rosbags.highlevel import AnyReader
+
+    rows = []
+    with AnyReader([bag]) as reader:
+        connections = [c for c in reader.connections if c.topic == "/sim/contact_truth"]
+        for connection, _, raw in reader.messages(connections=connections):
+            msg = reader.deserialize(raw, connection.msgtype)
+            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            rows.append((stamp, msg.pose.pose.position.x, msg.pose.pose.position.z))
+    t, c, gap = np.array(sorted(rows)).T
+    return t, c, gap
+
+
+def _errors_by_hand(t, c, gap, reference_m: float, until_s: float = np.inf) -> dict:
+    """RMS and largest |c - c_ref| up to ``until_s``, for a run that stayed on the skin
+    (asserted: in contact and on the 0.27 m forearm throughout), straight from the truth."""
+    keep = t <= until_s
+    assert np.all(np.abs(gap[keep]) < 0.005) and np.all((c[keep] >= 0) & (c[keep] <= 0.27))
+    e = c[keep] - reference_m
+    return {"rms": float(np.sqrt(np.mean(e**2))), "max": float(np.abs(e).max()),
+            "samples": int(keep.sum())}
+
+
+C_REF_M = 0.13  # the set point both bottle experiment files give their controller
+
+
 def _node_states(bag) -> list[tuple[str, int, str]]:
     """(status name, level, message) of every node state on /diagnostics, in bag order."""
     from diagnostic_msgs.msg import DiagnosticArray
@@ -254,9 +285,9 @@ def test_killed_nodes_in_real_time_halt_the_arm_safely_and_a_killed_recorder_lea
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
-    from tactile_servo.core.bottle.forearm_ik import ForearmIk, IkConfig
+    from tactile_servo.core.bottle.forearm_ik import ForearmIk, IkConfig, StaleCommandConfig
     from tactile_servo.core.robot import ARM_JOINT_NAMES, arm_urdf_path
-    from tactile_servo.ros.bag import read_messages
+    from tactile_servo.ros.bag import read_messages, stamp_ns
 
     faults = 'experiment.process_faults=["pid_controller@2.0+0.0", "bag_recorder@9.0"]'
     path = "config/experiments/faults/bottle_pid_restarts.yaml"
@@ -283,6 +314,25 @@ def test_killed_nodes_in_real_time_halt_the_arm_safely_and_a_killed_recorder_lea
     tilts = [m for m in read_messages(bag) if m.topic == "/controller/forearm_tilt"]
     after = [m for m in tilts if m.log_time_ns > 3.0e9]
     assert after, "the restarted controller never answered"
+    # while no controller answered, the forearm went level at the set rate and stayed there
+    t_tilt = np.sort([stamp_ns(m.data) * 1e-9 for m in tilts])
+    gap = int(np.argmax(np.diff(t_tilt)))
+    down_from, down_to = t_tilt[gap], t_tilt[gap + 1]
+    assert down_to - down_from > 0.2  # the controller was down
+    commands = sorted((stamp_ns(m.data) * 1e-9, m) for m in read_messages(bag)
+                      if m.topic == "/joint_commands")
+    t_q = np.array([t for t, _ in commands])
+    spell = (t_q > down_from) & (t_q < down_to)
+    alpha = np.array([ik.tilt(np.array(deserialize_message(m.data, JointState).position))
+                      for (_, m), inside in zip(commands, spell) if inside])
+    rate = StaleCommandConfig().level_rate_rad_s  # no experiment file sets another
+    t_spell = t_q[spell]
+    assert len(alpha) > 10
+    steps = np.abs(np.diff(np.abs(alpha)))
+    assert np.all(np.diff(np.abs(alpha)) <= 1e-4), "the tilt moved away from level"
+    assert np.all(steps <= rate * np.diff(t_spell) + 1e-3), "faster than the levelling rate"
+    if t_spell[-1] - t_spell[0] > abs(alpha[0]) / rate + 0.1:
+        assert abs(alpha[-1]) < 1e-3, alpha[-1]  # level, well before the controller was back
 
 
 def test_pad_teach_and_follow_through_the_graph_equal_in_process(tmp_path):
@@ -337,8 +387,15 @@ def _same_from_bag_alone(run_dir, target):
 
 @pytest.mark.parametrize("name", ["bottle_pid", "bottle_ddmpc"])
 def test_metrics_from_the_bag_alone_equal_the_live_ones(tmp_path, graph_run, name):
-    out, _ = graph_run(name)
+    """``analyze`` on the bag alone gives the run's metrics.json, and its errors are those of
+    the ground truth in the bag, recomputed here with rosbags and numpy."""
+    out, live = graph_run(name)
     page = _same_from_bag_alone(out, tmp_path)
+    assert live["reference_m"] == C_REF_M and not live["bottle_fell"]
+    by_hand = _errors_by_hand(*_truth_by_rosbags(out / "bag"), C_REF_M)
+    assert by_hand["samples"] == live["message_counts"]["/sim/contact_truth"] > 0
+    assert live["rms_position_error_m"] == pytest.approx(by_hand["rms"], rel=1e-12)
+    assert live["max_abs_position_error_m"] == pytest.approx(by_hand["max"], rel=1e-12)
     figures = {p.name for p in (tmp_path / "report").glob("*.png")}
     expected = {"run.png", "velocity_noise.png"} | ({"ddmpc_status.png"}
                                                    if name == "bottle_ddmpc" else set())
@@ -367,6 +424,11 @@ def test_a_bag_cut_short_is_analysed_as_far_as_it_goes(tmp_path, graph_run):
     assert "<code>bottle_fell</code>: unknown" in page
     assert metrics["time_on_skin_s"] <= metrics["bag_ends_s"] < live["time_on_skin_s"]
     assert "is unreadable from byte" in " ".join(metrics["bag_damaged"]["where"])
+    # the part it covers scores as the whole run's truth cut at the same sim time
+    cut = _errors_by_hand(*_truth_by_rosbags(out / "bag"), C_REF_M, metrics["bag_ends_s"])
+    assert cut["samples"] == metrics["message_counts"]["/sim/contact_truth"]
+    assert metrics["rms_position_error_m"] == pytest.approx(cut["rms"], rel=1e-12)
+    assert metrics["max_abs_position_error_m"] == pytest.approx(cut["max"], rel=1e-12)
 
 
 def test_damaged_copies_of_a_recorded_bag_are_refused_in_one_line_or_analysed_honestly(
