@@ -173,9 +173,11 @@ class BottleWorld:
         """The arm at its initial joints, the bottle at its initial position at rest; the
         clock and the push schedule go on."""
         self._reset_arm()
-        centre, orn = self._bottle_start_pose(self._body_config())
-        self.sim.resetBasePositionAndOrientation(self.bottle, centre, orn)
-        self.sim.resetBaseVelocity(self.bottle, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        # a new body, as a fresh world makes it: a body moved back keeps its contact points with
+        # the forearm in pybullet (the pair's persistent manifold), and the skin read them for
+        # 20 frames and more (5 % more force, the centre of pressure 20 mm across)
+        self.sim.removeBody(self.bottle)
+        self.bottle = self._make_bottle(self._body_config())
         self._pending_impulse = None
         self._lifted = None
 

@@ -163,9 +163,11 @@ def measure(experiment: str, minutes: float, out: Path, sample_s: float = 10.0,
     minutes_rows = loop_minutes(out / "bag")
     sim_compare = 60.0 * max(1, round(compare_s / 60.0))
     end = 60.0 * len(minutes_rows)
-    report["answer_p99_ms"] = _compare([(m["sim_time_s"], m["answer_p99_ms"])
+    # each row at its minute's end (its status comes at or just after it: by its own sim time
+    # a short soak's only minute fell outside the first window)
+    report["answer_p99_ms"] = _compare([(60.0 * m["minute"], m["answer_p99_ms"])
                                         for m in minutes_rows], sim_compare, end - sim_compare)
-    report["missed_per_minute"] = _compare([(m["sim_time_s"], m["missed_in_minute"])
+    report["missed_per_minute"] = _compare([(60.0 * m["minute"], m["missed_in_minute"])
                                             for m in minutes_rows], sim_compare,
                                            end - sim_compare)
     report["minutes_rows"] = minutes_rows

@@ -196,7 +196,14 @@ def test_pushes_in_the_plane_point_three_ways_and_the_sets_are_disjoint():
         angles = np.sort(np.arctan2(y, x))
         gaps = np.diff(np.r_[angles, angles[0] + 2 * np.pi])
         assert gaps.min() > np.pi / 3  # a third of the circle, give or take a quarter of it
-    assert train.scenario(7) == train.scenario(7)
+    # any scenario can be drawn again on its own: a freshly loaded set, asked for scenario 7
+    # first, gives what the set gave as the 8th of 20; its neighbours differ
+    again = load_scenario_set(resolve_config_path("scenarios/ball_train.yaml")).scenario(7)
+    assert again == train.scenarios(20)[7]
+    assert again != train.scenario(8) and again.values != train.scenario(6).values
+    # drawn from SeedSequence([set seed, index]), the simulation seed first (the file's format)
+    rng = np.random.default_rng(np.random.SeedSequence([train.seed, 7]))
+    assert again.sim_seed == int(rng.integers(train.sim_seeds[0], train.sim_seeds[1] + 1))
 
 
 def test_a_tilt_message_carries_one_or_two_angles():

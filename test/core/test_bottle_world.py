@@ -133,8 +133,8 @@ def test_contacts_come_from_the_simulator_only():
 
 def test_a_reset_puts_the_arm_and_the_bottle_back_while_the_clock_goes_on():
     """``reset_to_start`` (the simulator's ``~/reset``): after a push and a tilt, the bottle lies
-    at its start at rest and the arm is at its initial joints; sim time continues; the same
-    frames follow as from a fresh world (the bottle settles alike)."""
+    at its start at rest and the arm is at its initial joints; sim time continues; the bottle
+    then settles as in a fresh world (the same ground truth)."""
     sim = make_sim(times_s=[0.05], impulses_n_s=[0.05])
     try:
         q_tilted = np.array(sim.config.world.arm.initial_positions_rad) + [0, 0, 0, 0.1, 0, 0, 0]
@@ -145,11 +145,49 @@ def test_a_reset_puts_the_arm_and_the_bottle_back_while_the_clock_goes_on():
         t = sim.time_s
         sim.reset_to_start()
         q, qd = sim.world.joint_state()
-        after = sim.step_frame()
+        # straight from pybullet, not through the product's ground truth
+        linear, angular = sim.world.sim.getBaseVelocity(sim.world.bottle)
+        after = [sim.step_frame() for _ in range(12)]  # 40 ms: before a fresh world's push
     finally:
         sim.close()
+    fresh = make_sim(times_s=[0.05], impulses_n_s=[0.05])
+    try:
+        reference = [fresh.step_frame() for _ in range(12)]
+    finally:
+        fresh.close()
     assert abs(moved - 0.13) > 0.01
     assert q == pytest.approx(sim.config.world.arm.initial_positions_rad, abs=1e-12)
     assert not qd.any()
-    assert after.truth.position_m == pytest.approx(0.13, abs=1e-3)
-    assert sim.time_s == pytest.approx(t + sim.frame_period_s)
+    assert linear == (0.0, 0.0, 0.0) and angular == (0.0, 0.0, 0.0)  # rolling speed and spin
+    assert after[0].truth.position_m == pytest.approx(0.13, abs=1e-3)
+    assert sim.time_s == pytest.approx(t + 12 * sim.frame_period_s)
+    # settles alike: a bottle put back 0.5 mm off or 1 mm high, or an arm still driven to the
+    # tilt, is off by more than these within 40 ms
+    for a, r in zip(after, reference):
+        assert a.truth.position_m == pytest.approx(r.truth.position_m, abs=1e-6)
+        assert a.truth.velocity_m_s == pytest.approx(r.truth.velocity_m_s, abs=1e-4)
+        assert a.truth.gap_m == pytest.approx(r.truth.gap_m, abs=1e-6)
+        assert a.joint_positions == pytest.approx(r.joint_positions, abs=1e-9)
+
+
+def test_after_a_reset_the_skin_reads_the_frames_of_a_fresh_world():
+    """The frames after ``reset_to_start`` are those of a freshly built world with the same
+    seed and configuration (noise-free skin: no random stream to be at another point)."""
+    sim = make_sim(times_s=[0.05], impulses_n_s=[0.05])
+    try:
+        sim.set_joint_command(np.array(sim.config.world.arm.initial_positions_rad)
+                              + [0, 0, 0, 0.1, 0, 0, 0])
+        for _ in range(100):
+            sim.step_frame()
+        sim.reset_to_start()
+        after = [sim.step_frame().frame.forces_n for _ in range(12)]
+    finally:
+        sim.close()
+    fresh = make_sim(times_s=[0.05], impulses_n_s=[0.05])
+    try:
+        reference = [fresh.step_frame().frame.forces_n for _ in range(12)]
+    finally:
+        fresh.close()
+    # to the bit: the reset makes the bottle anew, as the fresh world does (a body moved back
+    # kept pybullet's old contact points: 5 % more force for 20 frames and more)
+    assert np.array_equal(np.array(after), np.array(reference))

@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 
 from tactile_servo.cli import COMMANDS, build_parser, main
+from tactile_servo.core.config import ConfigError
+from tactile_servo.spec.experiment import one_line
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -85,26 +87,29 @@ def test_the_layouts_are_the_graph_drivers_own_in_every_command():
             parser.parse_args(words + ["--layout", "cluster"])
 
 
-@pytest.mark.parametrize("argv, says", [
+@pytest.mark.parametrize("argv, says, error", [
     (["experiment", "experiments/nope.yaml", "--out", "{tmp}"],
-     r"experiment file 'experiments/nope\.yaml' not found .*did you mean"),
+     r"experiment file 'experiments/nope\.yaml' not found .*did you mean", FileNotFoundError),
     (["experiment", "experiments/bottle_pid.yaml", "--out", "{tmp}", "--set", "garbage"],
-     r"'--set garbage'.*node\.param=value"),
+     r"'--set garbage'.*node\.param=value", ConfigError),
     (["experiment", "experiments/bottle_pid.yaml", "--out", "{tmp}", "--driver", "in-process",
       "--set", "pid_controller.pid.kpp=1"],
-     r"'--set pid_controller\.pid\.kpp'.*unknown; did you mean pid\.kp"),
+     r"'--set pid_controller\.pid\.kpp'.*unknown; did you mean pid\.kp", ConfigError),
     (["experiment", "experiments/bottle_pid.yaml", "--out", "{tmp}", "--set",
-      "pid_controller.pid.kp=[1"], r"'--set pid_controller\.pid\.kp=\[1'.*a YAML value"),
+      "pid_controller.pid.kp=[1"], r"'--set pid_controller\.pid\.kp=\[1'.*a YAML value",
+     ConfigError),
     (["experiment", "{tmp}/typo.yaml", "--out", "{tmp}", "--driver", "in-process"],
-     r"typo\.yaml: pid_controller\.pid\.kdd'.*did you mean pid\.kd"),
-    (["experiment", "{tmp}/broken.yaml", "--out", "{tmp}"], r"broken\.yaml'.*a YAML experiment"),
-    (["analyze", "{tmp}/no_bag", "--out", "{tmp}/report"], r"no_bag"),
-    (["launch-file", "experiments/bottle_pdi.yaml"], r"bottle_pdi\.yaml' not found"),
+     r"typo\.yaml: pid_controller\.pid\.kdd'.*did you mean pid\.kd", ConfigError),
+    (["experiment", "{tmp}/broken.yaml", "--out", "{tmp}"], r"broken\.yaml'.*a YAML experiment",
+     ConfigError),
+    (["analyze", "{tmp}/no_bag", "--out", "{tmp}/report"], r"no_bag", FileNotFoundError),
+    (["launch-file", "experiments/bottle_pdi.yaml"], r"bottle_pdi\.yaml' not found",
+     FileNotFoundError),
     (["experiment", "experiments/bottle_pid.yaml", "--out", "{tmp}", "--pin-simulator", "99"],
-     r"'--pin-simulator' = 99 .*one of the CPUs"),
+     r"'--pin-simulator' = 99 .*one of the CPUs", ConfigError),
 ])
 def test_an_input_mistake_is_one_line_with_exit_code_2_and_debug_shows_the_traceback(
-        tmp_path, capsys, argv, says):
+        tmp_path, capsys, argv, says, error):
     base = Path(__file__).resolve().parents[2] / "config" / "experiments" / "bottle_pid.yaml"
     (tmp_path / "typo.yaml").write_text(base.read_text().replace("kd:", "kdd:").replace(
         "extends: experiments/", f"extends: {base.parent}/"))
@@ -115,5 +120,8 @@ def test_an_input_mistake_is_one_line_with_exit_code_2_and_debug_shows_the_trace
     assert err.count("\n") == 1 and err.startswith(f"tactile-servo {argv[0]}: error: "), err
     assert re.search(says, err), err
     assert "Traceback" not in err
-    with pytest.raises(Exception):  # --debug: the exception itself, for a bug report
+    with pytest.raises(error) as raised:  # --debug: the exception itself, for a bug report
         main(["--debug", *argv])
+    assert type(raised.value) is error  # not a subclass standing in for it
+    # the very error the one line reported, not another one raised on the way
+    assert err == f"tactile-servo {argv[0]}: error: {one_line(raised.value)}\n"

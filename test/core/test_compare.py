@@ -1,4 +1,10 @@
-"""The comparison's table: aggregation over seeds and the markdown (no runs)."""
+"""The comparison's table and figures: aggregation over seeds, the markdown and the plots
+(no runs)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
 from tactile_servo.studies.comparison import aggregate, bottle_markdown
 
 
@@ -54,3 +60,72 @@ def test_the_pad_comparison_has_a_row_per_run_and_counts_completions():
                              label_name="scenario")
     assert scenarios.startswith("2 scenarios: pad_eval-00000 .. pad_eval-00001.")
     assert "| fixed | pad_eval-00001 | 51 / 1570 |" in scenarios
+
+
+def bottle_series(t, c, alpha):
+    from tactile_servo.analysis.bottle import BottleSeries
+
+    n, zeros = len(t), np.zeros(len(t))
+    return BottleSeries(t, c, zeros, zeros, t, c, zeros, np.ones(n, dtype=bool), t, alpha, t,
+                        np.zeros((n, 7)))
+
+
+def test_the_comparison_figures_draw_every_run_of_every_experiment(tmp_path, monkeypatch):
+    """Figs. 7 and 8 have a panel per experiment with a line per seed, its position error (mm,
+    about that experiment's reference) and its tilt command (deg); ``metrics.png`` a bar per
+    experiment and seed; from series written here, so the expected curves are known."""
+    import matplotlib.figure
+    from PIL import Image
+
+    from tactile_servo.studies.comparison import bottle_figures, metrics_figure
+
+    names, seeds = ["pid", "ddmpc"], [1, 2]
+    reference = {"pid": 0.13, "ddmpc": 0.12}
+    t = np.arange(0.0, 2.0, 0.004)
+    data = {}
+    for i, n in enumerate(names):
+        for s in seeds:  # a curve of its own for every run
+            c = 0.13 + 0.001 * (i + 1) * s * np.sin(2 * np.pi * t / (1 + i + s))
+            alpha = 0.01 * (2 * i + s) * np.cos(2 * np.pi * t)
+            data[(n, s)] = (c, alpha)
+            folder = tmp_path / n / f"seed-{s}"
+            folder.mkdir(parents=True)
+            bottle_series(t, c, alpha).save(folder / "series.npz")
+    saved = {}
+    real_savefig = matplotlib.figure.Figure.savefig
+
+    def keep(fig, fname, *args, **kwargs):  # saves as before; keeps the figure to look into
+        saved[Path(fname).name] = fig
+        return real_savefig(fig, fname, *args, **kwargs)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", keep)
+    bottle_figures(tmp_path, names, seeds, reference)
+    runs = {n: [run(0.001 * (i + 1) * s, 0.5 * (i + s)) for s in seeds]
+            for i, n in enumerate(names)}
+    metrics_figure(tmp_path, names, seeds, runs)
+
+    for fname, expected in (("fig7_position_error.png",
+                             lambda n, s: 1e3 * (data[(n, s)][0] - reference[n])),
+                            ("fig8_commands.png", lambda n, s: np.degrees(data[(n, s)][1]))):
+        # 11 in wide, 3.2 in per experiment, at 100 dpi
+        assert Image.open(tmp_path / fname).size == (1100, 640), fname
+        axes = saved[fname].axes
+        assert [ax.get_title() for ax in axes] == names, fname
+        for ax, n in zip(axes, names):
+            lines = ax.get_lines()
+            assert [ln.get_label() for ln in lines] == [f"seed {s}" for s in seeds]
+            for ln, s in zip(lines, seeds):
+                np.testing.assert_array_equal(ln.get_xdata(), t)
+                np.testing.assert_allclose(ln.get_ydata(), expected(n, s), rtol=1e-12)
+    assert Image.open(tmp_path / "metrics.png").size == (1300, 380)
+    axes = saved["metrics.png"].axes
+    assert len(axes) == 3
+    for ax, (key, k) in zip(axes, (("rms_position_error_m", 1e3),
+                                   ("max_abs_position_error_m", 1e3),
+                                   ("command_total_variation_rad", 1.0))):
+        heights = [p.get_height() for p in ax.patches]
+        assert heights == pytest.approx([k * r[key] for n in names for r in runs[n]])
+    # what is drawn reaches the file: another reference moves the error curves' pixels
+    before = np.asarray(Image.open(tmp_path / "fig7_position_error.png"))
+    bottle_figures(tmp_path, names, seeds, {"pid": 0.125, "ddmpc": 0.12})
+    assert not np.array_equal(before, np.asarray(Image.open(tmp_path / "fig7_position_error.png")))

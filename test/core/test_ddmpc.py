@@ -246,26 +246,34 @@ def test_two_inputs_solve_the_same_qp_as_osqp_and_keep_each_channel_in_its_limit
     planned, _, _ = ctrl.predict(h, y_past)
     assert planned.shape == (12, 2)
     assert np.abs(planned[-4:]).max() < 1e-6  # terminal constraint (9): u = u^s = 0
-    # closed loop from a disturbed state: bounded, rate-limited, back towards y^s = 0
+    # closed loop from a disturbed state: bounded, rate-limited, back towards y^s = 0 faster
+    # than the plant left alone (it is stable, slowest mode 0.9: u = 0 also decays, so the
+    # comparison is with that open-loop response from the same state)
     A_, B_, C_, D_ = system
-    x = rng.normal(size=4) * 0.5
-    us, ys = list(u_past), []
-    for _ in range(4):
-        ys.append(C_ @ x + D_ @ np.zeros(2))
-        x = A_ @ x
-    us = [np.zeros(2)] * 4
-    last = np.zeros(2)
-    first_norm = np.linalg.norm(ys[-1])
-    for _ in range(60):
-        step = ctrl.step(np.array(us[-4:]), np.array(ys[-4:]))
-        assert step.u.shape == (2,) and np.all(np.isfinite(step.u))
-        assert np.all(np.abs(step.u) <= 0.15 + 1e-12)
-        assert np.all(np.abs(step.u - last) <= 0.03 + 1e-12)
-        last = step.u
-        ys.append(C_ @ x + D_ @ step.u)
-        x = A_ @ x + B_ @ step.u
-        us.append(step.u)
-    assert np.linalg.norm(ys[-1]) < 0.1 * first_norm
+    x0 = rng.normal(size=4) * 0.5
+
+    def outputs(control: bool) -> np.ndarray:
+        x, ys, us, last = x0.copy(), [], [np.zeros(2)] * 4, np.zeros(2)
+        for _ in range(4):
+            ys.append(C_ @ x)
+            x = A_ @ x
+        for _ in range(60):
+            u = np.zeros(2)
+            if control:
+                step = ctrl.step(np.array(us[-4:]), np.array(ys[-4:]))
+                assert step.u.shape == (2,) and np.all(np.isfinite(step.u))
+                assert np.all(np.abs(step.u) <= 0.15 + 1e-12)
+                assert np.all(np.abs(step.u - last) <= 0.03 + 1e-12)
+                u = last = step.u
+            ys.append(C_ @ x + D_ @ u)
+            x = A_ @ x + B_ @ u
+            us.append(u)
+        return np.array(ys[4:])
+
+    closed, alone = outputs(True), outputs(False)
+    # measured: output energy 32.1 against 42.3, final |y| 4e-4 against 6e-3
+    assert np.sum(closed**2) < 0.8 * np.sum(alone**2)
+    assert np.linalg.norm(closed[-1]) < 0.1 * np.linalg.norm(alone[-1])
 
 
 def test_two_inputs_fall_back_per_channel_towards_the_equilibrium():

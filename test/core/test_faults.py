@@ -154,19 +154,39 @@ def test_a_live_contact_is_never_taken_for_dead_tactels(calibration):
 
 # -- the servos -----------------------------------------------------------------------------------
 def test_a_sample_after_a_gap_interrupts_the_servo_and_keeps_its_command():
+    """The sample after a gap interrupts the servo once, before it answers: the history is
+    dropped (the first-sample rule again) and the command before the gap is where it starts
+    from. The sample after the gap is chosen so that the PD part there equals the held
+    command: kept, the answer is that command; a servo that kept its history, or started
+    again from rest, answers something else."""
+    cfg = PidConfig()
     gate = FeatureGate(max_gap_s=0.05)
-    servo = PidServo(PidConfig(), PidServoConfig())
+    servo = PidServo(cfg, PidServoConfig())
     t = 0.0
-    for _ in range(30):
+    # a ramp from 10 mm off: the first step is rate-limited, so the held command is not the
+    # PD of the last sample (the increments carry that offset) and is several steps from rest
+    for k in range(30):
         t += 1 / 300
-        out = update_servo(servo, gate.admit(TactileFeatures(t, True, 0.14, 0.0, 0.0)))
+        out = update_servo(servo, gate.admit(TactileFeatures(t, True, 0.14 + 0.001 * k, 0.0,
+                                                             0.0)))
     held = out.alpha
-    sample = gate.admit(TactileFeatures(t + 0.1, True, 0.14, 0.0, 0.0))
+    assert held > 2 * cfg.alpha_rate_limit_rad_s / 300
+    c = 0.14
+    velocity = (held - cfg.kp * (c - cfg.reference_m)) / cfg.kd  # kp e + kd c_dot = held
+    sample = gate.admit(TactileFeatures(t + 0.1, True, c, 0.0, velocity))
     assert sample.after_gap and gate.gaps == 1
     calls = []
-    servo.interrupt = lambda: calls.append(servo.alpha)  # what update_servo must do first
-    update_servo(servo, sample)
-    assert calls == [held]
+    real_interrupt = servo.interrupt
+
+    def spied_interrupt():  # the real one runs; we note the state it leaves
+        real_interrupt()
+        calls.append((servo.alpha, servo.pid._prev))
+
+    servo.interrupt = spied_interrupt
+    after = update_servo(servo, sample)
+    assert calls == [(held, None)]  # once, before the answer: command kept, history dropped
+    assert after.sampled and after.alpha == pytest.approx(held, abs=1e-12)
+    assert servo.pid._prev == pytest.approx((c - cfg.reference_m, velocity))  # history restarts
     assert not gate.admit(TactileFeatures(t + 0.1 + 1 / 300, True, 0.14, 0.0, 0.0)).after_gap
 
 

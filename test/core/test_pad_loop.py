@@ -65,6 +65,52 @@ def test_the_shipped_initial_jacobians_are_what_the_probe_run_gives():
         assert (np.linalg.norm(fresh.J[:, 1:]) > 0) == (dofs == "all")
 
 
+def test_the_shipped_initial_jacobians_are_the_pads_central_difference_at_the_start(ik):
+    """config/jacobians/start_region_*.npz against the pad's own derivative at the starting
+    region's pose: the images of the noise-free pad world at +-h along each DoF, differenced
+    and divided by the face's measured pose change (all three moves together, so the roll the
+    stage picks up on a y move is not counted as y)."""
+    from sim_bridge.pad.simulation import PadSimulation, PadSimulationConfig
+
+    cfg = PadSimulationConfig()
+    cfg.pad = cfg.pad.noise_free()
+    base = np.array([0.0, -0.008, 0.0])  # the teach run's start at depth (the probe's pose)
+    # h: the probe's smallest moves; much smaller is not a derivative of this world (where
+    # the roll stage settles depends on the way it came, by up to 5e-4 rad: at h / 10 the
+    # columns scatter by 20-70 %)
+    steps = np.array([5e-4, 3e-4, 1e-2])  # m, m, rad
+    sim = PadSimulation(cfg)
+    try:
+        def hold(q, frames=30):
+            sim.set_joint_command(np.asarray(q, dtype=float))
+            for _ in range(frames):
+                frame = sim.step_frame()
+            return frame
+
+        hold([0.0, 0.0, 0.0], 20)  # above the object, then down onto it
+        hold(base, 50)
+        d_image, d_pose = [], []
+        for k in range(3):
+            plus = hold(base + steps * np.eye(3)[k])
+            hold(base)
+            minus = hold(base - steps * np.eye(3)[k])
+            hold(base)
+            d_image.append((plus.image_kpa - minus.image_kpa).astype(float).ravel())
+            d_pose.append(ik.pose(plus.joint_positions) - ik.pose(minus.joint_positions))
+    finally:
+        sim.close()
+    J_fd = np.linalg.solve(np.array(d_pose), np.array(d_image)).T  # d_image = d_pose J^T
+    # 5 % per column: the probe's fit spans +-0.5 and +-1 mm along y, where the image bends
+    # (central differences at +-0.5 and +-1 mm differ by 3 % along y), and reads noisy images
+    # (0.02 kPa: 1-2 % per column over seeds); measured 3 %, 1 %, 3 %. One taken 0.5 mm deeper
+    # or 1 mm further along is 25-50 % off, a unit slip (mm, Pa) far more.
+    for dofs, columns in (("all", [0, 1, 2]), ("y", [0])):
+        J = JacobianFile.load(resolve_config_path(f"jacobians/start_region_{dofs}.npz")).J
+        error = (np.linalg.norm(J[:, columns] - J_fd[:, columns], axis=0)
+                 / np.linalg.norm(J_fd[:, columns], axis=0))
+        assert np.all(error < 0.05), (dofs, error)
+
+
 def test_the_estimator_converges_to_the_pads_finite_difference_jacobian(ik):
     """Away from the start (60 mm along object 1, noise off) the initial Jacobian is ~100 %
     wrong; eq. (11)-(12) fed small random moves of the pad bring the estimate within 20 % of the

@@ -75,3 +75,15 @@ def test_subdivided_layout_keeps_the_area(layout):
     fine = layout.subdivided(4)
     assert fine.count == 706 * 16
     assert np.allclose(fine.nominal_xy().mean(axis=0), layout.nominal_xy().mean(axis=0))
+    assert fine.pitch_m == pytest.approx(layout.pitch_m / 4, rel=1e-12)
+    assert (fine.rows, fine.cols) == (4 * layout.rows, 4 * layout.cols)
+    assert fine.count * fine.pitch_m ** 2 == pytest.approx(layout.count * layout.pitch_m ** 2)
+    # each 5 mm cell becomes the 4 x 4 cells that tile it: centres at -3/8, -1/8, 1/8, 3/8 of
+    # the pitch about the coarse centre (an origin shifted the wrong way or by the wrong amount
+    # puts them off the cell)
+    offsets = (np.arange(4) + 0.5) / 4 - 0.5
+    d = np.stack(np.meshgrid(offsets, offsets, indexing="ij"), axis=-1).reshape(-1, 2)
+    expected = (layout.nominal_xy()[:, None, :] + layout.pitch_m * d[None]).reshape(-1, 2)
+    order = lambda xy: xy[np.lexsort((xy[:, 1].round(9), xy[:, 0].round(9)))]
+    np.testing.assert_allclose(order(fine.nominal_xy()), order(expected), rtol=0, atol=1e-12)
+    assert layout.subdivided(1) is layout

@@ -116,6 +116,41 @@ def test_response_saturates_and_noise_is_seeded(calibration):
     assert np.isfinite(saturated).all() and saturated[0] >= saturated[1]
 
 
+@pytest.mark.parametrize("quantize", [True, False])
+def test_forces_beyond_saturation_read_full_scale_and_the_inverse_round_trips(calibration,
+                                                                             quantize):
+    """The response ``counts = full x^g / (1 + x^g)``, ``x = f / f_half`` (written out here from
+    its documentation), reaches full scale (less half a count) at ``f_sat = f_half (2 full -
+    1)^(1/g)``; every force beyond reads exactly the full-scale force, one below it less; and
+    below saturation the driver's inverse takes each whole count back to itself."""
+    cfg = SkinConfig().noise_free()  # gain 1, no noise, no matrix effects, no creep
+    cfg.readout.quantize = quantize
+    em = emulator(calibration, cfg)
+    rc = cfg.readout
+    full, g, half = rc.full_scale, rc.response_exponent, rc.half_scale_force_n
+    f_sat = half * (2 * full - 1) ** (1 / g)
+    full_scale_force = em.counts_to_force(np.array([full]))[0]
+    assert full_scale_force == pytest.approx(f_sat, rel=1e-9)
+    beyond = f_sat * np.geomspace(1.001, 1e6, em.n)
+    assert np.all(em.read_out(beyond) == full_scale_force)  # clipped, bit for bit
+    assert np.all(em.read_out(np.full(em.n, 0.99 * f_sat)) < full_scale_force)
+    # every whole count below saturation, a sheet at a time: force -> counts -> force
+    counts = np.arange(int(full), dtype=float)
+    force = em.counts_to_force(counts)
+    assert np.all(np.diff(force) > 0)  # one force per count: the inverse is invertible
+    x = (force / half) ** g
+    np.testing.assert_allclose(full * x / (1 + x), counts, rtol=0, atol=1e-6)
+    for start in range(0, len(counts), em.n):
+        f = np.zeros(em.n)
+        chunk = force[start:start + em.n]
+        f[:len(chunk)] = chunk
+        read = em.read_out(f)[:len(chunk)]
+        if quantize:  # rounded to the very count it came from: the same force to the bit
+            np.testing.assert_array_equal(read, chunk)
+        else:
+            np.testing.assert_allclose(read, chunk, rtol=1e-9, atol=0)
+
+
 def test_dead_and_stuck_tactels(calibration):
     cfg = SkinConfig().noise_free()
     cfg.readout.dead_from_calibration = True

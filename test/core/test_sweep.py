@@ -51,7 +51,19 @@ def test_a_sweep_gives_the_metrics_of_the_same_runs_done_one_by_one(swept, short
     row = next(x for x in table if x["status"] == "ok")
     assert row["param.pid_controller.pid.kp"] == "4.0"
     assert float(row["scenario.bottle_sim.sim.world.bottle.mass_kg"]) > 0
-    assert float(row["rms_position_error_m"]) >= 0
+    # the table's RMS error is the run's own: recomputed here from the contact positions the
+    # run left in its folder (1 s, no push yet: on the skin throughout, every sample counts)
+    from tactile_servo.analysis.bottle import run_series
+    from tactile_servo.spec.experiment import load_experiment
+
+    reference = load_experiment(short_pid).param("pid_controller.pid.reference_m")
+    assert reference == 0.13
+    for row in (x for x in table if x["status"] == "ok"):
+        s = run_series(out / "runs" / row["run_id"])
+        assert len(s.c_true) > 200 and np.all(np.abs(s.gap) < 0.005)
+        rms = np.sqrt(np.mean((s.c_true - reference) ** 2))
+        assert float(row["rms_position_error_m"]) == pytest.approx(rms, rel=1e-12)
+        assert rms > 1e-4  # a real error (the bottle is put down off the set point), not 0
 
 
 def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(swept):

@@ -15,8 +15,18 @@ def test_a_short_soak_samples_every_node_and_reads_the_loop_per_minute(tmp_path)
     for name in nodes:
         rss = report["nodes"][name]["rss_mb"]
         assert 10.0 < rss["first"] < 2000.0 and math.isfinite(rss["ratio"]), (name, rss)
+    # every node sampled all along: one sample per period of the run's wall time (the sampler
+    # starts before the nodes and stops after them: at most two periods without them)
+    wall = max(t for t, *_ in report["samples"])
+    for name in nodes:
+        times = [t for t, n, *_ in report["samples"] if n == name]
+        assert len(times) >= wall / 2.0 - 2, (name, len(times), wall)
     (minute,) = loop_minutes(tmp_path / "soak" / "bag")  # one full minute of sim time
-    assert minute["minute"] == 1 and minute["sim_time_s"] >= 60.0
+    assert minute["minute"] == 1 and 60.0 <= minute["sim_time_s"] < 62.0
+    # the simulator's frame count at that status: 250 Hz of sim time, to the frame
+    assert abs(minute["frames"] - 250 * minute["sim_time_s"]) <= 1, minute
     assert 0 <= minute["missed_in_minute"] <= minute["frames"]
     assert math.isfinite(minute["answer_p99_ms"]) and minute["answer_p99_ms"] > 0.0
+    # the soak's figures are those of its rows (growth and misses: test/core/test_soak_report)
+    assert report["missed_per_minute"]["first"] == minute["missed_in_minute"]
     assert isinstance(report["bottle_fell"], bool)
