@@ -86,6 +86,12 @@ def test_a_paused_controller_holds_its_command_and_resumes_from_it_as_after_a_ga
     assert controller.pause(False).startswith("resumed")
     first = controller.answer(record(100, 0.16))  # long after the last admitted stamp
     assert not first.sample.after_gap and first.sample.dt_s == pytest.approx(1 / 300)
+    # from the held command, by the first-sample rule: its P term (3 * 0.03 rad) asks far more
+    # than one rate-limited step, so the command moves exactly one step (r T) up from the held
+    # one; resuming from rest, or jumping to the P term, would not
+    step = params.pid.alpha_rate_limit_rad_s * first.sample.dt_s
+    assert first.alpha == pytest.approx(moving[-1] + step, abs=1e-12)
+    assert abs(first.alpha - moving[-1]) <= step + 1e-12
     controller.reset()
     assert controller.servo.alpha == params.pid.alpha_rest_rad
 
@@ -164,3 +170,15 @@ def test_a_multisine_peaks_at_its_amplitude_with_its_power_in_its_band():
     assert [again.value(x) for x in (0.1, 1.7)] == [signal.value(x) for x in (0.1, 1.7)]
     with pytest.raises(ConfigError, match="low_hz"):
         from_flat(ExcitationConfig, {"kind": "multisine", "low_hz": 9.0, "high_hz": 8.0})
+
+
+def test_the_pid_starts_and_resets_at_its_rest_tilt():
+    """A non-zero ``alpha_rest_rad``: the servo starts there, and its reset goes back there (it
+    used to start and reset at 0 whatever the rest)."""
+    from tactile_servo.core.bottle.pid import PidServo, PidServoConfig
+
+    servo = PidServo(PidConfig(alpha_rest_rad=0.05), PidServoConfig())
+    assert servo.alpha == 0.05 and servo.pid.alpha == 0.05
+    servo.pid.alpha = servo.alpha = -0.1  # somewhere else
+    servo.reset()
+    assert servo.alpha == 0.05 and servo.pid.alpha == 0.05

@@ -140,6 +140,11 @@ def test_unanswered_frames_time_out_once_each_after_the_timeout_and_the_last_com
         assert final["final"] == "true" and final["command_timeouts"] == "20"
         assert int(final["frames"]) == 30
     finally:
+        # the nodes go with the test: the simulator's latched /skin/layout would otherwise
+        # stay on the domain and reach a later test's recorder
+        for n in (locals().get("helper"), locals().get("node")):
+            if n is not None:
+                n.destroy_node()
         rclpy.try_shutdown(context=context)
 
 

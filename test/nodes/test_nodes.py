@@ -230,47 +230,83 @@ def test_ddmpc_node_refuses_a_missing_dataset_naming_the_parameter(tmp_path):
 
 
 def test_ik_node_levels_the_forearm_on_a_stale_command_and_resumes(tmp_path):
-    """Sim time from this test's /clock: a tilt at 1.0 s, then the clock jumps past the timeout
-    without a new tilt: the node levels the forearm on its own, stamped with its clock, until a
-    fresh tilt comes."""
+    """Sim time from this test's /clock: tilts up to 1.01 s, then the clock jumps past the
+    timeout and runs on in 10 ms steps without a new tilt: the node levels the forearm on its
+    own at the levelling rate, stamped with its clock, until a fresh tilt comes, which the
+    forearm then follows. The reference is the core commander beside the node, fed the same
+    tilts and levelling instants."""
     from rosgraph_msgs.msg import Clock
 
-    from tactile_servo.core.bottle.forearm_ik import ForearmIk, IkConfig
-    from tactile_servo.core.robot import ARM_JOINT_NAMES, arm_urdf_path
+    from tactile_servo.core.bottle.forearm_ik import ForearmCommander, StaleCommandConfig
+    from tactile_servo.ros.codecs import read_tilt_message
+    from tactile_servo.spec.bottle_nodes import ForearmIkParams
 
-    ik = ForearmIk(arm_urdf_path(), IkConfig(), ARM_JOINT_NAMES, np.zeros(7))
+    stale = StaleCommandConfig(timeout_s=0.05)
+    core = ForearmCommander(ForearmIkParams(stale=stale))  # the node's, beside it
+    ik = core.ik
+    resumed_tilt = -0.04  # a fresh tilt off level (and the other side of it): within the limit
+    # stale from 1.06 s; one clock step per check period, each answered before the next: a
+    # burst of clock steps can make the node's timer skip one (rclpy's EventsExecutor)
+    instants = [1.065 + 0.01 * k for k in range(24)]  # up to 1.295 s
     with SkinListener() as listener:
         h = Harness(listener, "controller/forearm_tilt", JointState, "joint_commands", JointState)
         clock = listener.node.create_publisher(Clock, "/clock", QOS)
         with NodeProcess("forearm_ik", overrides={"use_sim_time": True,
-                                                  "stale.timeout_s": 0.05},
+                                                  "stale.timeout_s": stale.timeout_s,
+                                                  "stale.check_period_s": 0.01},
                          log_path=tmp_path / "ik.log") as proc:
             h.wait_connected("forearm_ik")
             assert wait_until(lambda: listener.spin_once(0.01) or clock.get_subscription_count()
                               > 0, 30, poll_s=0.0)
             clock.publish(Clock(clock=to_time(1.0)))
-            for k in range(4):  # the forearm reaches 0.05 rad (velocity-limited per command)
-                first = h.send(tilt(1.0 + k / 300, 0.05))
+            sent = [tilt(1.0 + k / 300, 0.05) for k in range(4)]
+            for msg in sent:  # the forearm reaches 0.05 rad (velocity-limited per command)
+                first = h.send(msg)
             before = len(h.received)
-            for k in range(1, 30):  # the clock runs on, no tilt comes
-                clock.publish(Clock(clock=to_time(1.0 + 0.01 * k)))
-            assert wait_until(lambda: listener.spin_once(0.01) or any(
-                from_time(m.header.stamp) >= 1.2 for m in h.received[before:]), 30, poll_s=0.0)
-            # the stale commands still queued for clock steps up to 1.29 may come after this
-            h.pub.publish(tilt(1.3, 0.0))
-            assert wait_until(lambda: listener.spin_once(0.01) or any(
-                from_time(m.header.stamp) == pytest.approx(1.3) for m in h.received[before:]),
-                30, poll_s=0.0)
+            for t in instants:  # the clock runs on, no tilt comes
+                now = to_time(t)
+                # rclpy reads /clock best effort: the same time again until the reply comes
+                # (a repeated time is no clock step: it changes nothing in the node)
+                assert wait_until(lambda: clock.publish(Clock(clock=now))
+                                  or listener.spin_once(0.01) or any(
+                    m.header.stamp == now for m in h.received[before:]), 30, poll_s=0.0), (
+                    t, [from_time(m.header.stamp) for m in h.received[before:]])
+            own = h.received[before:]
+            fresh_tilts = [tilt(1.3 + k / 300, resumed_tilt) for k in range(4)]
+            fresh = [h.send(msg) for msg in fresh_tilts]  # one reply each: nothing stale after
             proc.stop()
-    own = [m for m in h.received[before:] if from_time(m.header.stamp) < 1.3 - 1e-9]
-    fresh = h.received[-1] if from_time(h.received[-1].header.stamp) > 1.3 - 1e-9 else None
     stamps = [from_time(m.header.stamp) for m in own]
-    assert min(stamps) > 1.01 + 0.05 - 1e-9  # none before the last command was stale
+    # levelling commands at the clock steps once stale (each answered), in order, none else
+    assert sorted(set(stamps)) == [from_time(to_time(t)) for t in instants]
+    assert stamps == sorted(stamps)
+    assert min(stamps) > 1.01 + stale.timeout_s - 1e-9  # none before the last command was stale
     tilts = [ik.tilt(np.array(m.position)) for m in own]
-    start, stale_from = ik.tilt(np.array(first.position)), 1.0 + 3 / 300 + 0.05
-    expected = [max(start - 0.5 * (t - stale_from), 0.0) for t in stamps]  # 0.5 rad/s
+    start, stale_from = ik.tilt(np.array(first.position)), 1.0 + 3 / 300 + stale.timeout_s
+    # towards level at the configured rate (0.5 rad/s), from when the command went stale
+    expected = [max(start - stale.level_rate_rad_s * (t - stale_from), 0.0) for t in stamps]
     assert tilts == pytest.approx(expected, abs=1e-4)
+    assert sum(0.0 < t < start - 1e-3 for t in tilts) >= 5  # on the way, not only at the ends
     assert abs(tilts[-1]) < 1e-6  # level by 1.2 s (0.05 rad at 0.5 rad/s)
-    assert fresh is not None  # the fresh tilt was answered (and nothing stale after it)
+
+    # every joint command is the core's, fed the same tilts, a levelling step at each instant
+    # the node levelled (its clock, read in nanoseconds as the node does) and the fresh tilts
+    def command(msg):
+        alpha, _, stamp_s = read_tilt_message(msg)
+        return core.command(alpha, stamp_s).copy()
+
+    reference = [command(msg) for msg in sent][-1:]  # the one answered by ``first``
+    reference += [core.level((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) * 1e-9).copy()
+                  for m in own]
+    reference += [command(msg) for msg in fresh_tilts]
+    replies = [first] + own + fresh
+    assert np.array([m.position for m in replies]) == pytest.approx(np.array(reference),
+                                                                    abs=1e-9)
+    # resumed: the forearm leaves level towards the fresh tilt, velocity-limited per command,
+    # and reaches it with the elbow point where it was
+    resumed = [ik.tilt(np.array(m.position)) for m in fresh]
+    assert resumed[0] < -1e-3 and all(b <= a for a, b in zip(resumed, resumed[1:]))
+    assert resumed[-1] == pytest.approx(resumed_tilt, abs=1e-6)
+    assert ik.forward(np.array(fresh[-1].position))[0] == pytest.approx(
+        ik.reference_position, abs=1e-6)
     out = proc.output()
     assert "stale" in out and "resumed" in out, out

@@ -28,7 +28,15 @@ def twist(msg):
 
 
 def test_jacobian_servo_node_follows_stops_on_bad_images_and_reports_every_cycle(tmp_path):
+    """Beside the node, its core servo (the node's default parameters), fed every image the
+    node decodes, is the reference: each command is the core's; a malformed image stops the
+    pad without reaching the servo."""
+    from tactile_servo.ros.codecs import image_to_array
+    from tactile_servo.spec.pad_nodes import (JacobianServoParams, jacobian_servo,
+                                              load_initial_jacobian)
+
     demo = Demonstration.load(resolve_config_path("demonstrations/object1.npz"))
+    core = jacobian_servo(JacobianServoParams())  # the node's: started without a parameter file
     limits = np.array([0.05, 0.01, 0.05])
     with SkinListener() as listener:
         h = Harness(listener, "pad/image", Image, "pad/cmd_twist", TwistStamped)
@@ -38,26 +46,40 @@ def test_jacobian_servo_node_follows_stops_on_bad_images_and_reports_every_cycle
         with NodeProcess("jacobian_servo", log_path=tmp_path / "j.log") as proc:
             h.wait_connected("jacobian_servo")
             shifted = np.roll(demo.images[0], 1, axis=1)  # the pattern a pitch off
-            outs = [h.send(pad_image(0.01, demo.images[0])),  # the first step itself: matched
-                    h.send(pad_image(0.02, shifted))]
             nan = demo.images[1].copy()
             nan[2, 3] = np.nan
-            outs.append(h.send(pad_image(0.03, nan)))
-            outs.append(h.send(pad_image(0.04, np.zeros((5, 8)))))  # no contact
-            wrong = pad_image(0.05, np.zeros((4, 8)))
-            outs.append(h.send(wrong))
             bad_encoding = pad_image(0.06, demo.images[1])
             bad_encoding.encoding = "mono8"
-            outs.append(h.send(bad_encoding))
             pressing = demo.images[1] * 4.0  # about 4 x 7 N: past the 20 N limit
-            outs.append(h.send(pad_image(0.07, pressing)))
+            sent = [pad_image(0.01, demo.images[0]),  # the first step itself: matched
+                    pad_image(0.02, shifted),
+                    pad_image(0.03, nan),
+                    pad_image(0.04, np.zeros((5, 8))),  # no contact
+                    pad_image(0.05, np.zeros((4, 8))),  # the wrong size
+                    bad_encoding,
+                    pad_image(0.07, pressing)]
+            outs = [h.send(m) for m in sent]
             assert wait_until(lambda: listener.spin_once(0.01) or len(statuses) >= 5, 5.0,
                               poll_s=0.0)
             proc.stop()
+    core_out = []
+    for m in [sent[i] for i in (0, 1, 2, 3, 6)]:  # the images the node decodes
+        core_out.append(core.update(from_time(m.header.stamp), image_to_array(m, demo.shape)))
+        if len(core_out) == 2:  # the shifted image: the step the servo was driving to
+            error = core.sequencer.desired.astype(float).ravel() - shifted.ravel()
     v = np.array([twist(o) for o in outs])
     assert np.all(np.isfinite(v)) and np.all(v[:, 3:] == 0.0)
     assert np.all(np.abs(v[:, :3]) <= limits + 1e-12)
+    # every image the servo saw (the two malformed ones never reach it): the core's command
+    assert v[[0, 1, 2, 3, 6], :3].tolist() == [o.velocity.tolist() for o in core_out]
+    assert [o.status.value for o in core_out[:4]] == ["FOLLOWING", "FOLLOWING", "BAD_INPUT",
+                                                      "NO_CONTACT"]
     assert np.any(v[1, :3] != 0.0)  # a shifted image: the servo moves the pad
+    # the way that closes the image error: by the pad's shipped Jacobian (measured offline,
+    # not the servo's running estimate) the commanded motion moves the image towards the
+    # desired step's; a sign error in the law would move it away
+    J0 = load_initial_jacobian(JacobianServoParams().jacobian_file).J
+    assert float(error @ (J0 @ v[1, :3])) > 0.0
     assert np.all(v[2, :3] == 0.0)  # NaN: stopped
     assert v[3, 0] == 0.0 and v[3, 1] > 0.0  # no contact: backs off (up), holds y and roll
     assert np.all(v[4:6, :3] == 0.0)  # malformed: rejected, stopped

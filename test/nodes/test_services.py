@@ -23,34 +23,66 @@ def call(listener, srv_type, name, request):
 
 def test_a_paused_pid_holds_its_command_resumes_from_it_and_a_reset_brings_it_to_rest(
         tmp_path):
+    """Beside the node, its core (the same parameters, fed the same records and the same
+    pause/reset calls) is the reference: the node answers every record as it does. Resumed,
+    the first command is one rate-limited step from the held one; after a reset, a record at
+    the reference is answered with the configured rest tilt."""
+    from tactile_servo.core.bottle.servo import FIRST_SAMPLE_PERIOD_S
+    from tactile_servo.ros.codecs import read_features_message
+    from tactile_servo.spec.bottle_nodes import PidControllerParams, pid_servo, tilt_controller
+
+    params = PidControllerParams()  # the node's: started without a parameter file
+    core = tilt_controller(params, pid_servo(params))
+    pairs = []  # (the node's reply, the core's answer) per record
+
+    def send(msg):
+        reply = h.send(msg)
+        pairs.append((reply, core.answer(read_features_message(msg))))
+        return reply
+
     with SkinListener() as listener:
         h = Harness(listener, "tactile/features", Odometry, "controller/forearm_tilt", JointState)
         with NodeProcess("pid_controller", log_path=tmp_path / "p.log"):
             h.wait_connected("pid_controller")
-            moving = [h.send(features(0.004 * k, 0.13 + 0.01 * k, 0.0)).position[0]
+            moving = [send(features(0.004 * k, 0.13 + 0.01 * k, 0.0)).position[0]
                       for k in range(1, 4)]
             paused = call(listener, SetBool, "/pid_controller/pause", SetBool.Request(data=True))
-            assert paused.success and "paused" in paused.message
+            assert paused.message == core.pause(True)
             # the state on /diagnostics says so (published at once on the change)
             assert wait_until(lambda: listener.spin_once(0.01) or listener.statuses.get(
                 "pid_controller: state", {}).get("paused") == "true", 10.0, poll_s=0.0)
-            held = [h.send(features(0.004 * k, 0.10, 0.0)) for k in range(4, 7)]
+            held = [send(features(0.004 * k, 0.10, 0.0)) for k in range(4, 7)]
             again = call(listener, SetBool, "/pid_controller/pause", SetBool.Request(data=True))
+            assert again.message == core.pause(True)
             resumed = call(listener, SetBool, "/pid_controller/pause",
                            SetBool.Request(data=False))
-            after = [h.send(features(0.028 + 0.004 * k, 0.16 + 0.01 * k, 0.0)).position[0]
-                     for k in range(2)][-1]
+            assert resumed.message == core.pause(False)
+            after = [send(features(0.028 + 0.004 * k, 0.16 + 0.01 * k, 0.0)).position[0]
+                     for k in range(2)]
             reset = call(listener, Trigger, "/pid_controller/reset", Trigger.Request())
-            rest = h.send(features(0.04, 0.13, 0.0)).position[0]
+            assert reset.message == core.reset()
+            rest = send(features(0.04, 0.13, 0.0)).position[0]
+    # every command (and its rate) is the core's, to the bit
+    assert [(m.position[0], m.velocity[0]) for m, _ in pairs] == [
+        (a.alpha, a.rate_rad_s) for _, a in pairs]
     assert moving[0] != moving[-1]  # servoing: the command changes
     # paused: every feature answered (the lockstep simulator waits for it) with the held command
     assert [m.position[0] for m in held] == [moving[-1]] * 3
     assert [m.velocity[0] for m in held] == [0.0] * 3
+    assert paused.success and "paused" in paused.message
     assert again.success and again.message == "already paused"
     assert resumed.success and "resumed" in resumed.message
-    assert after != moving[-1]  # servoing again, from the held command
+    # resumed as after a gap: the first-sample rule from the held command. Its P term
+    # (3 rad/m * 30 mm) asks far more than the rate limit allows in one sample, so the command
+    # moves exactly one step r T up from the held one (from rest, or unlimited, it would not)
+    step = params.pid.alpha_rate_limit_rad_s * FIRST_SAMPLE_PERIOD_S
+    assert after[0] == pytest.approx(moving[-1] + step, abs=1e-12)
+    assert abs(after[0] - moving[-1]) <= step + 1e-12
+    assert after[1] != after[0]  # and servoing on
     assert reset.success and "reset" in reset.message
-    assert abs(rest) < abs(after)  # at the reference, from rest: back near level
+    # from rest, a record at the reference asks for no change: the command is the rest tilt
+    assert rest == params.pid.alpha_rest_rad
+    assert abs(after[-1] - rest) > step  # not reachable from the last command in one step
 
 
 def test_a_simulator_reset_puts_the_world_back_while_sim_time_goes_on(tmp_path):

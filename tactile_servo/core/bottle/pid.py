@@ -50,13 +50,14 @@ class PidConfig:
 class IncrementalPid:
     """The incremental PID above; call :meth:`step` once per feature sample."""
 
-    def __init__(self, config: PidConfig, alpha0_rad: float = 0.0):
+    def __init__(self, config: PidConfig, alpha0_rad: float | None = None):
         self.config = config
-        self._alpha0 = float(alpha0_rad)
+        self._alpha0 = None if alpha0_rad is None else float(alpha0_rad)
         self.reset()
 
     def reset(self) -> None:
-        self.alpha = self._alpha0
+        """Back to the start: at ``alpha0_rad`` if given, else at rest (``alpha_rest_rad``)."""
+        self.alpha = self.config.alpha_rest_rad if self._alpha0 is None else self._alpha0
         self._prev: tuple[float, float] | None = None  # (e, e_dot) of the last step
 
     def restart_increments(self) -> None:
