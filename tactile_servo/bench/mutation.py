@@ -32,15 +32,21 @@ from tactile_servo.spec.arguments import COUNT, SEED
 __all__ = ["MODULES", "OPERATORS", "Mutant", "mutants_of", "run_mutants", "add_arguments",
            "main"]
 
-# each module and the tests that cover it (the tests a mutant of it has to fail)
+# each module and the tests that cover it (the tests a mutant of it has to fail); the shipped
+# parameter files pin every default, range and live flag of the configuration dataclasses
+SHIPPED_PARAMETERS = ("test/core/test_config.py::"
+                      "test_the_shipped_parameter_files_are_what_the_dataclasses_generate")
 MODULES = {
     "tactile_servo/core/bottle/ddmpc.py": ["test/core/test_ddmpc.py",
                                            "test/core/test_ddmpc_servo.py",
-                                           "test/core/test_ddmpc_law.py"],
-    "tactile_servo/core/bottle/pid.py": ["test/core/test_pid.py", "test/core/test_faults.py"],
+                                           "test/core/test_ddmpc_law.py", SHIPPED_PARAMETERS],
+    "tactile_servo/core/bottle/pid.py": ["test/core/test_pid.py", "test/core/test_faults.py",
+                                         SHIPPED_PARAMETERS],
     "tactile_servo/core/pad/jacobian_servo.py": ["test/core/test_tactile_jacobian.py",
+                                                 "test/core/test_jacobian_servo_rules.py",
                                                  "test/core/test_pad_safety.py",
-                                                 "test/core/test_pad_loop.py"],
+                                                 "test/core/test_pad_loop.py",
+                                                 SHIPPED_PARAMETERS],
     "tactile_servo/core/bottle/metrics.py": ["test/core/test_metrics.py",
                                              "test/core/test_bottle_analysis.py"],
     "tactile_servo/analysis/pad.py": ["test/core/test_pad_scoring.py",

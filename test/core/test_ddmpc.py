@@ -328,3 +328,50 @@ def test_the_normalised_cost_with_the_input_change_is_eq_6_in_radians():
     free = Ddmpc(data, replace(cfg, r_input_change=0.0), [0.01], [0.0, 0.0], y_scale)
     free.set_last_input(u_past[-1:])
     assert abs(free.step(u_past, y_past).u[0] - step.u[0]) > 1e-4
+
+
+def test_the_fallback_goes_from_the_last_input_towards_the_equilibrium_at_the_rate_limit():
+    rng = np.random.default_rng(22)
+    data, _ = two_input_dataset(rng)
+    cfg = DdmpcConfig(horizon=12, data_length=300, du_max_rad=0.02, u_max_rad=0.15)
+    ctrl = Ddmpc(data, cfg, [0.05, -0.05], np.zeros(4))
+    ctrl.set_last_input([0.04, 0.01])  # 10 mrad short of u^s on one, 60 mrad on the other
+    step = ctrl.step(np.zeros((4, 2)), np.full((4, 4), np.nan))
+    assert step.status is StepStatus.FALLBACK_BAD_INPUT
+    assert step.u.tolist() == pytest.approx([0.05, -0.01])  # there; one rate step nearer
+
+
+def test_the_predicted_future_slack_minimises_its_share_of_the_cost():
+    """eq. (6)'s slack beyond the past window, for the plan found: each entry minimises
+    q (y - y^s - sigma)^2 + lambda_sigma sigma^2, so q (sigma - free) + lambda sigma = 0 (free:
+    the predicted output's distance from y^s), and the prediction is y - sigma."""
+    rng = np.random.default_rng(4)
+    data, _ = dataset(rng, eps=0.01)
+    ctrl = Ddmpc(data, DdmpcConfig(horizon=10, data_length=120, lambda_sigma=30.0,
+                                   q_position=10.0, q_velocity=1.0,
+                                   enforce_time_budget=False), [0.0], [0.0, 0.0])
+    u_past, y_past = np.zeros((3, 1)), np.full((3, 2), 0.3)
+    h, *_ = ctrl.solve(u_past, y_past)
+    _, predicted, sigma = ctrl.predict(h, y_past)
+    n, L = ctrl.n, ctrl.L
+    yh = (ctrl.Hy @ h).reshape(n + L, 2)
+    free = yh[n:L] - ctrl.y_s
+    q = ctrl._q_weights
+    assert np.abs(free).max() > 1e-3  # a plan still on its way: the slack has work to do
+    assert np.abs(q * (sigma[n:L] - free) + 30.0 * sigma[n:L]).max() < 1e-12
+    assert predicted == pytest.approx((yh - sigma)[n:] * ctrl.y_scale, abs=1e-15)
+
+
+def test_a_zero_output_scale_and_a_pickled_dataset_are_refused(tmp_path):
+    from tactile_servo.core.config import ConfigError
+
+    rng = np.random.default_rng(1)
+    data, _ = dataset(rng)
+    with pytest.raises(ConfigError, match="y_scale"):
+        Ddmpc(data, DdmpcConfig(horizon=10, data_length=120), [0.0], [0.0, 0.0],
+              y_scale=[1.0, 0.0])
+    path = tmp_path / "pickled.npz"
+    np.savez(path, u=data.u.astype(object), y=data.y, rate_hz=300.0, order=3,
+             eps_bar=data.eps_bar, source="x")
+    with pytest.raises(DatasetError, match="cannot read dataset"):
+        Dataset.load(path)  # object arrays would run code from the file: never loaded

@@ -85,3 +85,103 @@ def test_total_variation_at_a_common_rate_does_not_favour_a_held_input():
     # a step: the same at any rate
     step = (T >= 5.0) * 0.1
     assert total_variation_at_rate(T, step, 50.0) == pytest.approx(0.1)
+
+
+# -- the edges of each definition, on a grid of exact binary fractions (1/64 s) ----------------
+G = np.arange(0, 640) / 64.0  # 0 .. 9.984 s, every stamp exact
+
+
+def exact(c, pushes=(), gap=None, t=G, t_cmd=None, alpha=None, wall=5.0, ref=0.0, **kw):
+    return compute_metrics(controller="x", seed=1, t=t, c_true=c,
+                           gap=np.zeros_like(t) if gap is None else gap,
+                           t_cmd=t if t_cmd is None else t_cmd,
+                           alpha=np.zeros_like(t) if alpha is None else alpha,
+                           reference_m=ref, disturbance_times_s=list(pushes), duration_s=10.0,
+                           wall_time_s=wall, **kw)
+
+
+def test_the_sample_off_the_skin_is_no_error_and_time_on_counts_from_the_first_sample():
+    t = G[64:]  # a bag that starts at 1 s
+    c = np.full_like(t, 0.13)
+    c[t >= 7.0] = 0.30  # past the wrist end from 7 s
+    m = exact(c, t=t, ref=0.13)
+    assert m.bottle_fell and m.time_on_skin_s == 6.0  # 7 - 1
+    assert m.max_abs_position_error_m == 0.0 and m.rms_position_error_m == 0.0
+    assert m.oscillation_rms_m == 0.0 and m.steady_error_m == 0.0  # the off samples left out
+
+
+def test_an_excused_window_is_neither_a_fall_nor_an_error():
+    c = np.full_like(G, 0.13)
+    gap = np.zeros_like(G)
+    lifted = (G >= 2.0) & (G < 3.0)
+    gap[lifted], c[lifted] = 0.05, 0.2  # lifted off, and away from the set point
+    m = exact(c, gap=gap, ref=0.13, excused_windows_s=[(2.0, 3.0)])
+    assert not m.bottle_fell and m.time_on_skin_s == 10.0
+    assert m.max_abs_position_error_m == 0.0
+    gap[G == 3.0] = 0.05  # the first sample after the window: a fall
+    assert exact(c, gap=gap, ref=0.13, excused_windows_s=[(2.0, 3.0)]).bottle_fell
+
+
+def test_settling_at_the_band_and_the_dwell_exactly():
+    c = np.zeros_like(G)
+    c[(G >= 2.0) & (G < 3.0)] = 0.01
+    c[(G >= 3.0) & (G < 4.0)] = 0.005  # exactly at the 5 mm band: inside
+    m = exact(c, pushes=[2.0], settling_band_m=0.005)
+    assert m.settling_time_s == [1.0]
+    # back inside for exactly the dwell at the end of the window: settled
+    late = np.where(G >= 2.0, 0.01, 0.0)
+    late[G > G[-1] - 0.125] = 0.0
+    assert exact(late, pushes=[2.0], settling_dwell_s=0.125).settling_time_s == \
+        [pytest.approx(G[-1] - 0.125 + 1 / 64 - 2.0)]
+    late[G == G[-1] - 0.125 + 1 / 64] = 0.01  # one sample less inside: not yet
+    assert exact(late, pushes=[2.0], settling_dwell_s=0.125).settling_time_s == [None]
+
+
+def test_each_push_window_ends_at_the_next_push():
+    c = np.zeros_like(G)
+    c[(G >= 2.0) & (G < 4.5)] = 0.01  # outside from the first push past the second
+    m = exact(c, pushes=[2.0, 4.0, 6.0])
+    assert m.settling_time_s == [None, 0.5, 0.0]
+    assert exact(np.zeros_like(G), pushes=[11.0]).settling_time_s == [None]  # after the end
+    # a fall exactly when the next push comes: the window it ends is not settled
+    gap = np.where(G >= 4.0, 0.05, 0.0)
+    assert exact(np.zeros_like(G), gap=gap, pushes=[2.0, 4.0]).settling_time_s == [None, None]
+    assert exact(np.zeros_like(G), gap=gap, pushes=[2.0, 4.0]).overshoot_m == [None, None]
+
+
+def test_the_push_sample_itself_is_no_quiet_sample():
+    c = np.zeros_like(G)
+    c[G == 2.0] = 0.01
+    m = exact(c, pushes=[2.0])
+    assert m.oscillation_rms_m == 0.0
+    c[G == 2.0 + 3.0] = 0.01  # the first sample after the recovery window is quiet again
+    assert exact(c, pushes=[2.0]).oscillation_rms_m == pytest.approx(0.01 / np.sqrt(
+        np.sum((G >= 1.0) & ~((G >= 2.0) & (G < 5.0)))))
+
+
+def test_overshoot_is_zero_without_a_crossing_and_on_the_reference():
+    bump = np.where((G >= 2.0) & (G < 2.5), 0.01, 0.0)  # out and back, never past zero
+    assert exact(0.13 + bump, pushes=[2.0], ref=0.13).overshoot_m == [0.0]
+    assert exact(np.full_like(G, 0.13), pushes=[2.0], ref=0.13).overshoot_m == [0.0]
+    swing = bump - np.where((G >= 2.5) & (G < 3.0), 0.004, 0.0)
+    assert exact(0.13 + swing, pushes=[2.0], ref=0.13).overshoot_m == \
+        [pytest.approx(0.004, abs=1e-15)]
+
+
+def test_command_rates_with_held_stamps_two_samples_and_the_realtime_factor():
+    one = exact(np.zeros_like(G), t_cmd=np.zeros(3), alpha=np.array([0.0, 0.1, 0.2]),
+                wall=0.5)
+    assert one.command_rms_rate_rad_s == 0.0  # no time between the commands: no rate
+    assert one.realtime_factor == 20.0  # 10 s in 0.5 s
+    from tactile_servo.core.bottle.metrics import total_variation_at_rate
+
+    assert total_variation_at_rate(np.array([0.0, 0.1]), np.array([0.0, 0.01]), 50.0) == 0.01
+    assert total_variation_at_rate(np.array([0.0]), np.array([0.3]), 50.0) == 0.0
+    # a command that alternates at every 50 Hz stamp: every 50 Hz sample sees a change (at
+    # 25 Hz none would)
+    t = np.arange(26) / 50.0  # 0 .. 0.5 s
+    alpha = 0.01 * (np.arange(26) % 2)
+    assert total_variation_at_rate(t, alpha, 50.0) == pytest.approx(0.01 * 25)
+    # held between stamps (zero-order hold): a step half way is counted once, at its stamp
+    assert total_variation_at_rate(np.array([0.0, 0.25, 0.5]), np.array([0.0, 0.0, 0.02]),
+                                   50.0) == 0.02

@@ -149,6 +149,45 @@ def test_the_open_loop_window_ends_early_once_the_body_strays():
     assert caught > 0.0
     # and keeps it (the window is over): a growing error moves the command on
     assert servo.update(sample(3, 0.17)).alpha == pytest.approx(caught + 0.008)
+    # back within the abort distance inside the window's time: still the PID, not open loop
+    out = servo.update(sample(4, 0.14))
+    assert out.sampled and out.alpha == pytest.approx(caught + 0.008 - 0.008)
+
+
+def test_a_contact_first_sample_acts_on_p_and_d_from_rest_then_on_increments():
+    """The incremental law: a contact's first sample sets the command to rest + P + D whatever
+    the command in force (no history for increments); later samples add kp de + ki dt e +
+    kd de_dot."""
+    cfg = PidConfig(kp=3.0, kd=1.0, ki=2.0, alpha_limit_rad=1.0, alpha_rate_limit_rad_s=100.0,
+                    alpha_rest_rad=0.002)
+    pid = IncrementalPid(cfg, alpha0_rad=0.01)
+    first = pid.step(True, 0.132, 0.001, DT)
+    e1 = 0.132 - 0.13
+    assert first == pytest.approx(0.002 + 3.0 * e1 + 1.0 * 0.001, abs=1e-15)
+    second = pid.step(True, 0.133, 0.003, DT)
+    e2 = 0.133 - 0.13
+    assert second == pytest.approx(first + 3.0 * (e2 - e1) + 2.0 * DT * e2 + 1.0 * 0.002,
+                                   abs=1e-15)
+
+
+def test_the_excitation_is_added_in_contact_only_and_never_enters_the_pid():
+    from tactile_servo.core.bottle.excitation import ExcitationConfig
+    from tactile_servo.core.bottle.pid import PidServoConfig
+
+    excited = collector(PidServoConfig(), ExcitationConfig(amplitude_rad=0.02, hold_s=0.02,
+                                                           rate_limit_rad_s=5.0, seed=3))
+    plain = collector(PidServoConfig(), ExcitationConfig())
+    differed = 0
+    for k in range(60):
+        contact = k < 40
+        a = excited.update(sample(k, 0.135, contact=contact))
+        b = plain.update(sample(k, 0.135, contact=contact))
+        assert excited.pid.alpha == plain.pid.alpha  # the PID's own state: the same
+        if contact:
+            differed += a.alpha != b.alpha
+        else:
+            assert a.alpha == b.alpha  # no contact: rest, with no excitation
+    assert differed > 20
 
 
 def test_a_multisine_peaks_at_its_amplitude_with_its_power_in_its_band():
