@@ -287,22 +287,25 @@ def test_two_inputs_fall_back_per_channel_towards_the_equilibrium():
     assert step.u.tolist() == pytest.approx([0.02, -0.02])  # each at its rate limit
 
 
-def test_the_normalised_cost_with_the_input_change_is_eq_6_in_radians():
+@pytest.mark.parametrize("y_s, r_change", [((0.0, 0.0), 4.0), ((0.02, -0.01), 0.5)])
+def test_the_normalised_cost_with_the_input_change_is_eq_6_in_radians(y_s, r_change):
     """The QP on the normalised input, with the increment cost, against eq. (6)-(9) written
     out in cvxpy in radians: R and the increment weight divided by the scale squared, the box
-    and rate limits as they are. Both give the same first input."""
+    and rate limits as they are. Both give the same first input, also about a set point away
+    from zero."""
     import cvxpy as cp
 
     rng = np.random.default_rng(21)
     data, system = dataset(rng, eps=0.01)
     scale = 0.05
     cfg = DdmpcConfig(horizon=10, data_length=120, du_max_rad=0.03, u_max_rad=0.15,
-                      input_scale_rad=scale, r_input=0.3, r_input_change=4.0, lambda_h=2.0,
+                      input_scale_rad=scale, r_input=0.3, r_input_change=r_change, lambda_h=2.0,
                       lambda_sigma=300.0, q_position=1.0, q_velocity=0.2, eps_abs=1e-10,
                       enforce_time_budget=False)
     y_scale = np.array([0.5, 0.5])
-    ctrl = Ddmpc(data, cfg, [0.01], [0.0, 0.0], y_scale)
+    ctrl = Ddmpc(data, cfg, [0.01], list(y_s), y_scale)
     n, L = 3, 10
+    y_s_bar = np.tile(np.asarray(y_s) / y_scale, L)  # y^s over the horizon, normalised
     Hu = hankel(data.u, L + n)
     Hy = hankel(data.y / y_scale, L + n)
     h = cp.Variable(Hu.shape[1])
@@ -313,11 +316,11 @@ def test_the_normalised_cost_with_the_input_change_is_eq_6_in_radians():
     q = np.tile([1.0, 0.2], L)
     cost = (cfg.r_input / scale ** 2 * cp.sum_squares(u_bar[n:] - 0.01)
             + cfg.r_input_change / scale ** 2 * cp.sum_squares(u_bar[n:] - u_bar[n - 1:n + L - 1])
-            + cp.sum_squares(cp.multiply(np.sqrt(q), y_bar[n * 2:]))
+            + cp.sum_squares(cp.multiply(np.sqrt(q), y_bar[n * 2:] - y_s_bar))
             + cfg.lambda_h * ctrl.eps_bar * cp.sum_squares(h)
             + cfg.lambda_sigma * cp.sum_squares(sigma))
     cons = [u_bar[:n] == u_past, y_bar[:n * 2] == (y_past / y_scale).ravel(),
-            u_bar[L:L + n] == 0.01, y_bar[L * 2:] == 0.0, cp.abs(u_bar[n:]) <= 0.15,
+            u_bar[L:L + n] == 0.01, y_bar[L * 2:] == y_s_bar[:n * 2], cp.abs(u_bar[n:]) <= 0.15,
             cp.abs(u_bar[n:] - u_bar[n - 1:n + L - 1]) <= 0.03]
     cp.Problem(cp.Minimize(cost), cons).solve(solver=cp.CLARABEL)
     ctrl.set_last_input(u_past[-1:])
@@ -325,7 +328,7 @@ def test_the_normalised_cost_with_the_input_change_is_eq_6_in_radians():
     assert step.ok
     assert step.u[0] == pytest.approx(float(u_bar.value[n]), abs=1e-6)
     # the increment cost does act: without it the first input differs
-    free = Ddmpc(data, replace(cfg, r_input_change=0.0), [0.01], [0.0, 0.0], y_scale)
+    free = Ddmpc(data, replace(cfg, r_input_change=0.0), [0.01], list(y_s), y_scale)
     free.set_last_input(u_past[-1:])
     assert abs(free.step(u_past, y_past).u[0] - step.u[0]) > 1e-4
 
@@ -349,7 +352,8 @@ def test_the_predicted_future_slack_minimises_its_share_of_the_cost():
     data, _ = dataset(rng, eps=0.01)
     ctrl = Ddmpc(data, DdmpcConfig(horizon=10, data_length=120, lambda_sigma=30.0,
                                    q_position=10.0, q_velocity=1.0,
-                                   enforce_time_budget=False), [0.0], [0.0, 0.0])
+                                   enforce_time_budget=False), [0.0], [0.0, 0.0],
+                 y_scale=[2.0, 0.5])  # sigma normalised, the prediction in the outputs' units
     u_past, y_past = np.zeros((3, 1)), np.full((3, 2), 0.3)
     h, *_ = ctrl.solve(u_past, y_past)
     _, predicted, sigma = ctrl.predict(h, y_past)
@@ -359,7 +363,7 @@ def test_the_predicted_future_slack_minimises_its_share_of_the_cost():
     q = ctrl._q_weights
     assert np.abs(free).max() > 1e-3  # a plan still on its way: the slack has work to do
     assert np.abs(q * (sigma[n:L] - free) + 30.0 * sigma[n:L]).max() < 1e-12
-    assert predicted == pytest.approx((yh - sigma)[n:] * ctrl.y_scale, abs=1e-15)
+    assert predicted == pytest.approx((yh - sigma)[n:] * [2.0, 0.5], abs=1e-15)
 
 
 def test_a_zero_output_scale_and_a_pickled_dataset_are_refused(tmp_path):

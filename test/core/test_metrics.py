@@ -185,3 +185,28 @@ def test_command_rates_with_held_stamps_two_samples_and_the_realtime_factor():
     # held between stamps (zero-order hold): a step half way is counted once, at its stamp
     assert total_variation_at_rate(np.array([0.0, 0.25, 0.5]), np.array([0.0, 0.0, 0.02]),
                                    50.0) == 0.02
+
+
+def test_the_command_rate_is_the_rms_of_its_differences_over_their_time():
+    alpha = 0.1 * G  # a ramp of 0.1 rad/s
+    m = exact(np.zeros_like(G), alpha=alpha)
+    assert m.command_rms_rate_rad_s == pytest.approx(0.1)
+    assert m.command_total_variation_rad == pytest.approx(0.1 * G[-1])
+    wobble = np.where(np.arange(len(G)) % 2, 0.001, 0.0)  # +-1 mrad per 1/64 s: 64 mrad/s
+    assert exact(np.zeros_like(G), alpha=wobble).command_rms_rate_rad_s == pytest.approx(0.064)
+
+
+def test_a_gap_at_the_tolerance_is_off_the_skin_and_the_default_dwell_is_a_tenth():
+    gap = np.zeros_like(G)
+    gap[G >= 5.0] = 0.005
+    assert exact(np.zeros_like(G), gap=gap, gap_tolerance_m=0.005).bottle_fell
+    c = np.where(G >= 2.0, 0.01, 0.0)
+    c[G > G[-1] - 0.15] = 0.0  # back inside for the last 0.15 s: settled with 0.1 s of dwell
+    first_inside = G[G > G[-1] - 0.15][0]
+    assert exact(c, pushes=[2.0]).settling_time_s == [first_inside - 2.0]
+
+
+def test_overshoot_without_a_crossing_is_zero_even_where_the_error_never_returns_to_zero():
+    e = np.where(G >= 2.0, 0.001, 0.0)
+    e[(G >= 2.0) & (G < 2.5)] = 0.01  # out, and back to 1 mm: never past the reference
+    assert exact(0.13 + e, pushes=[2.0], ref=0.13).overshoot_m == [0.0]

@@ -142,3 +142,79 @@ def test_a_ball_that_rolls_off_an_edge_falls_there_and_its_push_is_unsettled():
     assert m.rms_position_error_m == pytest.approx(0.0)  # on the set point until it fell
     settled = _ball(np.where((T >= 1.0) & (T < 1.8), 0.14, 0.13), np.zeros_like(T))
     assert not settled.fell and settled.settling_time_s[0] == pytest.approx(0.8, abs=1e-9)
+
+
+def test_a_pad_run_with_no_status_scored_and_a_switch_after_the_last_joint_sample(servo_run):
+    exp, overrides, series = servo_run
+    empty = PadSeries(series.t_image, series.images, series.t_joints, series.q,
+                      series.t_contact, series.force_n, series.t_twist, series.velocity, [])
+    m = score(empty, exp, seed=3, duration_s=2.0, wall_time_s=0.5, overrides=overrides)
+    assert m["steps_matched"] == 0 and m["tracked_y_m"] == 0.0 and m["final_status"] is None
+    assert m["ncc_at_switch"] is None and m["path_error_m"] is None
+    assert m["jacobian_updates"] == {}
+    # the stages' last sample before the final switch: a switch later than every joint stamp
+    # is measured at the last one (here 5 mm off the taught pose)
+    series.t_joints, series.q = series.t_joints[:-1], series.q[:-1]
+    series.q[-1] = TAUGHT[3] + [0.0, 0.005, 0.0]
+    m = score(series, exp, seed=3, duration_s=2.0, wall_time_s=0.5, overrides=overrides)
+    assert m["path_error_m"]["max"] == pytest.approx(0.005, abs=1e-12)
+
+
+def test_an_empty_recorder_gives_empty_series_of_the_right_shapes():
+    from tactile_servo.analysis.pad import PadSeriesRecorder
+
+    s = PadSeriesRecorder().series()
+    assert s.images.shape == (0, 0, 0) and s.q.shape == (0, 3) and s.velocity.shape == (0, 3)
+    assert s.force_n.shape == (0,) and s.status == [] and s.start_s == s.end_s == 0.0
+
+
+def test_the_pad_series_read_from_a_bag_are_those_written_to_it(tmp_path):
+    """Each topic of a pad run to its series (images, joints, contact force, twist, status),
+    through the codecs and a bag, sorted by stamp whatever the file order."""
+    from rclpy.serialization import serialize_message
+
+    from tactile_servo.analysis.pad import series_from_bag
+    from tactile_servo.ros import topics
+    from tactile_servo.ros.bag import BagWriter
+    from tactile_servo.ros.codecs import (image_32fc1, jacobian_status_message,
+                                          joint_state_message, pad_contact_message, to_time,
+                                          twist_message)
+
+    rng = np.random.default_rng(2)
+    images = rng.uniform(0, 30, (3, 5, 8)).astype(np.float32)
+    writer = BagWriter(tmp_path / "bag", flush_period_s=1e9)
+    kinds = {topics.PAD_IMAGE: "sensor_msgs/msg/Image",
+             topics.JOINT_STATES: "sensor_msgs/msg/JointState",
+             topics.PAD_CONTACT: "geometry_msgs/msg/WrenchStamped",
+             topics.PAD_TWIST: "geometry_msgs/msg/TwistStamped",
+             topics.JACOBIAN_STATUS: "std_msgs/msg/Float64MultiArray"}
+    for topic, kind in kinds.items():
+        writer.add_topic(topics.absolute(topic), kind)
+    values = {"status": "FOLLOWING", "step": 1, "steps_total": 4, "ncc": 0.93,
+              "condition": 12.0, "update": "NONE", "update_norm": 0.0, "velocity_y": 0.001,
+              "velocity_z": -0.002, "velocity_roll": 0.0, "travel_error": 0.0,
+              "contact_force": 2.5, "recoveries": 0}
+    for k in (2, 0, 1):  # out of stamp order in the file
+        t = to_time(1.0 + 0.1 * k)
+        messages = {topics.PAD_IMAGE: image_32fc1(images[k]),
+                    topics.JOINT_STATES: joint_state_message(t, ["y", "z", "roll"],
+                                                             [0.01 * k, 0.002, 0.0]),
+                    topics.PAD_CONTACT: pad_contact_message(t, 1.5 + k),
+                    topics.PAD_TWIST: twist_message(t, [0.001 * k, -0.001, 0.01]),
+                    topics.JACOBIAN_STATUS: jacobian_status_message(t, {**values, "step": k})}
+        messages[topics.PAD_IMAGE].header.stamp = t
+        for topic, msg in messages.items():
+            writer.write(topics.absolute(topic), serialize_message(msg), 10**9 + k)
+    writer.close()
+    s = series_from_bag(tmp_path / "bag")
+    assert s.t_image == pytest.approx([1.0, 1.1, 1.2]) and np.array_equal(s.images, images)
+    assert s.t_joints == pytest.approx([1.0, 1.1, 1.2])
+    assert s.q == pytest.approx(np.array([[0.0, 0.002, 0.0], [0.01, 0.002, 0.0],
+                                          [0.02, 0.002, 0.0]]))
+    assert s.force_n.tolist() == [1.5, 2.5, 3.5]
+    assert s.velocity == pytest.approx(np.array([[0.0, -0.001, 0.01], [0.001, -0.001, 0.01],
+                                                 [0.002, -0.001, 0.01]]))
+    assert [r["step"] for r in s.status] == [0, 1, 2]
+    assert [r["t"] for r in s.status] == pytest.approx([1.0, 1.1, 1.2])
+    assert s.status[0]["ncc"] == pytest.approx(0.93) and s.status[0]["status"] == "FOLLOWING"
+    assert s.start_s == pytest.approx(1.0) and s.end_s == pytest.approx(1.2)
