@@ -1,4 +1,5 @@
 """The DDMPC core: Lemma 1, persistency of excitation, the QP against an independent solver."""
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -63,7 +64,7 @@ def test_a_dataset_that_is_not_persistently_exciting_is_refused():
     rng = np.random.default_rng(1)
     data, _ = dataset(rng)
     data.u[:] = 0.1  # constant input: rank 1
-    with pytest.raises(DatasetError, match="rank 1, needed 16"):
+    with pytest.raises(DatasetError, match="order L [+] 2n = 16: Hankel rank 1, needed 16"):
         Ddmpc(data, DdmpcConfig(horizon=10, data_length=120), [0.0], [0.0, 0.0])
 
 
@@ -118,6 +119,27 @@ def test_steps_are_within_limits_and_fall_back_without_nan():
     assert statuses[:11] == [StepStatus.SOLVED, StepStatus.PLAN, StepStatus.PLAN] * 3 + \
         [StepStatus.SOLVED, StepStatus.PLAN]
     assert statuses[11] is StepStatus.FALLBACK_BAD_INPUT and not step.ok
+    assert math.isnan(step.max_abs_sigma) and math.isnan(step.slack_ratio)  # no plan: no slack
+
+
+def test_a_planned_step_is_ok_and_the_slack_ratio_is_bound_10s():
+    """Between solves the stored plan's inputs are valid steps (ok, status PLAN); at a solve
+    the slack ratio is max|sigma| over eq. (10)'s eps_bar (1 + ||h||_1), from the solution."""
+    rng = np.random.default_rng(3)
+    data, _ = dataset(rng, eps=0.01)
+    ctrl = Ddmpc(data, DdmpcConfig(horizon=10, data_length=120, steps_per_solve=2,
+                                   enforce_time_budget=False), [0.0], [0.0, 0.0])
+    u_past, y_past = np.zeros(3), np.full((3, 2), 0.5)
+    h, *_ = ctrl.solve(u_past.reshape(3, 1), y_past)
+    _, _, sigma = ctrl.predict(h, y_past)
+    solved = ctrl.step(u_past, y_past)
+    h_data = h if ctrl.basis is None else ctrl.basis @ h
+    assert solved.status is StepStatus.SOLVED
+    assert solved.max_abs_sigma == pytest.approx(np.abs(sigma).max(), rel=1e-9)
+    assert solved.slack_ratio == pytest.approx(
+        np.abs(sigma).max() / (ctrl.eps_bar * (1.0 + np.abs(h_data).sum())), rel=1e-9)
+    planned = ctrl.step(np.full(3, solved.u[0]), y_past)
+    assert planned.status is StepStatus.PLAN and planned.ok
 
 
 def test_bench_reduced_qp_matches_the_full_formulation_in_cvxpy():
@@ -363,6 +385,8 @@ def test_the_predicted_future_slack_minimises_its_share_of_the_cost():
     q = ctrl._q_weights
     assert np.abs(free).max() > 1e-3  # a plan still on its way: the slack has work to do
     assert np.abs(q * (sigma[n:L] - free) + 30.0 * sigma[n:L]).max() < 1e-12
+    # over the past window the slack is what eq. (8) asks: the model's past is the measured one
+    assert (yh - sigma)[:n] * [2.0, 0.5] == pytest.approx(y_past, abs=1e-12)
     assert predicted == pytest.approx((yh - sigma)[n:] * [2.0, 0.5], abs=1e-15)
 
 
