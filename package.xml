@@ -6,6 +6,10 @@
   <description>
     Tactile servoing on a simulated robot skin: skin readout emulation (PyBullet), tactile features,
     an incremental PID and a robust data-driven MPC controller, IK to joint commands, MCAP recording.
+    Reproduces "A Robust Model Predictive Controller for Tactile Servoing" (paper 000: a bottle
+    balanced on a skinned forearm) and "Tactile Servo Using Dynamic Tactile Jacobian Estimator"
+    (C.-T. Wen, J. Kinugawa, S. Arai, K. Kosuge, Tohoku University; paper 001: a pad following
+    taught pressure images).
   </description>
   <maintainer email="tactile-servo@example.org">tactile_servo developers</maintainer>
   <license>Apache-2.0</license>

@@ -83,6 +83,8 @@ setup(
         "console_scripts": [
             *(f"{name} = {entry.module}:main" for name, entry in NODES.items()),
             "tactile-servo = tactile_servo.cli:main",
+            # the worlds' pictures (PyBullet: beside the simulators, not in tactile_servo)
+            "world_pictures = sim_bridge.pictures:main",
             # several nodes in one process (the runner's --layout single-process)
             "graph_container = tactile_servo.nodes.graph_container:main",
         ],

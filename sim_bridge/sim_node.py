@@ -444,13 +444,16 @@ def run_sim_node(node: SimNode, executor) -> None:
     finally:  # also on Ctrl-C / SIGINT
         wall = time.perf_counter() - start_wall
         t = node.timing.summary()
+        # deadlines and latencies are the wall clock's: a lockstep run has none to report
+        timing = (f"; {overruns} real-time overruns, end-to-end latency p50 "
+                  f"{t['e2e_p50_ms']:.2f} ms, p99 {t['e2e_p99_ms']:.2f} ms, max "
+                  f"{t['e2e_max_ms']:.2f} ms; {t['missed_deadlines']} missed deadlines of "
+                  f"{t['frames']} frames" if cfg.mode == "realtime" else "")
         node.get_logger().info(
             f"stopped at sim time {node.world.time_s:.3f} s after {wall:.2f} s wall "
-            f"({node.world.time_s / max(wall, 1e-9):.1f}x real time), {overruns} real-time "
-            f"overruns, {node.rejects.count} rejected messages, "
-            f"{node.command_timeouts} command timeouts; end-to-end latency p50 "
-            f"{t['e2e_p50_ms']:.2f} ms, p99 {t['e2e_p99_ms']:.2f} ms, max {t['e2e_max_ms']:.2f} ms; "
-            f"{t['missed_deadlines']} missed deadlines of {t['frames']} frames")
+            f"({node.world.time_s / max(wall, 1e-9):.1f}x real time), "
+            f"{node.rejects.count} rejected messages, "
+            f"{node.command_timeouts} command timeouts" + timing)
         if rclpy.ok():  # the final, complete figures (after the log: SIGINT may race it)
             try:
                 node.publish_diagnostics(final=True)

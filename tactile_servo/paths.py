@@ -58,3 +58,12 @@ def resolve_config_path(path: str | Path) -> Path:
     if path.parts and path.parts[0] == "config":  # "config/experiments/x.yaml" from anywhere
         path = Path(*path.parts[1:])
     return config_dir() / path
+
+
+def config_relative(path: str | Path) -> str:
+    """``path`` as the experiments name it: relative to ``config/`` when it is in there (a
+    record then names no folder of the machine that made it), else as given."""
+    try:
+        return Path(path).resolve().relative_to(config_dir().resolve()).as_posix()
+    except ValueError:
+        return str(path)

@@ -19,10 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from tactile_servo.analysis.bottle import BottleSeries, series_from_bag
+from tactile_servo.analysis.provenance import run_source
+from tactile_servo.analysis.recording import read_description
 from tactile_servo.core.bottle.dataset_quality import dataset_quality
 from tactile_servo.core.bottle.ddmpc import Dataset, DatasetError
 from tactile_servo.core.bottle.hankel import persistency_rank
 from tactile_servo.core.bottle.system_order import estimate_order
+from tactile_servo.spec.run_description import DescriptionError
 from tactile_servo.spec.arguments import (COUNT, COUNT_OR_ZERO, FINITE, METRES, SECONDS,
                                           SECONDS_OR_ZERO)
 
@@ -122,7 +125,17 @@ def pairs_from_run(s: BottleSeries, spec: DatasetSpec, source: str):
 
 def dataset_from_bag(bag: str | Path, spec: DatasetSpec, horizon: int) -> Dataset:
     """The dataset of a collection bag: :func:`dataset_from_run` on its series."""
-    return dataset_from_run(series_from_bag(bag), spec, horizon, Path(bag).as_posix())
+    return dataset_from_run(series_from_bag(bag), spec, horizon, _bag_source(bag))
+
+
+def _bag_source(bag: str | Path) -> str:
+    """A bag's run, as its description tells it (no machine path); the bag's folder name for
+    a bag recorded without one."""
+    try:
+        desc = read_description(bag)
+    except DescriptionError:
+        return f"a bag named {Path(bag).name}"
+    return run_source(f"graph ({desc.layout})", desc.experiment().name, desc.seed)
 
 
 def dataset_from_run(series: BottleSeries, spec: DatasetSpec, horizon: int,

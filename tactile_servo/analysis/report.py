@@ -19,6 +19,7 @@ from pathlib import Path
 
 from tactile_servo.analysis.coverage import UNKNOWN, mark_timing_unknown, mark_unknown
 from tactile_servo.analysis.products import finish_run
+from tactile_servo.analysis.provenance import run_source
 from tactile_servo.analysis.recording import BagInfo, read_description
 from tactile_servo.analysis.scoring import analyse_series, analysis_of
 from tactile_servo.paths import resolve_config_path
@@ -79,7 +80,8 @@ def analyze_bag(bag: str | Path, out: str | Path | None,
     if out is not None:
         if analysis.report_figures is not None:
             analysis.report_figures(series, exp, desc.seed, out, desc.overrides)
-        finish_run(exp, metrics, series, bag.as_posix(), out, desc.overrides)
+        finish_run(exp, metrics, series, run_source(f"graph ({desc.layout})", exp.name, desc.seed),
+                   out, desc.overrides)
         figures = [p for p in sorted(out.glob("*.png")) if p.stat().st_mtime >= started - 1.0]
         write_report(out, metrics, desc, bag, figures)
     return metrics
@@ -189,7 +191,8 @@ def main(args: argparse.Namespace) -> int:
               f"unknown: {', '.join(metrics.get(UNKNOWN) or {}) or 'nothing'}", file=sys.stderr)
     for where in (metrics.get("bag_damaged") or {}).get("where", []):
         print(f"the bag is damaged: {where}", file=sys.stderr)
-    print(json.dumps({k: v for k, v in metrics.items() if not isinstance(v, (dict, list))},
-                     indent=2))
-    print(f"wrote {out / 'metrics.json'}, {out / REPORT_NAME} and plots in {out}")
+    # what metrics.json holds, but the per-topic message counts (long, and in that file)
+    print(json.dumps({k: v for k, v in metrics.items() if k != "message_counts"}, indent=2))
+    print(f"wrote {out / 'metrics.json'} (also the message counts), {out / REPORT_NAME} and "
+          f"plots in {out}")
     return 0

@@ -30,6 +30,7 @@ from sim_bridge.pad.simulation import PadSimulation, PadSimulationConfig
 from tactile_servo.analysis.bottle import SeriesRecorder
 from tactile_servo.analysis.pad import PadSeriesRecorder
 from tactile_servo.analysis.products import finish_run
+from tactile_servo.analysis.provenance import run_source
 from tactile_servo.analysis.scoring import analyse_series, analysis_of
 from tactile_servo.core.bottle.features import TactileFeatures
 from tactile_servo.core.bottle.forearm_ik import ForearmCommander
@@ -241,6 +242,6 @@ def run_in_process(plan: RunPlan, out: str | Path | None, runner: Runner, sets: 
         save_series = analysis_of(exp).save_series
         if figures and save_series is not None:  # what figures drawn later need
             save_series(series, out_dir)
-        finish_run(exp, metrics, series, f"in-process run of {exp.name} seed {seed}", out_dir,
+        finish_run(exp, metrics, series, run_source("in-process", exp.name, seed), out_dir,
                    overrides)
     return metrics

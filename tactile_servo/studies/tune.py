@@ -28,7 +28,7 @@ import numpy as np
 import yaml
 
 from tactile_servo.core.config import ConfigError
-from tactile_servo.paths import config_dir, resolve_config_path
+from tactile_servo.paths import config_dir, config_relative, resolve_config_path
 from tactile_servo.spec.experiment import load_experiment
 from tactile_servo.spec.scenarios import load_scenario_set
 from tactile_servo.studies.objective import fell, objective
@@ -184,7 +184,8 @@ def tune(controller: str, out: str | Path, *, budget: int, count: int, search_se
     name = Path(experiment).stem
     plot_pareto(summaries, best, f"{name}: {len(result.points)} points x {count} training "
                                  f"scenarios", out / "pareto.png")
-    record = {"experiment": experiment, "controller": controller, "scenarios": scenarios,
+    record = {"experiment": config_relative(experiment), "controller": controller,
+              "scenarios": scenarios,
               "count": count, "budget_runs": budget, "runs": len(result.rows),
               "search": "optuna TPE (ask-and-tell), seed " + str(search_seed)
                         + (", first trial the experiment file's values" if start else ""),

@@ -65,3 +65,33 @@ def test_an_in_process_comparison_draws_its_figures_from_the_runs_series(tmp_pat
                  "metrics.png"):
         assert (tmp_path / name).stat().st_size > 0, name
     assert result["runs"]["bottle_pid"][0]["disturbance_times_s"] == [1.0]
+
+
+def test_the_run_figure_spans_the_run_shows_the_pushes_that_acted_and_marks_the_fall(tmp_path):
+    """run.png's content, from what it drew: the series' own span (not the file's 20 s), only
+    the pushes inside it and before the fall (with their impulses, signed), the set point, and
+    the fall where the truth left the skin."""
+    from tactile_servo.analysis.bottle_plots import plot
+
+    t = np.arange(0.5, 6.0, 0.004)
+    c = np.full_like(t, 0.13)
+    c[t >= 1.0] = 0.14
+    gap = np.where(t >= 4.0, 0.05, 0.0)  # off the skin from 4 s
+    none = np.zeros(0)
+    series = BottleSeries(t, c, np.zeros_like(t), gap, t, c, np.zeros_like(t),
+                          np.ones_like(t, dtype=bool), t, np.zeros_like(t), t,
+                          np.zeros((len(t), 7)), l_true=none)
+    exp = load_experiment(resolve_config_path(PID))
+    overrides = {"bottle_sim": {"sim.world.disturbance.times_s": [0.2, 1.0, 5.0, 12.0],
+                                "sim.world.disturbance.impulses_n_s": [0.01, -0.02, 0.03,
+                                                                       0.04]}}
+    drawn = plot(series, exp, 1, tmp_path, overrides)
+    assert drawn.span_s == (0.5, t[-1])
+    assert drawn.pushes == [(1.0, -0.02)]  # 0.2 s: before the bag; 5 s: after the fall
+    assert drawn.fell_at_s == t[np.argmax(t >= 4.0)]
+    assert drawn.reference_m == 0.13
+    assert (tmp_path / "run.png").stat().st_size > 0
+    kept = plot(BottleSeries(t, c, np.zeros_like(t), np.zeros_like(t), t, c, np.zeros_like(t),
+                             np.ones_like(t, dtype=bool), t, np.zeros_like(t), t,
+                             np.zeros((len(t), 7))), exp, 1, tmp_path, overrides)
+    assert kept.fell_at_s is None and kept.pushes == [(1.0, -0.02), (5.0, 0.03)]

@@ -149,3 +149,50 @@ def test_a_config_error_survives_pickling_as_a_worker_process_sends_it():
     error = pickle.loads(pickle.dumps(ConfigError("servo.gain", [1, 2], "3 values")))
     assert (error.name, error.value, error.allowed) == ("servo.gain", [1, 2], "3 values")
     assert str(error) == "parameter 'servo.gain' = [1, 2] is invalid: allowed 3 values"
+
+
+def test_params_with_an_experiment_shows_the_values_it_runs_and_which_differ():
+    """``tactile-servo params NODE --experiment FILE``: the node's values as that experiment
+    runs it (its section over the defaults), the differing ones listed with their defaults;
+    the file read back is that configuration."""
+    import yaml
+
+    from tactile_servo.core.config import flatten_params, from_flat
+    from tactile_servo.nodes.registry import params_class
+    from tactile_servo.paths import resolve_config_path
+    from tactile_servo.spec.experiment import load_experiment
+    from tactile_servo.tools.params import experiment_parameter_file
+
+    text = experiment_parameter_file("pid_controller", "experiments/bottle_pid.yaml")
+    exp = load_experiment(resolve_config_path("experiments/bottle_pid.yaml"))
+    runs = exp.config("pid_controller", params_class("pid_controller"))
+    values = flatten_params(yaml.safe_load(text)["pid_controller"]["ros__parameters"])
+    assert from_flat(params_class("pid_controller"), values) == runs
+    assert runs.pid.kp != params_class("pid_controller")().pid.kp  # the tuned gains
+    assert f"#   pid.kp: {runs.pid.kp!r} (default 3.0)" in text.splitlines()
+
+
+def test_no_shipped_file_names_a_machine_path():
+    """The data products under config/ say where they came from by experiment, seed and
+    commit, never by a folder of the machine that made them."""
+    import re
+
+    import numpy as np
+
+    from tactile_servo.analysis.provenance import run_source
+    from tactile_servo.paths import config_dir
+
+    machine = re.compile(r"(^|[\s'\"(=])/(work|tmp|home|root|Users|var)/")
+    for path in sorted(config_dir().rglob("*")):
+        if path.suffix == ".npz":
+            data = np.load(path, allow_pickle=False)
+            texts = [str(data[k]) for k in data.files if data[k].dtype.kind == "U"]
+        elif path.suffix in (".yaml", ".json", ".csv"):
+            texts = [path.read_text()]
+        else:
+            continue
+        for text in texts:
+            assert not machine.search(text), (path, machine.search(text).group(0))
+    source = run_source("in-process", "bottle_ddmpc_collect", 7)
+    assert re.fullmatch(r"in-process run of bottle_ddmpc_collect seed 7, "
+                        r"(commit [0-9a-f]{7,}(-dirty)?|version \S+)", source), source
