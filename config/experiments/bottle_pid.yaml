@@ -1,7 +1,9 @@
 # Experiment bottle_pid: the paper's baseline (000, section IV): an incremental PID with a high
 # derivative gain on the FIR velocity, saturation and a rate limit, tuned on the training
-# scenarios, balances the bottle at c_ref = 0.13 m on the forearm for 20 s on the shipped skin,
-# with oscillation (Fig. 7), through three pushes of different size and direction.
+# scenarios, balancing the bottle at c_ref = 0.13 m on the forearm for 20 s on the shipped skin
+# with oscillation (Fig. 7), through three pushes of different size and direction. Whether it
+# keeps the bottle is a result, not a given: the claims report (tactile-servo reproduce) scores
+# it over the evaluation seeds, and docs/calibration.md says where seed 1 loses it.
 #   tactile-servo experiment config/experiments/bottle_pid.yaml --out runs/pid
 # Each section below is a ROS 2 parameter file section of one node (see config/<node>.yaml for
 # every parameter with its meaning); the experiment section is read by the runner only.

@@ -14,6 +14,10 @@ from tactile_servo.spec.experiment import Experiment
 __all__ = ["plot"]
 
 
+# the servo's statuses that stop the pad (the run's end, or a safety stop)
+HALTS = ("COMPLETE", "FAILED", "FORCE_LIMIT", "BAD_INPUT", "BAD_JACOBIAN")
+
+
 def plot(s: PadSeries, exp: Experiment, seed: int, out: Path, overrides: dict | None = None
          ) -> None:
     """``run.png`` (Figs. 7 and 9: NCC and step index over time, with the pad's pose against
@@ -64,11 +68,21 @@ def plot(s: PadSeries, exp: Experiment, seed: int, out: Path, overrides: dict | 
     axes[4].plot(s.t_contact, s.force_n, "C4-", lw=0.8, label="contact force (truth)")
     axes[4].set_ylabel("force [N]")
     axes[4].set_xlabel("sim time [s]")
+    # where the servo stopped the pad (completed, failed, or a safety stop), if it did
+    halted = next(((r["t"], r["status"]) for r in s.status if r["status"] in HALTS), None)
     for ax in axes:
+        if halted is not None:
+            ax.axvline(halted[0], color="C3", lw=1.5)
+        if s.end_s > s.start_s:
+            ax.set_xlim(s.start_s, s.end_s)
         ax.grid(alpha=0.3)
         ax.legend(loc="lower right", fontsize=8)
+    if halted is not None:
+        axes[0].annotate(halted[1], (halted[0], 0.98), xycoords=("data", "axes fraction"),
+                         fontsize=8, color="C3", va="top", ha="right", rotation=90)
+    end = f", {halted[1]} at {halted[0]:.2f} s" if halted is not None else ", still following"
     axes[0].set_title(f"{exp.name}, seed {seed}: {int(steps.max()) if len(steps) else 0} of "
-                      f"{demo.steps} steps matched")
+                      f"{demo.steps} steps matched{end}")
     fig.savefig(out / "run.png", dpi=100)
     plt.close(fig)
     _plot_images(s, demo, t, steps, measured, exp, out)

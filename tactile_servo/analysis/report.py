@@ -112,12 +112,29 @@ def _rows(metrics: dict, prefix: str = "", unknown: dict | None = None
         if isinstance(value, dict) and value:
             rows += _rows(value, name + ".", unknown)
         elif isinstance(value, float):
-            rows.append((name, f"{value:.6g}"))
+            rows.append((name, _number(value)))
         elif value is None and name in unknown:
             rows.append((name, "unknown"))
+        elif isinstance(value, list) and any(isinstance(v, float) for v in value):
+            rows.append((name, "[" + ", ".join(_number(v) if isinstance(v, float) else
+                                               json.dumps(v) for v in value) + "]"))
         else:
             rows.append((name, json.dumps(value)))
     return rows
+
+
+def _number(value: float) -> str:
+    """Four significant digits: what a reader compares (metrics.json keeps every digit)."""
+    return f"{value:.4g}"
+
+
+# the outcome first: the run itself, then how the velocity was measured, then the solver
+FIGURE_ORDER = ("run", "steps", "velocity_noise")
+
+
+def _figure_rank(png: Path) -> tuple[int, str]:
+    stem = png.stem
+    return (FIGURE_ORDER.index(stem) if stem in FIGURE_ORDER else len(FIGURE_ORDER), stem)
 
 
 def write_report(out: Path, metrics: dict, desc: RunDescription, bag: Path,
@@ -156,7 +173,7 @@ def write_report(out: Path, metrics: dict, desc: RunDescription, bag: Path,
     sets = {n: v for n, v in desc.overrides.items() if v}
     if sets:
         parts.append("<h2>Overrides</h2><pre>" + esc(json.dumps(sets, indent=1)) + "</pre>")
-    for png in figures:
+    for png in sorted(figures, key=_figure_rank):
         data = base64.b64encode(png.read_bytes()).decode()
         parts.append(f"<h2>{esc(png.stem)}</h2><img alt='{esc(png.name)}' "
                      f"src='data:image/png;base64,{data}'>")

@@ -40,3 +40,18 @@ def test_stamps_out_of_order_leave_every_push_unknown_but_not_the_fall():
     m = mark_timing_unknown(bottle(fell=False), "stamps out of order on /sim/bottle_state (2)")
     assert m["bottle_fell"] is False and m["settling_time_s"] == [None, None, None]
     assert m[UNKNOWN]["settling_time_s[0]"].startswith("stamps out of order")
+
+
+def test_the_report_rounds_its_numbers_and_shows_the_run_first():
+    from pathlib import Path
+
+    from tactile_servo.analysis.report import _figure_rank, _rows
+
+    rows = dict(_rows({"rms_position_error_m": 0.0037041234, "settling_time_s":
+                       [0.7039999999999997, None], "bottle_fell": False,
+                       "ddmpc": {"max_slack_ratio": 1.0145688536}}))
+    assert rows == {"rms_position_error_m": "0.003704", "settling_time_s": "[0.704, null]",
+                    "bottle_fell": "false", "ddmpc.max_slack_ratio": "1.015"}
+    pngs = [Path(n) for n in ("ddmpc_status.png", "velocity_noise.png", "run.png")]
+    assert [p.name for p in sorted(pngs, key=_figure_rank)] == [
+        "run.png", "velocity_noise.png", "ddmpc_status.png"]
