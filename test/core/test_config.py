@@ -196,3 +196,13 @@ def test_no_shipped_file_names_a_machine_path():
     source = run_source("in-process", "bottle_ddmpc_collect", 7)
     assert re.fullmatch(r"in-process run of bottle_ddmpc_collect seed 7, "
                         r"(commit [0-9a-f]{7,}(-dirty)?|version \S+)", source), source
+
+
+def test_the_shipped_dataset_holds_what_the_docs_say():
+    """docs/measurements.md gives the shipped DDMPC dataset's size; this keeps it true."""
+    import numpy as np
+
+    from tactile_servo.paths import config_dir
+
+    u = np.load(config_dir() / "datasets" / "bottle_ddmpc.npz", allow_pickle=False)["u"]
+    assert len(u) == 1000
