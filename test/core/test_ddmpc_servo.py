@@ -322,7 +322,9 @@ def test_the_shipped_dataset_fits_the_shipped_controller():
     assert data.rate_hz == pytest.approx(frame_rate_hz / cfg.sample_every, rel=1e-3)
     assert data.y.shape[1] == 2 and data.order >= 1
     assert "from the Hankel singular values" in data.source  # n chosen from the data
-    assert np.all(data.eps_bar > 0) and "bag" in data.source
+    # collected through the graph (a bag), named by its experiment, not by a machine's folder
+    assert np.all(data.eps_bar > 0)
+    assert data.source.startswith("graph run of bottle_ddmpc_collect")
     assert servo.mpc.cols == cfg.ddmpc.data_length - (cfg.ddmpc.horizon + data.order) + 1
 
 

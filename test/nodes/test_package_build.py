@@ -35,7 +35,8 @@ def test_every_node_is_a_console_script_running_its_registered_node():
         assert dataclasses.is_dataclass(params_class(name)) and list(flatten(params_class(name)))
     assert scripts["tactile-servo"] == "tactile_servo.cli:main"
     assert scripts["graph_container"] == "tactile_servo.nodes.graph_container:main"
-    assert set(scripts) == {*NODES, "tactile-servo", "graph_container"}
+    assert scripts["world_pictures"] == "sim_bridge.pictures:main"
+    assert set(scripts) == {*NODES, "tactile-servo", "graph_container", "world_pictures"}
 
 
 def test_colcon_build_installs_marker_config_and_executables(tmp_path):
