@@ -65,6 +65,14 @@ def test_the_shipped_initial_jacobians_are_what_the_probe_run_gives():
         assert (np.linalg.norm(fresh.J[:, 1:]) > 0) == (dofs == "all")
 
 
+def _hold(sim, q, frames=30):
+    """The pad held at joints ``q`` for ``frames`` frames; the last frame."""
+    sim.set_joint_command(np.asarray(q, dtype=float))
+    for _ in range(frames):
+        frame = sim.step_frame()
+    return frame
+
+
 def test_the_shipped_initial_jacobians_are_the_pads_central_difference_at_the_start(ik):
     """config/jacobians/start_region_*.npz against the pad's own derivative at the starting
     region's pose: the images of the noise-free pad world at +-h along each DoF, differenced
@@ -81,20 +89,14 @@ def test_the_shipped_initial_jacobians_are_the_pads_central_difference_at_the_st
     steps = np.array([5e-4, 3e-4, 1e-2])  # m, m, rad
     sim = PadSimulation(cfg)
     try:
-        def hold(q, frames=30):
-            sim.set_joint_command(np.asarray(q, dtype=float))
-            for _ in range(frames):
-                frame = sim.step_frame()
-            return frame
-
-        hold([0.0, 0.0, 0.0], 20)  # above the object, then down onto it
-        hold(base, 50)
+        _hold(sim, [0.0, 0.0, 0.0], 20)  # above the object, then down onto it
+        _hold(sim, base, 50)
         d_image, d_pose = [], []
         for k in range(3):
-            plus = hold(base + steps * np.eye(3)[k])
-            hold(base)
-            minus = hold(base - steps * np.eye(3)[k])
-            hold(base)
+            plus = _hold(sim, base + steps * np.eye(3)[k])
+            _hold(sim, base)
+            minus = _hold(sim, base - steps * np.eye(3)[k])
+            _hold(sim, base)
             d_image.append((plus.image_kpa - minus.image_kpa).astype(float).ravel())
             d_pose.append(ik.pose(plus.joint_positions) - ik.pose(minus.joint_positions))
     finally:
@@ -123,26 +125,21 @@ def test_the_estimator_converges_to_the_pads_finite_difference_jacobian(ik):
     base = np.array([0.06, -0.008, 0.0])
     sim = PadSimulation(cfg)
     try:
-        def hold(q, frames=30):
-            sim.set_joint_command(np.asarray(q, dtype=float))
-            for _ in range(frames):
-                frame = sim.step_frame()
-            return frame
-
-        hold(base, 60)
+        _hold(sim, base, 60)
         steps = np.array([2e-4, 1e-4, 4e-3])  # m, m, rad
         J_fd = np.zeros((40, 3))
         for k in range(3):
-            plus, minus = hold(base + steps * np.eye(3)[k]), hold(base - steps * np.eye(3)[k])
+            plus = _hold(sim, base + steps * np.eye(3)[k])
+            minus = _hold(sim, base - steps * np.eye(3)[k])
             J_fd[:, k] = ((plus.image_kpa - minus.image_kpa).astype(float).ravel()
                           / (ik.pose(plus.joint_positions)[k] - ik.pose(minus.joint_positions)[k]))
         J0 = JacobianFile.load(resolve_config_path("jacobians/start_region_all.npz")).J
         est = JacobianEstimator(J0, JacobianEstimatorConfig(rho=0.95))
         error = lambda J: np.linalg.norm(J - J_fd) / np.linalg.norm(J_fd)
         rng = np.random.default_rng(0)
-        previous = hold(base)
+        previous = _hold(sim, base)
         for _ in range(80):
-            frame = hold(base + rng.uniform(-1, 1, 3) * steps, 10)
+            frame = _hold(sim, base + rng.uniform(-1, 1, 3) * steps, 10)
             est.update((frame.image_kpa - previous.image_kpa).astype(float).ravel(),
                        ik.pose(frame.joint_positions) - ik.pose(previous.joint_positions))
             previous = frame
