@@ -26,12 +26,12 @@ from tactile_servo.bench import skin as bench_skin
 from tactile_servo.bench import skin_noise as bench_skin_noise
 from tactile_servo.bench import soak as bench_soak
 from tactile_servo.bench import sweep as bench_sweep
-from tactile_servo.run.user_errors import USER_ERRORS
+from tactile_servo.run.user_errors import USER_ERROR_EXIT_CODE, USER_ERRORS
 from tactile_servo.spec.experiment import one_line
 from tactile_servo.reproduce import command as reproduce
 from tactile_servo.studies import compare, regulation, sweep, tracking_range, tune
-from tactile_servo.tools import (add_tf, ddmpc_law, demo, fit_jacobian, launch_files, params,
-                                 probe_jacobian, replay, skin_calibration)
+from tactile_servo.tools import (add_tf, ddmpc_law, demo, doc_numbers, fit_jacobian,
+                                 launch_files, params, probe_jacobian, replay, skin_calibration)
 
 __all__ = ["COMMANDS", "USER_ERRORS", "build_parser", "main"]
 
@@ -65,6 +65,8 @@ COMMANDS: Table = {
                                        "place tracks, fixed and dynamic"),
     "demo": (demo, "run the bottle world and plot a frame and the contact"),
     "params": (params, "print a node's documented default parameter file"),
+    "doc-numbers": (doc_numbers, "every number in the README and docs/ that is neither "
+                                 "generated, checked against the code, nor a dated record"),
     "launch-file": (launch_files, "an experiment as a ROS 2 XML launch file (the package's "
                                   "launch/ folder: --all)"),
     "skin": (skin_calibration, "skin layout tools (calibrate)"),
@@ -129,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         if isinstance(COMMANDS[command][0], dict):
             command += " " + getattr(args, command)
         print(f"tactile-servo {command}: error: {one_line(exc)}", file=sys.stderr)
-        return 2
+        return USER_ERROR_EXIT_CODE
 
 
 if __name__ == "__main__":

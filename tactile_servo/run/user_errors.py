@@ -12,7 +12,8 @@ from tactile_servo.core.errors import InputError
 from tactile_servo.run.processes import NodeExitedError
 from tactile_servo.spec.run_description import DescriptionError
 
-__all__ = ["USER_ERRORS"]
+__all__ = ["USER_ERRORS", "USER_ERROR_EXIT_CODE"]
 
+USER_ERROR_EXIT_CODE = 2  # argparse's own for a bad command line
 USER_ERRORS = (ConfigError, InputError, DescriptionError, NodeExitedError, OSError,
                yaml.YAMLError, DatasetError)
