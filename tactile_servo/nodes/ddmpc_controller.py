@@ -44,11 +44,7 @@ class DdmpcControllerNode(TiltControllerNode):
     def __init__(self, **kwargs):
         super().__init__("ddmpc_controller", DdmpcControllerParams, **kwargs)
         servo = ddmpc_servo(self.params)
-        dataset = servo.mpc.dataset
-        self.get_logger().info(
-            f"dataset {self.params.dataset_file}: {len(dataset.u)} samples at "
-            f"{dataset.rate_hz:.1f} Hz, n = {dataset.order}, p = {dataset.y.shape[1]}, "
-            f"eps_bar = {list(dataset.eps_bar)}; {dataset.source}")
+        self.get_logger().info(f"dataset {self.params.dataset_file}: {servo.data_summary()}")
         self.status_pub = self.create_publisher(Float64MultiArray, topics.DDMPC_STATUS,
                                                 reliable())
         self.path_pub = self.create_publisher(Path, topics.PREDICTED_CONTACT, reliable())

@@ -225,6 +225,8 @@ FACTS: list[Fact] = [
          lambda: (_tuning_runs(),)),
     Fact("the calibration's read-out share", r"read-out effects at (?P<n>\d+(?:\.\d+)?) of their",
          lambda: (_readout_scale(),)),
+    Fact("the report's pad scenarios", r"first (?P<n>\d+) evaluation scenarios per object",
+         lambda: (_config_file("reproduce.yaml")["full"]["pad_eval_count"],)),
     Fact("Fig. 9's settling claim",
          r"settles within (?P<n>\d+) s after fewer than (?P<n2>\d+) % of the pushes",
          _settling_claim),

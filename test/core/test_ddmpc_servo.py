@@ -426,3 +426,15 @@ def test_the_moving_equilibrium_is_refused_with_the_incremental_form():
     cfg.input_form, cfg.equilibrium_gain = "incremental", 10.0
     with pytest.raises(ConfigError, match="equilibrium_gain"):
         validate(cfg)
+
+
+def test_the_data_summary_says_how_much_of_the_dataset_the_hankel_matrices_hold():
+    data = collect(np.random.default_rng(2), samples=400)
+    cfg = servo_config()
+    cfg.ddmpc.data_length = 150
+    servo = DdmpcServo(data, cfg)
+    summary = servo.data_summary()
+    assert summary.startswith(f"400 samples at {RATE:.1f} Hz, the newest N = 150 in the Hankel")
+    assert servo.mpc.N == 150
+    cfg.ddmpc.data_length = 1000  # more than the dataset holds: all of it
+    assert DdmpcServo(data, cfg).mpc.N == 400

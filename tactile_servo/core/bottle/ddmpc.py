@@ -233,6 +233,7 @@ class Ddmpc:
         N = min(config.data_length, len(dataset.u))
         u_p = np.asarray(dataset.u[-N:], dtype=float).reshape(N, -1)
         y_p = np.asarray(dataset.y[-N:], dtype=float).reshape(N, -1)
+        self.N = N  # the samples the Hankel matrices are built from
         self.m, self.p, self.n, self.L = u_p.shape[1], y_p.shape[1], n, L
         if config.steps_per_solve > n:
             raise ConfigError("steps_per_solve", config.steps_per_solve,

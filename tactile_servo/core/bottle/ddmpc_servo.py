@@ -164,6 +164,14 @@ class DdmpcServo(TiltServo):
             dataset.u[-self._window_length:], depth) if config.online.enabled else 0.0
         self.reset()
 
+    def data_summary(self) -> str:
+        """What the controller was built from, in one line: the offline dataset and the part
+        of it the Hankel matrices hold (the newest N samples, eq. 6)."""
+        d = self._offline
+        return (f"{len(d.u)} samples at {d.rate_hz:.1f} Hz, the newest N = {self.mpc.N} in the "
+                f"Hankel matrices; n = {d.order}, p = {d.y.shape[1]}, "
+                f"eps_bar = {list(d.eps_bar)}; {d.source}")
+
     def reset(self) -> None:
         cfg = self.config
         if self.mpc.dataset is not self._offline:  # online data had replaced it
