@@ -2,17 +2,18 @@
 the skin's outline (``trajectory.png``). Computing is in :mod:`tactile_servo.analysis.ball`."""
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from tactile_servo.analysis.ball import reference_lateral
-from tactile_servo.analysis.bottle import BottleSeries, disturbance_times, reference
+from tactile_servo.analysis.ball import reference_lateral, score
+from tactile_servo.analysis.bottle import BottleSeries, acted_pushes, push_schedule, reference
 from tactile_servo.core.skin_layout import SkinLayout
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.spec.experiment import Experiment
 
-__all__ = ["plot", "plot_trajectory", "skin_outline"]
+__all__ = ["BallFigure", "run_figure", "plot", "plot_trajectory", "skin_outline"]
 
 LAYOUT_PARAM = "tactile_features.layout_file"
 
@@ -71,43 +72,92 @@ def plot_trajectory(runs: list[tuple[str, BottleSeries]], layout: SkinLayout, re
     plt.close(fig)
 
 
+@dataclass(frozen=True)
+class BallFigure:
+    """What the ball's ``run.png`` shows beyond the series (computed here, drawn by
+    :func:`plot`): the run's span, the pushes that acted (time [s], impulse along and across
+    [N s], + towards the wrist and skin +y), both set points, where the ball left the skin
+    (None: kept) and the title's metrics."""
+
+    span_s: tuple[float, float]
+    pushes: list[tuple[float, float, float]]
+    reference_m: float
+    reference_lateral_m: float
+    fell_at_s: float | None
+    rms_along_m: float
+    rms_across_m: float
+
+
+def run_figure(s: BottleSeries, exp: Experiment, overrides: dict | None = None,
+               metrics: dict | None = None) -> BallFigure:
+    """:class:`BallFigure` of a run (``metrics``: its scores, else computed here)."""
+    m = metrics or score(s, exp, seed=0, duration_s=s.end_s - s.start_s, wall_time_s=0.0,
+                         overrides=overrides)
+    span = (s.start_s, s.end_s)
+    fell_at = span[0] + m["time_on_skin_s"] if m.get("fell") else None
+    schedule = push_schedule(exp, overrides, ("impulses_x_n_s", "impulses_y_n_s"))
+    return BallFigure(span, acted_pushes(schedule, span, fell_at), reference(exp, overrides),
+                      reference_lateral(exp, overrides), fell_at, float(m["rms_along_m"]),
+                      float(m["rms_across_m"]))
+
+
 def plot(s: BottleSeries, exp: Experiment, seed: int, out: Path,
-         overrides: dict | None = None) -> None:
-    """``run.png``: the errors along and across, both commands; ``trajectory.png``."""
+         overrides: dict | None = None, metrics: dict | None = None) -> BallFigure:
+    """``run.png``: the errors along and across and both commands over the run's own span, with
+    the pushes that acted, the set points and a marker where the ball fell;
+    ``trajectory.png``. Returns what ``run.png`` drew."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ref, ref_l = reference(exp, overrides), reference_lateral(exp, overrides)
-    pushes = disturbance_times(exp, overrides)
+    f = run_figure(s, exp, overrides, metrics)
+    ref, ref_l = f.reference_m, f.reference_lateral_m
     out.mkdir(parents=True, exist_ok=True)
     fig, axes = plt.subplots(3, 1, figsize=(11, 8), sharex=True, constrained_layout=True)
     ax = axes[0]
     if len(s.t_features):
         ax.plot(s.t_features, 1e3 * (s.c_meas - ref), "C1-", lw=0.6, label="measured e_c")
     ax.plot(s.t_truth, 1e3 * (s.c_true - ref), "k-", lw=1.4, label="true e_c (along)")
-    ax.set_ylabel("along [mm]")
+    ax.axhline(0.0, color="C2", lw=0.8, label=f"c_ref = {1e3 * ref:g} mm")
+    ax.set_ylabel("e_c = c - c_ref [mm]\n(> 0: towards the wrist)")
     ax = axes[1]
     if len(s.t_features):
         ax.plot(s.t_features, 1e3 * (s.l_meas - ref_l), "C1-", lw=0.6, label="measured e_l")
     ax.plot(s.t_truth, 1e3 * (s.l_true - ref_l), "k-", lw=1.4, label="true e_l (across)")
-    ax.set_ylabel("across [mm]")
+    ax.axhline(0.0, color="C2", lw=0.8, label=f"l_ref = {1e3 * ref_l:g} mm")
+    ax.set_ylabel("e_l = l - l_ref [mm]\n(> 0: skin +y)")
     ax = axes[2]
-    ax.plot(s.t_tilt, np.degrees(s.alpha), "C0-", lw=0.8, label="pitch command")
+    ax.plot(s.t_tilt, 1e3 * s.alpha, "C0-", lw=0.8, label="pitch command")
     if len(s.roll) == len(s.t_tilt):
-        ax.plot(s.t_tilt, np.degrees(s.roll), "C2-", lw=0.8, label="roll command")
-    ax.set_ylabel("command [deg]")
+        ax.plot(s.t_tilt, 1e3 * s.roll, "C2--", lw=0.8, label="roll command")
+    ax.set_ylabel("command [mrad]")
     ax.set_xlabel("sim time [s]")
     for ax in axes:
-        for t in pushes:
+        for t, _, _ in f.pushes:
             ax.axvline(t, color="0.6", ls="--", lw=0.8)
+        if f.fell_at_s is not None:
+            ax.axvline(f.fell_at_s, color="C3", lw=1.5)
+        if f.span_s[1] > f.span_s[0]:
+            ax.set_xlim(*f.span_s)
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
-    fig.suptitle(f"{exp.name} (seed {seed})")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper right", fontsize=8)
+    for t, x, y in f.pushes:
+        axes[0].annotate(f"push {x:+g}, {y:+g} N s", (t, 0.02),
+                         xycoords=("data", "axes fraction"), fontsize=7, color="0.35",
+                         rotation=90)
+    if f.fell_at_s is not None:
+        axes[0].annotate("fell", (f.fell_at_s, 0.98), xycoords=("data", "axes fraction"),
+                         fontsize=8, color="C3", va="top", ha="right", rotation=90)
+    outcome = f"fell at {f.fell_at_s:.2f} s" if f.fell_at_s is not None else "kept"
+    axes[0].set_title(f"{exp.name}, seed {seed}: {outcome}, RMS along {1e3 * f.rms_along_m:.1f}"
+                      f" mm, across {1e3 * f.rms_across_m:.1f} mm (dashed: pushes, their impulse "
+                      f"along, across)")
     fig.savefig(out / "run.png", dpi=110)
     plt.close(fig)
     layout = SkinLayout.load(resolve_config_path(
         exp.param(LAYOUT_PARAM, "skin/forearm_layout.yaml", overrides)))
     plot_trajectory([(f"{exp.run.controller} seed {seed}", s)], layout, ref, ref_l,
                     out / "trajectory.png")
+    return f

@@ -22,7 +22,7 @@ from tactile_servo.spec.experiment import Experiment
 __all__ = ["BottleSeries", "SeriesRecorder", "series_from_bag", "save_series", "run_series",
            "SERIES_NAME",
            "score", "ddmpc_solver_stats",
-           "reference", "disturbance_times", "fault_spans", "excused_windows"]
+           "reference", "push_schedule", "acted_pushes", "disturbance_times", "fault_spans", "excused_windows"]
 
 TRUTH_TOPIC = topics.absolute(topics.CONTACT_TRUTH)
 FEATURES_TOPIC = topics.absolute(topics.FEATURES)
@@ -200,6 +200,24 @@ def reference(exp: Experiment, overrides: dict | None = None) -> float:
         raise ConfigError(f"{exp.path}: experiment.analysis.reference_param", name,
                           "node.param of a parameter this file sets")
     return float(value)
+
+
+def push_schedule(exp: Experiment, overrides: dict | None = None,
+                  impulses: tuple[str, ...] = ("impulses_n_s",)) -> list[tuple[float, ...]]:
+    """The scheduled pushes as the run had them, by time: (sim time [s], each of the
+    simulator's ``impulses`` parameters [N s]); the bottle's one is + towards the wrist."""
+    key = f"{exp.run.simulator}.sim.world.disturbance."
+    columns = [exp.param(key + name, [], overrides) for name in impulses]
+    return sorted((float(t), *map(float, row)) for t, *row in zip(
+        exp.param(key + "times_s", [], overrides), *columns))
+
+
+def acted_pushes(pushes: list[tuple[float, ...]], span_s: tuple[float, float],
+                 fell_at_s: float | None) -> list[tuple[float, ...]]:
+    """The pushes of a schedule that acted in a run: within its span, and not after the body
+    fell."""
+    until = fell_at_s if fell_at_s is not None else span_s[1]
+    return [p for p in pushes if span_s[0] <= p[0] <= until]
 
 
 def disturbance_times(exp: Experiment, overrides: dict | None = None) -> list[float]:

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tactile_servo.analysis.bottle import BottleSeries, fault_spans, reference, score
+from tactile_servo.analysis.bottle import (BottleSeries, acted_pushes, fault_spans,
+                                          push_schedule, reference, score)
 from tactile_servo.analysis.velocity_noise import VelocityNoise, velocity_noise
 from tactile_servo.core.robot import ARM_JOINT_NAMES
 from tactile_servo.spec.bottle_nodes import TactileFeaturesParams
@@ -37,14 +38,10 @@ def run_figure(s: BottleSeries, exp: Experiment, overrides: dict | None = None,
     """:class:`RunFigure` of a run (``metrics``: its scores, else computed here)."""
     m = metrics or score(s, exp, seed=0, duration_s=s.end_s - s.start_s, wall_time_s=0.0,
                          overrides=overrides)
-    start, end = s.start_s, s.end_s
-    impulses = exp.param(f"{exp.run.simulator}.sim.world.disturbance.impulses_n_s", [],
-                         overrides)
-    times = exp.param(f"{exp.run.simulator}.sim.world.disturbance.times_s", [], overrides)
-    fell_at = start + m["time_on_skin_s"] if m.get("bottle_fell") else None
-    acted = [(float(t), float(j)) for t, j in sorted(zip(times, impulses))
-             if start <= t <= (fell_at if fell_at is not None else end)]
-    return RunFigure((start, end), acted, reference(exp, overrides), fell_at,
+    span = (s.start_s, s.end_s)
+    fell_at = span[0] + m["time_on_skin_s"] if m.get("bottle_fell") else None
+    return RunFigure(span, acted_pushes(push_schedule(exp, overrides), span, fell_at),
+                     reference(exp, overrides), fell_at,
                      float(m["rms_position_error_m"]), float(m["max_abs_position_error_m"]))
 
 

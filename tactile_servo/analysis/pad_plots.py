@@ -3,6 +3,7 @@ images (Figs. 8 and 10-like), a teach run's images; and ``steps.csv``. Computing
 :mod:`tactile_servo.analysis.pad`."""
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -11,19 +12,44 @@ from tactile_servo.analysis.demonstration import teach_frames
 from tactile_servo.analysis.pad import STEPS_FILE, PadSeries, demonstration, poses
 from tactile_servo.spec.experiment import Experiment
 
-__all__ = ["plot"]
+__all__ = ["PadFigure", "run_figure", "plot"]
 
 
 # the servo's statuses that stop the pad (the run's end, or a safety stop)
 HALTS = ("COMPLETE", "FAILED", "FORCE_LIMIT", "BAD_INPUT", "BAD_JACOBIAN")
 
 
-def plot(s: PadSeries, exp: Experiment, seed: int, out: Path, overrides: dict | None = None
-         ) -> None:
+@dataclass(frozen=True)
+class PadFigure:
+    """What the pad's ``run.png`` shows beyond the series (computed here, drawn by
+    :func:`plot`): the run's span, the step switch's NCC threshold, where the servo stopped the
+    pad and why (None: still following at the end), and the title's steps."""
+
+    span_s: tuple[float, float]
+    ncc_threshold: float
+    halted: tuple[float, str] | None
+    steps_matched: int
+    steps_total: int
+
+
+def run_figure(s: PadSeries, exp: Experiment, overrides: dict | None = None) -> PadFigure:
+    """:class:`PadFigure` of a servo run."""
+    overrides = overrides or {}
+    demo = demonstration(exp, overrides)
+    threshold = exp.param("jacobian_servo.servo.sequencer.ncc_threshold", 0.9, overrides)
+    halted = next(((float(r["t"]), r["status"]) for r in s.status if r["status"] in HALTS),
+                  None)
+    matched = max((int(r["step"]) for r in s.status), default=0)
+    return PadFigure((s.start_s, s.end_s), float(threshold), halted, matched, demo.steps)
+
+
+def plot(s: PadSeries, exp: Experiment, seed: int, out: Path, overrides: dict | None = None,
+         metrics: dict | None = None) -> PadFigure | None:
     """``run.png`` (Figs. 7 and 9: NCC and step index over time, with the pad's pose against
     the taught pose of the desired step, and the contact force) and ``images.png`` (Figs. 8
     and 10: desired against observed pressure images at chosen steps, with the poses); a teach
-    run: ``teach.png``, its images along the traverse."""
+    run: ``teach.png``, its images along the traverse. Returns what ``run.png`` drew (a teach
+    run: None). ``metrics`` is accepted as the other scenarios' plots take it (unused)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -43,12 +69,13 @@ def plot(s: PadSeries, exp: Experiment, seed: int, out: Path, overrides: dict | 
         fig.suptitle(f"{exp.name}: taught pressure images [kPa] (columns along y)")
         fig.savefig(out / "teach.png", dpi=100)
         plt.close(fig)
-        return
+        return None
     demo = demonstration(exp, overrides)
+    f = run_figure(s, exp, overrides)
     t = np.array([r["t"] for r in s.status])
     steps = np.array([int(r["step"]) for r in s.status])
     ncc = np.array([float(r["ncc"]) for r in s.status])
-    threshold = exp.param("jacobian_servo.servo.sequencer.ncc_threshold", 0.9, overrides)
+    threshold = f.ncc_threshold
     measured = poses(s.q)
     taught = poses(demo.taught_poses[np.clip(steps, 0, demo.steps - 1)]) if len(steps) \
         else np.zeros((0, 3))
@@ -68,27 +95,28 @@ def plot(s: PadSeries, exp: Experiment, seed: int, out: Path, overrides: dict | 
     axes[4].plot(s.t_contact, s.force_n, "C4-", lw=0.8, label="contact force (truth)")
     axes[4].set_ylabel("force [N]")
     axes[4].set_xlabel("sim time [s]")
-    # where the servo stopped the pad (completed, failed, or a safety stop), if it did
-    halted = next(((r["t"], r["status"]) for r in s.status if r["status"] in HALTS), None)
+    halted = f.halted  # where the servo stopped the pad (completed, failed, a safety stop)
     for ax in axes:
         if halted is not None:
             ax.axvline(halted[0], color="C3", lw=1.5)
-        if s.end_s > s.start_s:
-            ax.set_xlim(s.start_s, s.end_s)
+        if f.span_s[1] > f.span_s[0]:
+            ax.set_xlim(*f.span_s)
         ax.grid(alpha=0.3)
         ax.legend(loc="lower right", fontsize=8)
     if halted is not None:
         axes[0].annotate(halted[1], (halted[0], 0.98), xycoords=("data", "axes fraction"),
                          fontsize=8, color="C3", va="top", ha="right", rotation=90)
     end = f", {halted[1]} at {halted[0]:.2f} s" if halted is not None else ", still following"
-    axes[0].set_title(f"{exp.name}, seed {seed}: {int(steps.max()) if len(steps) else 0} of "
-                      f"{demo.steps} steps matched{end}")
+    axes[0].set_title(f"{exp.name}, seed {seed}: {f.steps_matched} of {f.steps_total} steps "
+                      f"matched{end}")
     fig.savefig(out / "run.png", dpi=100)
     plt.close(fig)
     _plot_images(s, demo, t, steps, measured, exp, out)
-    with open(out / STEPS_FILE, "w") as f:  # for tables and comparisons without the bag
-        f.write("t_s,step,ncc,status\n")
-        f.writelines(f"{r['t']:.9f},{r['step']},{r['ncc']},{r['status']}\n" for r in s.status)
+    with open(out / STEPS_FILE, "w") as table:  # for tables and comparisons without the bag
+        table.write("t_s,step,ncc,status\n")
+        table.writelines(f"{r['t']:.9f},{r['step']},{r['ncc']},{r['status']}\n"
+                         for r in s.status)
+    return f
 
 
 def _plot_images(s, demo, t, steps, measured, exp, out):

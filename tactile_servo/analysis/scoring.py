@@ -32,7 +32,7 @@ __all__ = ["Analysis", "ANALYSES", "analysis_of", "analyse_series"]
 class Analysis:
     series_from_bag: Callable
     score: Callable[..., dict]
-    plot: Callable[..., None]
+    plot: Callable[..., object]  # returns what run.png drew
     report_figures: Callable[..., None] | None = None
     save_series: Callable[..., None] | None = None
 
@@ -58,5 +58,5 @@ def analyse_series(series, exp: Experiment, out: Path | None, *, seed: int, dura
     metrics = analysis.score(series, exp, seed=seed, duration_s=duration_s,
                              wall_time_s=wall_time_s, overrides=overrides or {})
     if out is not None:
-        analysis.plot(series, exp, seed, Path(out), overrides or {})
+        analysis.plot(series, exp, seed, Path(out), overrides or {}, metrics=metrics)
     return metrics

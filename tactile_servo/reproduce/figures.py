@@ -6,6 +6,7 @@ into ``DIR/figures/`` and returns the names it wrote. No ROS, no PyBullet.
 """
 from __future__ import annotations
 
+import functools
 import shutil
 from pathlib import Path
 
@@ -13,13 +14,14 @@ import numpy as np
 
 from tactile_servo.analysis.ball import reference_lateral
 from tactile_servo.analysis.ball_plots import LAYOUT_PARAM, plot_trajectory
-from tactile_servo.analysis.bottle import run_series
+from tactile_servo.analysis.bottle import push_schedule, run_series
 from tactile_servo.analysis.pad import STEPS_FILE
 from tactile_servo.bench.calibration_map import SETTLING_MAX_S
 from tactile_servo.core.skin_layout import SkinLayout
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.reproduce.plan import EXPERIMENTS
-from tactile_servo.spec.experiment import load_experiment
+from tactile_servo.spec.experiment import load_experiment, parse_sets
+from tactile_servo.studies.comparison import bottle_panel, draw_bottle_panel
 from tactile_servo.studies.objective import fell
 
 __all__ = ["draw_figures"]
@@ -50,23 +52,36 @@ def _ok(rows):
     return [r for r in rows if r["status"] == "ok"]
 
 
+@functools.cache
+def _experiment(path: str):
+    return load_experiment(path)
+
+
+def _panel(title: str, rows: list[dict], reference_m: float):
+    """The runs of ``rows`` (the ok ones) as one panel: their series by label, and the panel
+    (span, the pushes that acted, the falls) from their metrics and push schedules."""
+    done = _ok(rows)
+    series = {r["task"].point["label"]: run_series(_folder(r)) for r in done}
+    runs = {r["task"].point["label"]: r["metrics"] for r in done}
+    pushes = set()
+    for r in done:
+        exp = _experiment(r["task"].experiment)
+        pushes.update(push_schedule(exp, parse_sets(list(r["task"].sets), exp)))
+    return bottle_panel(title, series, reference_m, sorted(pushes), runs), series
+
+
 def _bottle_runs(path: Path, rows: dict, reference_m: float) -> None:
     """Figs. 7 and 8: the PID's and the DDMPC's undisturbed runs, position error and tilt
     command, on the same axes."""
     plt = _plt()
     fig, axes = plt.subplots(2, 2, figsize=(12, 6), sharex=True, sharey="row",
                              constrained_layout=True)
-    for col, (key, title) in enumerate((("pid", "PID (Fig. 7)"), ("ddmpc", "DDMPC (Fig. 8)"))):
-        for r in _ok(rows[f"{key}_undisturbed"]):
-            s = run_series(_folder(r))
-            label = r["task"].point["label"]
-            axes[0, col].plot(s.t_truth, 1e3 * (s.c_true - reference_m), lw=0.8, label=label)
-            axes[1, col].plot(s.t_tilt, np.degrees(s.alpha), lw=0.8, label=label)
-        axes[0, col].set_title(f"{title}: no push")
+    for col, (key, title) in enumerate((("pid", "PID (Fig. 7), no push"),
+                                        ("ddmpc", "DDMPC (Fig. 8), no push"))):
+        panel, series = _panel(title, rows[f"{key}_undisturbed"], reference_m)
+        draw_bottle_panel(axes[0, col], panel, series, "position")
+        draw_bottle_panel(axes[1, col], panel, series, "command")
         axes[1, col].set_xlabel("sim time [s]")
-        axes[0, col].legend(fontsize=7, loc="upper right")
-    axes[0, 0].set_ylabel("position error e_c [mm]")
-    axes[1, 0].set_ylabel("tilt command [deg]")
     _finish(fig, axes, path)
 
 
@@ -77,21 +92,19 @@ def _pushes(path: Path, rows: dict, reference_m: float) -> None:
     fig, axes = plt.subplots(2, 1, figsize=(12, 6), sharex=True, sharey=True,
                              constrained_layout=True)
     for ax, key in zip(axes, ("pid", "ddmpc")):
-        for r in _ok(rows[f"{key}_pushes"])[:1]:
-            s, m = run_series(_folder(r)), r["metrics"]
-            ax.plot(s.t_truth, 1e3 * (s.c_true - reference_m), lw=0.9, color="C0")
+        first = _ok(rows[f"{key}_pushes"])[:1]
+        panel, series = _panel(key.upper(), first, reference_m)
+        draw_bottle_panel(ax, panel, series, "position")
+        for r in first:
+            m = r["metrics"]
             for t, settle in zip(m.get("disturbance_times_s", []), m.get("settling_time_s", [])):
-                if not len(s.t_truth) or t > s.t_truth[-1]:
-                    continue
-                ax.axvline(t, color="C3", lw=1.0, ls="--")
-                if settle is not None:
+                if settle is not None and panel.span_s[0] <= t <= panel.span_s[1]:
                     ax.axvspan(t, t + settle, color="C2" if settle <= SETTLING_MAX_S else "C1",
                                alpha=0.15)
-            ax.set_title(f"{key.upper()}, {r['task'].point['label']}: pushes (dashed), "
-                         f"until settled in the {1e3 * SETTLING_BAND_M:g} mm band (green: "
-                         f"within {SETTLING_MAX_S:g} s)")
+        ax.set_title(f"{ax.get_title()}; shaded: until settled in the "
+                     f"{1e3 * SETTLING_BAND_M:g} mm band (green: within {SETTLING_MAX_S:g} s)",
+                     fontsize=9)
         ax.axhspan(-1e3 * SETTLING_BAND_M, 1e3 * SETTLING_BAND_M, color="0.85", zorder=0)
-        ax.set_ylabel("position error [mm]")
     axes[-1].set_xlabel("sim time [s]")
     _finish(fig, axes, path)
 
@@ -145,17 +158,10 @@ def _mass(path: Path, rows: dict, reference_m: float) -> None:
     """The DDMPC with the data of the 0.5 kg bottle balancing other bottles."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(12, 3.6), constrained_layout=True)
-    masses = sorted({r["task"].point["label"].split("-")[1] for r in rows["ddmpc_mass"]})
-    for r in _ok(rows["ddmpc_mass"]):
-        s = run_series(_folder(r))
-        k = masses.index(r["task"].point["label"].split("-")[1])
-        ax.plot(s.t_truth, 1e3 * (s.c_true - reference_m), lw=0.8, color=f"C{k}")
-    for k, m in enumerate(masses):
-        ax.plot([], [], color=f"C{k}", label=f"{m} kg")
+    panel, series = _panel("DDMPC, data of the 0.5 kg bottle: other bottles, with pushes",
+                           rows["ddmpc_mass"], reference_m)
+    draw_bottle_panel(ax, panel, series, "position")
     ax.set_xlabel("sim time [s]")
-    ax.set_ylabel("position error [mm]")
-    ax.set_title("DDMPC, data of the 0.5 kg bottle: other bottles, with pushes")
-    ax.legend(fontsize=8)
     _finish(fig, ax, path)
 
 

@@ -24,10 +24,11 @@ from pathlib import Path
 
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.run import add_driver_arguments, add_seeds_argument, run
-from tactile_servo.spec.experiment import load_experiment
+from tactile_servo.spec.experiment import load_experiment, parse_sets
 from tactile_servo.spec.scenarios import load_scenario_set
 from tactile_servo.analysis.ball import reference_lateral
 from tactile_servo.analysis.ball_plots import LAYOUT_PARAM
+from tactile_servo.analysis.bottle import push_schedule
 from tactile_servo.core.skin_layout import SkinLayout
 from tactile_servo.studies.comparison import (BALL_METRICS, aggregate, ball_figures,
                                               ball_markdown, bottle_figures, bottle_markdown,
@@ -84,7 +85,10 @@ def compare(experiments: list[str], seeds: list[int], out: str | Path,
     (out / "comparison.json").write_text(json.dumps(result, indent=2))
     (out / "comparison.md").write_text(bottle_markdown(names, summary, seeds, sets))
     reference = {n: runs[n][0]["reference_m"] for n in names}
-    bottle_figures(out, names, seeds, reference)
+    pushes = {e.name: push_schedule(e, parse_sets([x for x in sets
+                                                   if x.partition(".")[0] in e.nodes], e))
+              for e in exps}
+    bottle_figures(out, names, seeds, reference, pushes, runs)
     metrics_figure(out, names, seeds, runs)
     return result
 

@@ -3,16 +3,18 @@ read the runs' bags)."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from tactile_servo.analysis.ball_plots import plot_trajectory
-from tactile_servo.analysis.bottle import run_series
+from tactile_servo.analysis.bottle import acted_pushes, run_series
 from tactile_servo.analysis.pad import STEPS_FILE
 from tactile_servo.studies.objective import fell
 
-__all__ = ["METRICS", "BALL_METRICS", "aggregate", "bottle_markdown", "bottle_figures",
+__all__ = ["METRICS", "BALL_METRICS", "aggregate", "bottle_markdown", "BottlePanel",
+           "bottle_panel", "draw_bottle_panel", "bottle_figures",
            "metrics_figure", "scenario_figure", "ball_markdown", "ball_figures", "pad_markdown",
            "pad_figures"]
 
@@ -96,36 +98,97 @@ def bottle_markdown(names: list[str], summary: dict, seeds: list[int], sets=(),
     return "\n".join(lines) + "\n"
 
 
-def bottle_figures(out: Path, names: list[str], seeds: list[int],
-                   reference: dict[str, float]) -> None:
+@dataclass(frozen=True)
+class BottlePanel:
+    """One experiment's panel of Figs. 7 and 8 as drawn: the span of its runs, its set point,
+    the pushes that acted in any of its runs (time [s], impulse [N s], + towards the wrist),
+    where each fallen run fell (its label, time [s]) and the title's counts."""
+
+    name: str
+    span_s: tuple[float, float]
+    reference_m: float
+    pushes: list[tuple[float, float]]
+    falls: list[tuple[str, float]]
+    kept: int
+    runs: int
+    rms_mean_m: float
+
+
+def bottle_panel(name: str, series: dict, reference_m: float,
+                 pushes: list[tuple[float, float]], runs: dict[str, dict]) -> BottlePanel:
+    """:class:`BottlePanel` of one experiment: ``series`` label -> its BottleSeries, ``runs``
+    label -> its metrics, ``pushes`` its schedule (time, impulse)."""
+    spans = {k: (d.start_s, d.end_s) for k, d in series.items()}
+    falls = [(k, spans[k][0] + float(runs[k]["time_on_skin_s"])) for k in series
+             if runs[k].get("bottle_fell")]
+    fell_at = dict(falls)
+    acted = sorted({p for k in series for p in acted_pushes(pushes, spans[k], fell_at.get(k))})
+    rms = [runs[k]["rms_position_error_m"] for k in series]
+    span = ((min(a for a, _ in spans.values()), max(b for _, b in spans.values())) if spans
+            else (0.0, 0.0))
+    return BottlePanel(name, span, reference_m, acted, falls, len(series) - len(falls),
+                       len(series), float(np.mean(rms)) if rms else math.nan)
+
+
+POSITION_LABEL = "e_c = c - c_ref [mm]\n(> 0: towards the wrist)"
+STYLES = ["-", "--", "-.", ":"]
+
+
+def draw_bottle_panel(ax, panel: BottlePanel, series: dict, what: str) -> None:
+    """One panel: every run's position error (``what`` = "position") or tilt command
+    ("command") over the runs' span, a cross where a run fell, the pushes that acted (dashed,
+    with their impulses), the set point; the title says how many kept the bottle."""
+    fell_at = dict(panel.falls)
+    marked = False
+    for k, (label, d) in enumerate(series.items()):
+        x, y = ((d.t_truth, 1e3 * (d.c_true - panel.reference_m)) if what == "position"
+                else (d.t_tilt, 1e3 * d.alpha))
+        line, = ax.plot(x, y, lw=0.8, ls=STYLES[k % len(STYLES)], label=str(label))
+        if label in fell_at and len(x):
+            i = min(int(np.searchsorted(x, fell_at[label])), len(x) - 1)
+            ax.plot([x[i]], [y[i]], "x", color=line.get_color(), ms=9, mew=2,
+                    label="_" if marked else "fell")
+            marked = True
+    if what == "position":
+        ax.axhline(0.0, color="C2", lw=0.8, label=f"c_ref = {1e3 * panel.reference_m:g} mm")
+    for k, (t, impulse) in enumerate(panel.pushes):
+        ax.axvline(t, color="0.6", ls="--", lw=0.8, label="_" if k else "push")
+        ax.annotate(f"push {impulse:+g} N s", (t, 0.02), xycoords=("data", "axes fraction"),
+                    fontsize=7, color="0.35", rotation=90)
+    if panel.span_s[1] > panel.span_s[0]:
+        ax.set_xlim(*panel.span_s)
+    ax.set_title(f"{panel.name}: kept {panel.kept} / {panel.runs}, mean RMS e_c "
+                 f"{1e3 * panel.rms_mean_m:.1f} mm", fontsize=9)
+    ax.set_ylabel(POSITION_LABEL if what == "position" else "alpha command [mrad]")
+    ax.grid(alpha=0.3)
+    if series:
+        ax.legend(loc="upper right", fontsize=7, ncol=min(len(series) + 2, 6))
+
+
+def bottle_figures(out: Path, names: list[str], seeds: list[int], reference: dict[str, float],
+                   pushes: dict[str, list[tuple[float, float]]], runs: dict[str, list[dict]]
+                   ) -> list[BottlePanel]:
     """``fig7_position_error.png`` and ``fig8_commands.png``: every run's position error and
     tilt command, like the paper's Figs. 7 and 8 (from the runs' bags, or an in-process run's
-    series file)."""
+    series file), drawn by :func:`draw_bottle_panel`. Returns the panels drawn."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    series = {(n, s): run_series(out / n / f"seed-{s}") for n in names for s in seeds}
-    for fname, what, ylabel in (("fig7_position_error.png", "position", "position error [mm]"),
-                                ("fig8_commands.png", "command", "alpha command [deg]")):
+    series = {n: {f"seed {s}": run_series(out / n / f"seed-{s}") for s in seeds} for n in names}
+    panels = [bottle_panel(n, series[n], reference[n], pushes.get(n, []),
+                           dict(zip(series[n], runs[n]))) for n in names]
+    for fname, what in (("fig7_position_error.png", "position"),
+                        ("fig8_commands.png", "command")):
         fig, axes = plt.subplots(len(names), 1, figsize=(11, 3.2 * len(names)), sharex=True,
                                  sharey=True, constrained_layout=True)
-        for ax, n in zip(np.atleast_1d(axes), names):
-            for s in seeds:
-                d = series[(n, s)]
-                if what == "position":
-                    ax.plot(d.t_truth, 1e3 * (d.c_true - reference[n]), lw=0.8,
-                            label=f"seed {s}")
-                else:
-                    ax.plot(d.t_tilt, np.degrees(d.alpha), lw=0.8, label=f"seed {s}")
-            ax.set_title(n)
-            ax.set_ylabel(ylabel)
-            ax.grid(alpha=0.3)
-            ax.legend(loc="upper right", fontsize=8, ncol=len(seeds))
+        for ax, n, panel in zip(np.atleast_1d(axes), names, panels):
+            draw_bottle_panel(ax, panel, series[n], what)
         np.atleast_1d(axes)[-1].set_xlabel("sim time [s]")
         fig.savefig(out / fname, dpi=100)
         plt.close(fig)
+    return panels
 
 
 def metrics_figure(out: Path, names: list[str], seeds: list[int], runs: dict) -> None:

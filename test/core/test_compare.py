@@ -72,8 +72,10 @@ def bottle_series(t, c, alpha):
 
 def test_the_comparison_figures_draw_every_run_of_every_experiment(tmp_path, monkeypatch):
     """Figs. 7 and 8 have a panel per experiment with a line per seed, its position error (mm,
-    about that experiment's reference) and its tilt command (deg); ``metrics.png`` a bar per
-    experiment and seed; from series written here, so the expected curves are known."""
+    about that experiment's reference) and its tilt command (mrad, as in run.png), over the
+    runs' span, with the pushes that acted, the set point and a cross where a run fell;
+    ``metrics.png`` a bar per experiment and seed; from series written here, so the expected
+    curves are known."""
     import matplotlib.figure
     from PIL import Image
 
@@ -81,7 +83,7 @@ def test_the_comparison_figures_draw_every_run_of_every_experiment(tmp_path, mon
 
     names, seeds = ["pid", "ddmpc"], [1, 2]
     reference = {"pid": 0.13, "ddmpc": 0.12}
-    t = np.arange(0.0, 2.0, 0.004)
+    t = np.arange(0.5, 2.5, 0.004)
     data = {}
     for i, n in enumerate(names):
         for s in seeds:  # a curve of its own for every run
@@ -99,24 +101,43 @@ def test_the_comparison_figures_draw_every_run_of_every_experiment(tmp_path, mon
         return real_savefig(fig, fname, *args, **kwargs)
 
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig", keep)
-    bottle_figures(tmp_path, names, seeds, reference)
     runs = {n: [run(0.001 * (i + 1) * s, 0.5 * (i + s)) for s in seeds]
             for i, n in enumerate(names)}
+    # ddmpc's seed 2 lost the bottle 1 s into its run (at 1.5 s)
+    runs["ddmpc"][1] = {**runs["ddmpc"][1], "bottle_fell": True, "time_on_skin_s": 1.0}
+    pushes = {"pid": [(0.2, 0.1), (1.0, -0.05), (2.0, 0.07), (9.0, 0.1)],
+              "ddmpc": [(1.0, -0.05), (2.0, 0.07)]}
+    panels = bottle_figures(tmp_path, names, seeds, reference, pushes, runs)
     metrics_figure(tmp_path, names, seeds, runs)
 
+    pid, ddmpc = panels
+    assert pid.span_s == ddmpc.span_s == (0.5, t[-1])  # the runs' own span
+    assert pid.pushes == [(1.0, -0.05), (2.0, 0.07)]  # 0.2 s: before the runs; 9 s: after them
+    assert ddmpc.pushes == [(1.0, -0.05), (2.0, 0.07)]  # 2 s acted in seed 1's run
+    assert (pid.falls, pid.kept) == ([], 2) and (ddmpc.falls, ddmpc.kept) == ([("seed 2", 1.5)], 1)
+    assert pid.reference_m == 0.13 and ddmpc.reference_m == 0.12
     for fname, expected in (("fig7_position_error.png",
                              lambda n, s: 1e3 * (data[(n, s)][0] - reference[n])),
-                            ("fig8_commands.png", lambda n, s: np.degrees(data[(n, s)][1]))):
+                            ("fig8_commands.png", lambda n, s: 1e3 * data[(n, s)][1])):
         # 11 in wide, 3.2 in per experiment, at 100 dpi
         assert Image.open(tmp_path / fname).size == (1100, 640), fname
         axes = saved[fname].axes
-        assert [ax.get_title() for ax in axes] == names, fname
-        for ax, n in zip(axes, names):
-            lines = ax.get_lines()
+        assert [ax.get_title().split(":")[0] for ax in axes] == names, fname
+        assert axes[1].get_title().startswith("ddmpc: kept 1 / 2"), fname
+        for ax, n, panel in zip(axes, names, panels):
+            assert ax.get_xlim() == panel.span_s
+            lines = [ln for ln in ax.get_lines() if ln.get_label().startswith("seed")]
             assert [ln.get_label() for ln in lines] == [f"seed {s}" for s in seeds]
             for ln, s in zip(lines, seeds):
                 np.testing.assert_array_equal(ln.get_xdata(), t)
                 np.testing.assert_allclose(ln.get_ydata(), expected(n, s), rtol=1e-12)
+            verticals = sorted(ln.get_xdata()[0] for ln in ax.get_lines()
+                               if len(ln.get_xdata()) == 2 and ln.get_xdata()[0] ==
+                               ln.get_xdata()[1] and ln.get_linestyle() == "--")
+            assert verticals == [p for p, _ in panel.pushes]
+            crosses = [ln for ln in ax.get_lines() if ln.get_marker() == "x"]
+            assert [float(ln.get_xdata()[0]) for ln in crosses] == \
+                pytest.approx([fall for _, fall in panel.falls], abs=0.004)
     assert Image.open(tmp_path / "metrics.png").size == (1300, 380)
     axes = saved["metrics.png"].axes
     assert len(axes) == 3
@@ -127,5 +148,5 @@ def test_the_comparison_figures_draw_every_run_of_every_experiment(tmp_path, mon
         assert heights == pytest.approx([k * r[key] for n in names for r in runs[n]])
     # what is drawn reaches the file: another reference moves the error curves' pixels
     before = np.asarray(Image.open(tmp_path / "fig7_position_error.png"))
-    bottle_figures(tmp_path, names, seeds, {"pid": 0.125, "ddmpc": 0.12})
+    bottle_figures(tmp_path, names, seeds, {"pid": 0.125, "ddmpc": 0.12}, pushes, runs)
     assert not np.array_equal(before, np.asarray(Image.open(tmp_path / "fig7_position_error.png")))
