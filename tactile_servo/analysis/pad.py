@@ -39,7 +39,7 @@ from tactile_servo.spec.experiment import Experiment
 from tactile_servo.spec.pad_nodes import JacobianServoParams, load_demonstration
 
 __all__ = ["PadSeries", "PadSeriesRecorder", "series_from_bag", "score", "poses",
-           "demonstration", "STEPS_FILE"]
+           "demonstration", "STEPS_FILE", "HALTS", "StepsTable", "read_steps", "ncc_threshold"]
 
 IMAGE_TOPIC = topics.absolute(topics.PAD_IMAGE)
 JOINTS_TOPIC = topics.absolute(topics.JOINT_STATES)
@@ -47,6 +47,33 @@ CONTACT_TOPIC = topics.absolute(topics.PAD_CONTACT)
 TWIST_TOPIC = topics.absolute(topics.PAD_TWIST)
 STATUS_TOPIC = topics.absolute(topics.JACOBIAN_STATUS)
 STEPS_FILE = "steps.csv"  # a servo run's step index and NCC per image (the plots write it)
+# the servo's statuses that stop the pad (the run's end, or a safety stop)
+HALTS = ("COMPLETE", "FAILED", "FORCE_LIMIT", "BAD_INPUT", "BAD_JACOBIAN")
+
+
+@dataclass(frozen=True)
+class StepsTable:
+    """A servo run's ``steps.csv``: per image, its time [s], the desired step, the NCC with it
+    and the servo's status; ``halt`` the row where the servo stopped the pad (None: never)."""
+
+    t: np.ndarray
+    step: np.ndarray
+    ncc: np.ndarray
+    status: list[str]
+
+    @property
+    def halt(self) -> int | None:
+        return next((i for i, s in enumerate(self.status) if s in HALTS), None)
+
+
+def read_steps(folder: Path) -> StepsTable | None:
+    """The run folder's steps table (None: the run wrote none)."""
+    file = Path(folder) / STEPS_FILE
+    if not file.is_file():
+        return None
+    rows = [line.split(",") for line in file.read_text().splitlines()[1:] if line]
+    return StepsTable(np.array([float(r[0]) for r in rows]), np.array([int(r[1]) for r in rows]),
+                      np.array([float(r[2]) for r in rows]), [r[3] for r in rows])
 
 
 @dataclass
@@ -144,6 +171,12 @@ def poses(q: np.ndarray) -> np.ndarray:
 def demonstration_path(exp: Experiment, overrides: dict) -> str:
     """The demonstration the servo ran on (its parameter, after the run's overrides)."""
     return exp.config("jacobian_servo", JacobianServoParams, sets=overrides).demonstration_file
+
+
+def ncc_threshold(exp: Experiment, overrides: dict | None = None) -> float:
+    """The NCC at which the run's servo switches to the next step."""
+    return float(exp.config("jacobian_servo", JacobianServoParams,
+                            sets=overrides).servo.sequencer.ncc_threshold)
 
 
 def demonstration(exp: Experiment, overrides: dict) -> Demonstration:

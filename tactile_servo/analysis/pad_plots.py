@@ -9,14 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from tactile_servo.analysis.demonstration import teach_frames
-from tactile_servo.analysis.pad import STEPS_FILE, PadSeries, demonstration, poses
+from tactile_servo.analysis.pad import (HALTS, STEPS_FILE, PadSeries, demonstration,
+                                       ncc_threshold, poses)
 from tactile_servo.spec.experiment import Experiment
 
 __all__ = ["PadFigure", "run_figure", "plot"]
-
-
-# the servo's statuses that stop the pad (the run's end, or a safety stop)
-HALTS = ("COMPLETE", "FAILED", "FORCE_LIMIT", "BAD_INPUT", "BAD_JACOBIAN")
 
 
 @dataclass(frozen=True)
@@ -36,7 +33,7 @@ def run_figure(s: PadSeries, exp: Experiment, overrides: dict | None = None) -> 
     """:class:`PadFigure` of a servo run."""
     overrides = overrides or {}
     demo = demonstration(exp, overrides)
-    threshold = exp.param("jacobian_servo.servo.sequencer.ncc_threshold", 0.9, overrides)
+    threshold = ncc_threshold(exp, overrides)
     halted = next(((float(r["t"]), r["status"]) for r in s.status if r["status"] in HALTS),
                   None)
     matched = max((int(r["step"]) for r in s.status), default=0)

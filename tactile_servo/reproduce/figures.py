@@ -15,7 +15,7 @@ import numpy as np
 from tactile_servo.analysis.ball import reference_lateral
 from tactile_servo.analysis.ball_plots import LAYOUT_PARAM, plot_trajectory
 from tactile_servo.analysis.bottle import push_schedule, run_series
-from tactile_servo.analysis.pad import STEPS_FILE
+from tactile_servo.analysis.pad import ncc_threshold, read_steps
 from tactile_servo.bench.calibration_map import SETTLING_MAX_S
 from tactile_servo.core.skin_layout import SkinLayout
 from tactile_servo.paths import resolve_config_path
@@ -165,34 +165,36 @@ def _mass(path: Path, rows: dict, reference_m: float) -> None:
     _finish(fig, ax, path)
 
 
-def _steps_table(folder: Path) -> np.ndarray | None:
-    file = folder / STEPS_FILE
-    if not file.is_file():
-        return None
-    return np.loadtxt(file, delimiter=",", skiprows=1, usecols=(0, 1, 2), ndmin=2)
-
-
 def _pad_steps(path: Path, rows: dict) -> None:
-    """Figs. 7 and 9: NCC and desired step over time, objects 1 and 2, every seed."""
+    """Figs. 7 and 9: NCC and desired step over time, objects 1 and 2, every seed; a cross
+    where the servo stopped the pad."""
     plt = _plt()
     fig, axes = plt.subplots(2, 2, figsize=(12, 6), sharex=True, constrained_layout=True)
     for col, k in enumerate(("1", "2")):
-        for r in _ok(rows[f"jacobian_object{k}"]):
-            table = _steps_table(_folder(r))
+        done = _ok(rows[f"jacobian_object{k}"])
+        for r in done:
+            table = read_steps(_folder(r))
             if table is None:
                 continue
-            t, step, ncc = table.T
             label = r["task"].point["label"]
-            axes[0, col].plot(t, ncc, lw=0.6, label=label)
-            axes[1, col].plot(t, step, lw=0.9, label=label)
-        done = _ok(rows[f"jacobian_object{k}"])
+            axes[0, col].plot(table.t, table.ncc, lw=0.6, label=label)
+            line, = axes[1, col].plot(table.t, table.step, lw=0.9, label=label)
+            if table.halt is not None:
+                axes[1, col].plot([table.t[table.halt]], [table.step[table.halt]], "x",
+                                  color=line.get_color(), ms=8, mew=2)
         if done:
+            exp = _experiment(done[0]["task"].experiment)
             axes[1, col].axvline(done[0]["metrics"]["teach_duration_s"], color="0.4", ls=":",
                                  label="teach duration")
             axes[1, col].axhline(done[0]["metrics"]["steps_total"], color="0.4", lw=0.8)
-        axes[0, col].axhline(0.9, color="C3", ls="--", lw=0.8)
+            threshold = ncc_threshold(exp, parse_sets(list(done[0]["task"].sets), exp))
+            axes[0, col].axhline(threshold, color="C3", ls="--", lw=0.8,
+                                 label=f"step switch at {threshold:g}")
+            axes[0, col].legend(fontsize=7, loc="lower right")
+        completed = sum(bool(r["metrics"].get("completed")) for r in done)
         axes[0, col].set_title(f"object {k} (Fig. {7 if k == '1' else 9}a): NCC")
-        axes[1, col].set_title(f"object {k} (Fig. {7 if k == '1' else 9}b): desired step")
+        axes[1, col].set_title(f"object {k} (Fig. {7 if k == '1' else 9}b): desired step; "
+                               f"{completed} / {len(done)} completed (x: stopped)", fontsize=10)
         axes[1, col].set_xlabel("sim time [s]")
         axes[1, col].legend(fontsize=7, loc="lower right")
     axes[0, 0].set_ylabel("R_NCC")

@@ -10,7 +10,7 @@ import numpy as np
 
 from tactile_servo.analysis.ball_plots import plot_trajectory
 from tactile_servo.analysis.bottle import acted_pushes, run_series
-from tactile_servo.analysis.pad import STEPS_FILE
+from tactile_servo.analysis.pad import read_steps
 from tactile_servo.studies.objective import fell
 
 __all__ = ["METRICS", "BALL_METRICS", "aggregate", "bottle_markdown", "BottlePanel",
@@ -324,8 +324,10 @@ def pad_markdown(names: list[str], runs: dict[str, list[dict]], seeds: list,
     return "\n".join(lines) + "\n"
 
 
-def pad_figures(out: Path, names: list[str], seeds: list[int], runs: dict) -> list[str]:
-    """``steps.png``: the desired step over time of every run (Figs. 7b and 9b)."""
+def pad_figures(out: Path, names: list[str], seeds: list, runs: dict) -> list[str]:
+    """``steps.png``: the desired step over time of every run (Figs. 7b and 9b), over the runs'
+    span, with a cross where the servo stopped the pad (completed, failed or a safety stop)
+    and how many completed in the title."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -334,17 +336,26 @@ def pad_figures(out: Path, names: list[str], seeds: list[int], runs: dict) -> li
     fig, axes = plt.subplots(len(names), 1, figsize=(11, 3.0 * len(names)), sharex=True,
                              constrained_layout=True, squeeze=False)
     for ax, n in zip(axes[:, 0], names):
-        for seed in seeds:
-            path = out / n / f"seed-{seed}" / STEPS_FILE
-            if not path.is_file():
+        ends = []
+        for k, seed in enumerate(seeds):
+            table = read_steps(out / n / f"seed-{seed}")
+            if table is None or not len(table.t):
                 continue
-            t, step = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(0, 1), ndmin=2).T
-            ax.plot(t, step, lw=0.9, label=f"seed {seed}")
+            line, = ax.plot(table.t, table.step, lw=0.9, ls=STYLES[k % len(STYLES)],
+                            label=f"seed {seed}")
+            if table.halt is not None:
+                ax.plot([table.t[table.halt]], [table.step[table.halt]], "x",
+                        color=line.get_color(), ms=9, mew=2)
+            ends.append((table.t[0], table.t[-1]))
         ax.axhline(runs[n][0]["steps_total"], color="0.5", ls=":", lw=0.8)
-        ax.set_title(n)
+        if ends:
+            ax.set_xlim(min(a for a, _ in ends), max(b for _, b in ends))
+        done = sum(bool(r.get("completed")) for r in runs[n])
+        ax.set_title(f"{n}: {done} / {len(runs[n])} completed (x: the servo stopped the pad; "
+                     f"dotted: {runs[n][0]['steps_total']} steps)", fontsize=9)
         ax.set_ylabel("desired step")
         ax.grid(alpha=0.3)
-        ax.legend(loc="lower right", fontsize=8, ncol=len(seeds))
+        ax.legend(loc="lower right", fontsize=8, ncol=min(len(seeds), 6))
     axes[-1, 0].set_xlabel("sim time [s]")
     fig.savefig(out / "steps.png", dpi=100)
     plt.close(fig)

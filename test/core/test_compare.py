@@ -150,3 +150,30 @@ def test_the_comparison_figures_draw_every_run_of_every_experiment(tmp_path, mon
     before = np.asarray(Image.open(tmp_path / "fig7_position_error.png"))
     bottle_figures(tmp_path, names, seeds, {"pid": 0.125, "ddmpc": 0.12}, pushes, runs)
     assert not np.array_equal(before, np.asarray(Image.open(tmp_path / "fig7_position_error.png")))
+
+
+def test_the_pad_comparison_marks_where_each_servo_stopped_the_pad(tmp_path, monkeypatch):
+    import matplotlib.figure
+
+    from tactile_servo.studies.comparison import pad_figures
+
+    saved = {}
+    real_savefig = matplotlib.figure.Figure.savefig
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
+                        lambda fig, fname, *a, **k: (saved.__setitem__(Path(fname).name, fig),
+                                                     real_savefig(fig, fname, *a, **k))[1])
+    for seed, (stop, status) in ((1, (40, "COMPLETE")), (2, (25, "FAILED"))):
+        folder = tmp_path / "updated" / f"seed-{seed}"
+        folder.mkdir(parents=True)
+        rows = [f"{0.5 + 0.1 * i:.9f},{min(i, stop)},0.95,"
+                f"{status if i >= stop else 'FOLLOWING'}" for i in range(50)]
+        (folder / "steps.csv").write_text("t_s,step,ncc,status\n" + "\n".join(rows) + "\n")
+    runs = {"updated": [{**pad_run(40, total=40), "completed": True},
+                        {**pad_run(25, total=40), "completed": False}]}
+    assert pad_figures(tmp_path, ["updated"], [1, 2], runs) == ["steps.png"]
+    ax = saved["steps.png"].axes[0]
+    crosses = [(float(ln.get_xdata()[0]), float(ln.get_ydata()[0])) for ln in ax.get_lines()
+               if ln.get_marker() == "x"]
+    np.testing.assert_allclose(crosses, [(0.5 + 0.1 * 40, 40), (0.5 + 0.1 * 25, 25)])
+    assert ax.get_xlim() == pytest.approx((0.5, 0.5 + 0.1 * 49))
+    assert ax.get_title().startswith("updated: 1 / 2 completed")
