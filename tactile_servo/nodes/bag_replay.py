@@ -29,6 +29,7 @@ from tactile_servo.ros.bag import BagTopic, bag_topics, message_class, read_mess
 from tactile_servo.ros.codecs import to_time
 from tactile_servo.ros.node_main import spin_node
 from tactile_servo.ros.params import declare_config, reject_unknown_parameters
+from tactile_servo.ros.playback import playback_schedule
 from tactile_servo.ros.qos import qos_from_offered
 from tactile_servo.ros.topics import CLOCK, PARAMETER_EVENTS, ROSOUT
 
@@ -125,29 +126,20 @@ class BagReplayNode(Node):
             executor.spin_once(timeout_sec=0.01)
 
     def play(self, executor) -> None:
-        """The bag once, from the start offset."""
+        """The bag once, from the start offset, on :func:`playback_schedule`'s times."""
         p = self.params
-        start_ns: int | None = None
         wall0 = time.perf_counter()
-        next_clock_ns = None
-        clock_step_ns = int(1e9 / p.clock_hz) if p.clock_hz > 0 else 0
-        for m in read_messages(p.bag, log_time_order=True):
+        played = (m for m in read_messages(p.bag, log_time_order=True)
+                  if m.topic in self.publishers_by_topic)
+        clock_hz = p.clock_hz if self.clock_pub is not None else 0.0
+        for due in playback_schedule(played, p.rate, p.start_offset_s, clock_hz):
             if not rclpy.ok():
                 return
-            pub = self.publishers_by_topic.get(m.topic)
-            if pub is None:
+            self._wait_until(executor, wall0, due.wall_s)
+            if due.message is None:
+                self.clock_pub.publish(Clock(clock=to_time(due.log_time_ns * 1e-9)))
                 continue
-            if start_ns is None:
-                start_ns = m.log_time_ns + int(p.start_offset_s * 1e9)
-                next_clock_ns = start_ns
-            if m.log_time_ns < start_ns:
-                continue
-            while self.clock_pub is not None and next_clock_ns <= m.log_time_ns:
-                self._wait_until(executor, wall0, next_clock_ns - start_ns)
-                self.clock_pub.publish(Clock(clock=to_time(next_clock_ns * 1e-9)))
-                next_clock_ns += clock_step_ns
-            self._wait_until(executor, wall0, m.log_time_ns - start_ns)
-            pub.publish(m.data)
+            self.publishers_by_topic[due.message.topic].publish(due.message.data)
             self.played += 1
             if p.rate == 0.0 and self.played % max(1, p.qos_depth // 2) == 0:
                 self.wait_for_acks()  # no more than half a queue ahead of the readers
@@ -159,11 +151,11 @@ class BagReplayNode(Node):
             if pub.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
                 pub.wait_for_all_acked(Duration(seconds=self.params.ack_timeout_s))
 
-    def _wait_until(self, executor, wall0: float, bag_elapsed_ns: int) -> None:
-        """Serve callbacks until a message ``bag_elapsed_ns`` into the bag is due."""
-        if self.params.rate == 0.0:
+    def _wait_until(self, executor, wall0: float, wall_s: float | None) -> None:
+        """Serve callbacks until ``wall_s`` after ``wall0`` (None: due at once)."""
+        if wall_s is None:
             return
-        due = wall0 + bag_elapsed_ns * 1e-9 / self.params.rate
+        due = wall0 + wall_s
         while rclpy.ok() and (remaining := due - time.perf_counter()) > 0.0:
             executor.spin_once(timeout_sec=min(remaining, 0.05))
 

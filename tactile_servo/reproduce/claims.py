@@ -67,6 +67,12 @@ def _values(rows: list[dict], key: str) -> np.ndarray:
     return v[np.isfinite(v)]
 
 
+def _durations(rows: list[dict]) -> str:
+    """The runs' length as the metrics give it ("20 s"; "4 s and 20 s" if they differ)."""
+    lengths = sorted({float(d) for d in _values(rows, "duration_s")})
+    return " and ".join(f"{d:g} s" for d in lengths) or "no"
+
+
 def _mean(v: np.ndarray) -> float | None:
     return float(v.mean()) if len(v) else None
 
@@ -120,8 +126,8 @@ def _claims_000(rows: dict[str, list[dict]], analyses: dict, ladder: list[float]
         "a fine-tuning incremental PID controller with high gain on the derivative term and "
         "saturation managed to balance the bottle around the equilibrium",
         "Sec. IV, Fig. 7",
-        "The tuned PID, 20 s runs without a push on the evaluation seeds: runs in which the "
-        "bottle never left the skin.",
+        f"The tuned PID, {_durations(pid_u)} runs without a push on the evaluation seeds: "
+        f"runs in which the bottle never left the skin.",
         "every run", kept / len(pid_u) if pid_u else None, f"{kept} / {len(pid_u)} kept",
         _range(_values(pid_u, "oscillation_rms_m"), 1e3, unit=" mm") + " (oscillation)",
         len(pid_u), bool(pid_u) and kept == len(pid_u), ("fig7_fig8_runs.png",)))

@@ -194,6 +194,8 @@ FACTS: list[Fact] = [
          lambda: (_value(PAD, "jacobian_servo.servo.sequencer.ncc_threshold"),)),
     Fact("the tactile velocity's FIR", r"(?P<n>\d+)st-order (?:FIR|low-pass)",
          lambda: (_value(DDMPC, "tactile_features.velocity.fir_order"),)),
+    Fact("the PID's tuned derivative gain", r"tuned derivative gain \((?P<n>\d+(?:\.\d+)?) rad",
+         lambda: (_value(PID, "pid_controller.pid.kd"),)),
     Fact("the set point", r"the set point, (?P<n>\d+(?:\.\d+)?) m",
          lambda: (_value(DDMPC, "ddmpc_controller.controller.reference_m"),)),
     Fact("the common rate of the total variation", r"same on (?P<n>\d+) Hz samples",

@@ -198,25 +198,16 @@ def test_message_differences_count_equal_messages_and_name_the_fields_that_diffe
 
 
 @pytest.mark.parametrize("rate", [0.5, 2.0])
-def test_replay_at_another_rate_keeps_the_times_and_scales_the_pacing(tmp_path, rate):
+def test_replay_at_another_rate_keeps_the_times_and_the_clock(tmp_path, rate):
     """At ``rate`` r the bag's content and the /clock it publishes (``clock_hz``) carry the
     log times unchanged (sim time then runs r times as fast as the wall clock, as with
-    ``ros2 bag play --rate r --clock``), and the messages go out 1/r times as far apart as
-    they were logged.
-
-    That pacing can only be seen on a wall clock: it is read from each message's DDS source
-    timestamp (written by the player's middleware as it publishes, recorded with
-    ``publish_times``), so the recorder's own scheduling plays no part. A loaded machine can
-    still delay a publish: the slope of publish time over log time is a robust (Theil-Sen)
-    fit over all messages and is held to within 25 % of 1/r, which a rate ignored (slope 1)
-    or inverted (slope r) lies far outside of."""
-    from scipy.stats import theilslopes
-
+    ``ros2 bag play --rate r --clock``). The pacing itself, 1/r times as far apart as logged,
+    is the schedule's (tactile_servo.ros.playback, test/core/test_playback.py), which the node
+    publishes on: a wall clock cannot be asserted on without a bound a loaded machine breaks."""
     bag = synthetic_bag(tmp_path / "original", n=50, period_s=0.02)  # log times 1.00-1.98 s
     copy = tmp_path / "replayed"
     topics = ["/skin/frame", "/clock"]
-    with NodeProcess("bag_recorder", overrides={"output_dir": str(copy), "topics": topics,
-                                                "publish_times": True},
+    with NodeProcess("bag_recorder", overrides={"output_dir": str(copy), "topics": topics},
                      log_path=tmp_path / "recorder.log") as recorder:
         player = NodeProcess("bag_replay", overrides={
             "bag": str(bag), "rate": rate, "topics": ["/skin/frame"], "clock_hz": 50.0,
@@ -228,13 +219,3 @@ def test_replay_at_another_rate_keeps_the_times_and_scales_the_pacing(tmp_path, 
     clock = [c.clock.sec * 10**9 + c.clock.nanosec for c in got["/clock"]]
     # /clock from the first played message's log time, every 20 ms of log time: not scaled
     assert clock == [10**9 + 20_000_000 * k for k in range(50)]
-
-    sent = {"/skin/frame": [], "/clock": []}
-    for m in read_messages(copy):
-        sent[m.topic].append(m.publish_time_ns * 1e-9)
-    stamps = [f.header.stamp.sec + 1e-9 * f.header.stamp.nanosec for f in got["/skin/frame"]]
-    for published, logged in ((sent["/skin/frame"], stamps), (sent["/clock"],
-                                                               [t * 1e-9 for t in clock])):
-        assert len(published) == len(logged) == 50
-        slope = theilslopes(published, logged).slope
-        assert slope == pytest.approx(1.0 / rate, rel=0.25), (rate, slope)
