@@ -24,7 +24,7 @@ from tactile_servo.core.bottle import metrics
 from tactile_servo.core.robot import ARM_JOINT_NAMES, PAD_JOINT_NAMES
 from tactile_servo.core.skin_layout import SkinLayout
 from tactile_servo.nodes.registry import params_class
-from tactile_servo.paths import resolve_config_path
+from tactile_servo.paths import SOURCE_ROOT, resolve_config_path
 from tactile_servo.run.user_errors import USER_ERROR_EXIT_CODE
 from tactile_servo.spec.experiment import load_experiment
 from tactile_servo.tools import demo
@@ -54,19 +54,24 @@ class Fact:
             except Exception as exc:  # a fact that cannot be checked is as bad as a stale one
                 yield match.span(), f"{self.name}: cannot be checked: {exc!r}"
                 continue
-            stale = None
-            for key, true in zip(groups, truth):
-                written = match.group(key)
-                if not _same(written, true):
-                    stale = f"{self.name}: the docs say {written}, the code {true!r}"
-            yield match.span(), stale
+            if len(truth) != len(groups):
+                yield match.span(), (f"{self.name}: {len(groups)} numbers in the sentence, "
+                                     f"{len(truth)} true values")
+                continue
+            wrong = [f"{match.group(key)} (the code: {true!r})"
+                     for key, true in zip(groups, truth) if not _same(match.group(key), true)]
+            yield match.span(), (f"{self.name}: the docs say " + ", ".join(wrong)
+                                 if wrong else None)
 
 
 def _same(written: str, true: Any) -> bool:
-    """``written`` is ``true`` rounded to the digits it shows (a name: equal)."""
+    """``written`` is ``true`` rounded to the digits it shows (a name: equal); a whole number
+    written stands for a whole number only."""
     if isinstance(true, str):
         return written == true
     decimals = len(written.split(".")[1]) if "." in written else 0
+    if not decimals:
+        return abs(float(true) - float(written)) <= 1e-9 * max(1.0, abs(float(true)))
     return round(float(true), decimals) == float(written)
 
 
@@ -115,10 +120,20 @@ def _taught_steps(name: str) -> int:
         return len(d["images"])
 
 
-def _draw_spread_percent(scenarios: str, dotted: str) -> float:
-    """A uniform draw's half width, in percent of its middle."""
-    low, high = _config_file(scenarios)["scenarios"]["draws"][dotted]["uniform"]
-    return 100.0 * (high - low) / (high + low)
+def _draw_spread_percent(dotted: str) -> float:
+    """A uniform draw's half width, in percent of its middle, the same in the training and
+    the evaluation set (NaN if they differ)."""
+    spreads = set()
+    for scenarios in ("scenarios/bottle_train.yaml", "scenarios/bottle_eval.yaml"):
+        low, high = _config_file(scenarios)["scenarios"]["draws"][dotted]["uniform"]
+        spreads.add(round(100.0 * (high - low) / (high + low), 9))
+    return spreads.pop() if len(spreads) == 1 else float("nan")
+
+
+def _same_spread(*dotted: str) -> float:
+    """The spread the draws of ``dotted`` share (NaN if they differ)."""
+    spreads = {_draw_spread_percent(d) for d in dotted}
+    return spreads.pop() if len(spreads) == 1 else float("nan")
 
 
 def _readout_scale() -> float:
@@ -162,7 +177,12 @@ def _user_error_exit() -> int:
 
 
 def _settling_claim() -> tuple[float, float]:
-    return SETTLING_MAX_S, 100 * SETTLED_SHARE_MIN
+    """The claim's window and share, the share only while the shipped report says the DDMPC
+    settles after fewer pushes than that (what the sentence says)."""
+    claims = json.loads((SOURCE_ROOT / "docs" / "claims.json").read_text())
+    measured = next(c["measured"] for c in claims if c["id"] == "fig9_settles_after_pushes")
+    return SETTLING_MAX_S, (100 * SETTLED_SHARE_MIN if measured < SETTLED_SHARE_MIN
+                            else float("nan"))
 
 
 def _demo() -> tuple[float, float]:
@@ -215,9 +235,9 @@ FACTS: list[Fact] = [
          r"(?P<n2>\d+)",
          lambda: (_realtime("control", "policy"), _realtime("control", "priority"),
                   _realtime("simulator", "policy"), _realtime("simulator", "priority"))),
-    Fact("the scenarios' spread", r"friction \+-(?P<n>\d+) %",
-         lambda: (_draw_spread_percent("scenarios/bottle_train.yaml",
-                                       "bottle_sim.sim.world.bottle.mass_kg"),)),
+    Fact("the scenarios' spread", r"bottle mass, radius and friction \+-(?P<n>\d+) %",
+         lambda: (_same_spread(*(f"bottle_sim.sim.world.bottle.{name}" for name in
+                                 ("mass_kg", "radius_m", "lateral_friction"))),)),
     Fact("the DDMPC's horizon, data and rate",
          r"the paper's L = (?P<n>\d+), N = (?P<n2>\d+) and (?P<n3>\d+) Hz",
          lambda: (_value(DDMPC, "ddmpc_controller.controller.ddmpc.horizon"),

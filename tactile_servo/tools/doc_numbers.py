@@ -8,12 +8,13 @@ A number in prose is accounted for when it is one of:
 - **checked**: a fact of ``doc_facts.FACTS``, compared with the code's or the configuration's
   value by this same audit (a fact whose number is no longer true is listed as stale);
 - **a dated record**: in a paragraph, list item or table that names a date (``2026-12-24``);
-  in a section whose first paragraph says it is a record and when (``*A record of
-  2026-12-17...*``: the section and its subsections, or the whole page under its title); or
-  between ``<!-- record YYYY-MM-DD ... -->`` and ``<!-- end record -->`` (or the end of the
-  file);
+  in a section whose first paragraph says it is a record and when (``*A record, last revised
+  2026-12-17...*``: the section and its subsections; under the page's title, the text before
+  the first heading); or between ``<!-- record YYYY-MM-DD ... -->`` and ``<!-- end record -->``
+  (or the end of the file: at the top, the whole page);
 - **a name, not a quantity**: an equation, figure, section, object, seed, paper or the like
-  (``eq. (5)-(10)``, ``Fig. 7``, ``object 3``).
+  (``eq. (5)-(10)``, ``Fig. 7``, ``object 3``; never a number with a unit after it), or a
+  paper's words quoted (``the paper's "more than 50 sec"``).
 
 Code (fenced, indented and inline) is what a reader types, not a result, and is not scanned.
 Everything else is listed, one line each, and the command exits 1.
@@ -33,22 +34,29 @@ __all__ = ["Unit", "Finding", "Audit", "units", "audit", "audit_tree", "doc_file
            "add_arguments", "main"]
 
 DATE = re.compile(r"\b20\d\d-\d\d-\d\d\b")
-_NUMBER = re.compile(r"(?<![\w.\-/])[-+]?\d+(?:[.,]\d+)*(?:x\b)?(?![\w/])")
+# units a number may be written against ("20s", "250Hz"): still a number
+_UNITS = r"(?:%|x|mm|ms|s|Hz|kHz|N|kPa|Pa|rad|mrad|deg|kg|g|m|cm|µs|us|ns|GB|MB|KB|min|h)"
+# a number: also the far end of a range ("0.06-0.15") and either side of a slash ("25/60")
+_NUMBER = re.compile(r"(?<![\w.])(?<![A-Za-z_]-)[-+]?\d+(?:[.,]\d+)*(?:[eE][-+]?\d+)?"
+                     r"(?:" + _UNITS + r"(?!\w))?(?![\w])")
 _LINK_TARGET = re.compile(r"\]\([^)]*\)")
 _IMAGE = re.compile(r"!\[[^\]]*\]")
 _INLINE_CODE = re.compile(r"`[^`]*`")
 _COMMENT = re.compile(r"<!--.*?-->", re.S)
 _DATE_OR_TIME = re.compile(r"\b20\d\d-\d\d-\d\d\b|\b\d\d:\d\d(?::\d\d)?\b")
-# what a number names rather than measures; a list ("eqs. (5)-(7)", "objects 1 and 2") too
+# what a number names rather than measures; a list ("eqs. (5)-(7)", "objects 1 and 2") too;
+# never a number with a unit after it ("step (22 s)" is a time) or a decimal
+_NAMED = r"\(?\d+(?:,\d+)*(?![\d.,]*\d)\)?(?!\s*" + _UNITS + r"(?!\w))"
 _NAMES = re.compile(
     r"(?i)\b(?:eqs?\.|equations?|figs?\.|figures?|sec\.|sections?|tables?|algorithm|lemma|"
-    r"steps?|objects?|papers?|issues?|seeds?|claims?|tiers?|rows?|columns?|ros|jazzy|"
-    r"python|stops?|layers?|parts?|chapters?|cases?|points?|minute|run|windows?)"
-    r"\s*\(?[-+]?\d+\)?(?:\s*(?:,|-|–|and|or|to)\s*\(?\d+\)?)*"
+    r"steps?|objects?|papers?|issues?|seeds?|claims?|tiers?|ros|jazzy|python|cases?)"
+    r"\s*" + _NAMED + r"(?:\s*(?:-|–|,|\band\b|\bor\b|\bto\b)\s*" + _NAMED + r")*"
     r"|^\s*\d+\.\s"  # a numbered list's item
     r"|\b\d+\.\d+\.\d+\.\d+\b"  # an address
-    r"|[<>]=?\s*0\b"  # a sign convention
-    r"|\"[^\"]*\"")  # a quotation (the papers' words, a status message)
+    r"|\b00[01]\b"  # the papers' own numbers
+    r"|[<>]=?\s*0(?![.,]?\d)")  # a sign convention (> 0), not a bound (>= 0.9)
+# a quotation of a paper: quoted words with "paper" close before or after
+_QUOTE = re.compile(r"paper[^\"]{0,40}\"[^\"]{1,120}\"|\"[^\"]{1,120}\"[^\"]{0,40}paper")
 _OPEN_GENERATED = re.compile(r"<!--\s*(?:generated|claims table)\b")
 _OPEN_RECORD = re.compile(r"<!--\s*record\s+(20\d\d-\d\d-\d\d)\b")
 _END = re.compile(r"<!--\s*end\b")
@@ -112,7 +120,8 @@ def _blocks(lines: list[str]) -> Iterator[tuple[int, list[str]]]:
         indented_code = line.startswith("    ") and (previous_blank or not block) \
             and not stripped.startswith(("-", "*", "|"))
         heading = not indented_code and re.match(r"#+\s", line) is not None
-        if not stripped or indented_code or heading:
+        marker = stripped.startswith("<!--") and stripped.endswith("-->")
+        if not stripped or indented_code or heading or marker:
             yield from flush()
             if heading:
                 yield number, [line]
@@ -136,16 +145,16 @@ def units(path: str, text: str) -> list[Unit]:
     lines = text.splitlines()
     region_of_line: dict[int, str] = {}
     region = ""
+    marks = re.compile(f"(?P<generated>{_OPEN_GENERATED.pattern})|(?P<record>"
+                       f"{_OPEN_RECORD.pattern})|(?P<end>{_END.pattern})")
     for number, line in enumerate(lines, 1):
-        if _OPEN_GENERATED.search(line):
-            region = "generated"
-        elif _OPEN_RECORD.search(line):
-            region = "record"
-        elif _END.search(line) and region:
-            region_of_line[number] = region
-            region = ""
-            continue
-        region_of_line[number] = region
+        inside = region
+        for m in marks.finditer(line):  # in their order: a region may open and end on a line
+            if m.lastgroup == "end":
+                region = ""
+            else:
+                region = inside = "generated" if m.group("generated") else "record"
+        region_of_line[number] = inside
     out = []
     record_below: int | None = None  # the heading level a record note made a record
     after_heading: int | None = 0  # the level of the heading just before (0: the file's top)
@@ -156,9 +165,12 @@ def units(path: str, text: str) -> list[Unit]:
             level = len(heading.group(1))
             if record_below is not None and level <= record_below:
                 record_below = None
-            after_heading = level if level > 1 else 0
+            # a note under the title is the preamble's; any heading ends it
+            after_heading = level if level > 1 else 6
         elif after_heading is not None and _RECORD_NOTE.search(_COMMENT.sub("", text_)):
             record_below = after_heading
+            if out and not out[-1].region:  # the heading is the record's too
+                out[-1] = Unit(out[-1].path, out[-1].line, out[-1].text, "record")
         region = region_of_line.get(start, "") or ("record" if record_below is not None
                                                    else "")
         if not heading:
@@ -209,6 +221,7 @@ def audit(documents: dict[str, str], facts=None) -> Audit:
                 result.counts[unit.region or "record"] += len(tokens)
                 continue
             names = [m.span() for m in _NAMES.finditer(prose)]
+            names += [m.span() for m in _QUOTE.finditer(prose)]
             for token in tokens:
                 where = token.start()
                 if any(a <= where < b for a, b in covered):

@@ -56,6 +56,11 @@ def test_names_are_not_quantities():
     text = ("Eq. (5)-(10), Figs. 7 and 8, object 3, seeds 1,2,3 on 127.0.0.1; e_c > 0; "
             "the paper's \"more than 50 sec\".\n")
     assert _found(text) == []
+    assert _found("It switches at NCC >= 0.9 and holds > 0.5 s.\n") == ["0.9", "0.5"]
+    # a number with a unit, or a decimal, is a quantity even right after a name
+    assert _found("Seed 1, 12.7 mm; Fig. 9, 72 %; object 3 and 20 s; step (22 s), seeds 1, 2, 3.\n"
+                  ) == ["12.7", "72", "20", "22"]
+    assert _found("e_c > 0, so it moves; paper 000 and \"000\".\n") == []
 
 
 def test_a_true_fact_is_checked_and_a_wrong_one_is_stale():
@@ -81,6 +86,47 @@ def test_a_fact_that_cannot_be_computed_is_reported_not_raised():
     result = audit({"page.md": "The skin runs at 250 Hz.\n"},
                    [Fact("the rate", r"runs at (?P<n>\d+) Hz", broken)])
     assert len(result.stale) == 1 and "cannot be checked" in result.stale[0]
+
+
+def test_a_region_opened_and_ended_on_one_line_ends_there():
+    text = ("Before 1 s <!-- record 2026-12-20 --> in 2 s <!-- end record -->\n\n"
+            "After 3 s.\n\n## Later\n\nAnd 4 s.\n")
+    assert _found(text) == ["3", "4"]
+
+
+def test_the_line_right_after_an_end_marker_is_not_in_the_region():
+    text = "<!-- record 2026-12-20 -->\nThen 22 s.\n<!-- end record -->\nNow it takes 9 s.\n"
+    assert _found(text) == ["9"]
+
+
+def test_a_record_note_under_the_title_covers_the_text_before_the_first_heading_only():
+    text = ("# Page\n\n*A record, last revised 2026-12-13.*\n\nThen 1.77 mm.\n\n"
+            "## Results\n\nNow 25.3 mm.\n")
+    assert _found(text) == ["25.3"]
+    whole = "<!-- record 2026-12-13: the whole page -->\n" + text
+    assert _found(whole) == []
+
+
+def test_numbers_written_against_their_units_ranges_slashes_and_exponents_are_seen():
+    assert _found("It ran 20s at 250Hz, 0.06-0.15 N s, noise 25/60 counts, eps 1e-3.\n") == \
+        ["20s", "250Hz", "0.06", "0.15", "25", "60", "1e-3"]
+
+
+def test_only_a_papers_words_in_quotes_are_a_name():
+    assert _found("The paper's servo took \"more than 50 sec\".\n") == []
+    assert _found("The log says \"RMS 3.7 mm\".\n") == ["3.7"]
+
+
+def test_a_whole_number_written_stands_for_a_whole_number_only():
+    share = [Fact("the share", r"at (?P<n>\d+(?:\.\d+)?) of", lambda: (0.6,))]
+    assert len(audit({"page.md": "at 1 of its defaults\n"}, share).stale) == 1
+    assert audit({"page.md": "at 0.6 of its defaults\n"}, share).stale == []
+
+
+def test_every_wrong_number_of_a_fact_is_named():
+    two = [Fact("the pair", r"L = (?P<n>\d+), N = (?P<n2>\d+)", lambda: (50, 200))]
+    (stale,) = audit({"page.md": "L = 40, N = 100\n"}, two).stale
+    assert "40 (the code: 50)" in stale and "100 (the code: 200)" in stale
 
 
 def test_a_list_item_is_its_own_unit():

@@ -78,11 +78,12 @@ def test_the_pad_figure_spans_the_run_and_marks_where_the_servo_stopped_the_pad(
     statuses = ["FOLLOWING"] * len(t)
     stop = int(np.argmax(t >= 3.0))
     statuses[stop:] = ["FAILED"] * (len(t) - stop)
-    f = plot(_pad_series(t, steps, statuses), exp, 2, tmp_path)
+    threshold = {"jacobian_servo": {"servo.sequencer.ncc_threshold": 0.85}}  # not the default
+    f = plot(_pad_series(t, steps, statuses), exp, 2, tmp_path, threshold)
     assert f.span_s == (0.2, t[-1])
     assert f.halted == (t[stop], "FAILED")
     assert (f.steps_matched, f.steps_total) == (120, 1570)
-    assert f.ncc_threshold == 0.9
+    assert f.ncc_threshold == 0.85
     axes = drawn["run.png"].axes
     for ax in axes:
         assert ax.get_xlim() == f.span_s

@@ -168,8 +168,10 @@ class DdmpcServo(TiltServo):
         """What the controller was built from, in one line: the offline dataset and the part
         of it the Hankel matrices hold (the newest N samples, eq. 6)."""
         d = self._offline
+        form = (f" (of the inputs differenced, where the tilt adds a state: n = {self.mpc.n})"
+                if self.incremental else "")
         return (f"{len(d.u)} samples at {d.rate_hz:.1f} Hz, the newest N = {self.mpc.N} in the "
-                f"Hankel matrices; n = {d.order}, p = {d.y.shape[1]}, "
+                f"Hankel matrices{form}; n = {d.order}, p = {d.y.shape[1]}, "
                 f"eps_bar = {list(d.eps_bar)}; {d.source}")
 
     def reset(self) -> None:
