@@ -172,7 +172,7 @@ class DdmpcServo(TiltServo):
                 if self.incremental else "")
         return (f"{len(d.u)} samples at {d.rate_hz:.1f} Hz, the newest N = {self.mpc.N} in the "
                 f"Hankel matrices{form}; n = {d.order}, p = {d.y.shape[1]}, "
-                f"eps_bar = {list(d.eps_bar)}; {d.source}")
+                f"eps_bar = [{', '.join(f'{e:.3g}' for e in d.eps_bar)}]; {d.source}")
 
     def reset(self) -> None:
         cfg = self.config
