@@ -79,7 +79,8 @@ def plot(s: PadSeries, exp: Experiment, seed: int, out: Path, overrides: dict | 
     fig, axes = plt.subplots(5, 1, figsize=(11, 12), sharex=True, constrained_layout=True)
     axes[0].plot(t, ncc, "C0-", lw=0.7, label="NCC with the desired step")
     axes[0].axhline(threshold, color="C3", ls="--", lw=0.8, label=f"threshold {threshold:g}")
-    axes[0].set_ylim(min(0.5, np.nanmin(ncc) if len(ncc) else 0.5), 1.01)
+    finite = ncc[np.isfinite(ncc)]  # a run with no image matched has none
+    axes[0].set_ylim(min(0.5, finite.min()) if len(finite) else 0.5, 1.01)
     axes[0].set_ylabel("NCC")
     axes[1].plot(t, steps, "C1-", lw=1.0, label="desired step")
     axes[1].axhline(demo.steps, color="0.5", ls=":", lw=0.8, label=f"{demo.steps} steps")
