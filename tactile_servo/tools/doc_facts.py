@@ -156,6 +156,22 @@ def _realtime(role: str, key: str) -> Any:
     return f"SCHED_{value.upper()}" if key == "policy" else value
 
 
+def _realtime_set(experiment: str, dotted: str) -> float:
+    """A value the experiment sets for its real-time runs (``experiment.realtime_sets``)."""
+    for item in _run(experiment).realtime_sets:
+        key, _, value = item.partition("=")
+        if key == dotted:
+            return float(value)
+    return float("nan")
+
+
+def _max_gap_s() -> float:
+    """The controllers' largest stamp gap before they drop their history (the same in both)."""
+    gaps = {_value(DDMPC, "ddmpc_controller.input.max_gap_s"),
+            _value(PID, "pid_controller.input.max_gap_s")}
+    return gaps.pop() if len(gaps) == 1 else float("nan")
+
+
 def _arm_joints() -> int:
     return len(ARM_JOINT_NAMES)
 
@@ -249,6 +265,21 @@ FACTS: list[Fact] = [
          lambda: (_readout_scale(),)),
     Fact("the report's pad scenarios", r"first (?P<n>\d+) evaluation scenarios per object",
          lambda: (_config_file("reproduce.yaml")["full"]["pad_eval_count"],)),
+    Fact("the pad's array", r"(?P<n>\d+) rows \(across the object\) x (?P<n2>\d+) columns "
+         r"\(along it\) at (?P<n3>\d+) mm",
+         lambda: (_value(PAD, "pad_sim.sim.pad.layout.rows"),
+                  _value(PAD, "pad_sim.sim.pad.layout.cols"),
+                  1000 * _value(PAD, "pad_sim.sim.pad.layout.pitch_m"))),
+    Fact("the pad's elastomer and frame rate",
+         r"elastomer stiffness (?P<n>\d+) N/m as PyBullet contact compliance, (?P<n2>\d+) Hz",
+         lambda: (_value(PAD, "pad_sim.sim.world.physics.pad_stiffness_n_m"),
+                  _value(PAD, "pad_sim.sim.pad.layout.frame_rate_hz"))),
+    Fact("a stale tilt in real time", r"tilt older than\s+\((?P<n>\d+) ms, sim time\)",
+         lambda: (1000 * _realtime_set(DDMPC, "forearm_ik.stale.timeout_s"),)),
+    Fact("the levelling rate", r"levels the forearm\*\* at\s+\((?P<n>\d+(?:\.\d+)?) rad/s\)",
+         lambda: (_value(DDMPC, "forearm_ik.stale.level_rate_rad_s"),)),
+    Fact("the controllers' input gap", r"stamp gap over\s+\((?P<n>\d+) ms\)",
+         lambda: (1000 * _max_gap_s(),)),
     Fact("Fig. 9's settling claim",
          r"settles within (?P<n>\d+) s after fewer than (?P<n2>\d+) % of the pushes",
          _settling_claim),
