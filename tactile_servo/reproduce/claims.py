@@ -62,6 +62,11 @@ def _kept(rows: list[dict]) -> int:
     return sum(not fell(r["metrics"]) for r in _ok(rows))
 
 
+def _all_kept(rows: list[dict]) -> bool:
+    """There were runs, and every one finished and kept its body."""
+    return bool(rows) and _kept(rows) == len(rows)
+
+
 def _values(rows: list[dict], key: str) -> np.ndarray:
     v = np.array([r["metrics"].get(key, math.nan) for r in _ok(rows)], dtype=float)
     return v[np.isfinite(v)]
@@ -130,7 +135,7 @@ def _claims_000(rows: dict[str, list[dict]], analyses: dict, ladder: list[float]
         f"runs in which the bottle never left the skin.",
         "every run", kept / len(pid_u) if pid_u else None, f"{kept} / {len(pid_u)} kept",
         _range(_values(pid_u, "oscillation_rms_m"), 1e3, unit=" mm") + " (oscillation)",
-        len(pid_u), bool(pid_u) and kept == len(pid_u), ("fig7_fig8_runs.png",)))
+        len(pid_u), _all_kept(pid_u), ("fig7_fig8_runs.png",)))
     nop = rows["pid_eval_no_pushes"]
     kept = _kept(nop)
     share = kept / len(nop) if nop else None
@@ -146,8 +151,7 @@ def _claims_000(rows: dict[str, list[dict]], analyses: dict, ladder: list[float]
         len(nop), share is not None and share >= KEEP_SHARE_MIN, ("eval_scenarios.png",)))
     osc_p, osc_d = (_values(r, "oscillation_rms_m") for r in (pid_u, ddmpc_u))
     r_osc = _ratio(_mean(osc_d), _mean(osc_p))
-    both_kept = bool(pid_u) and bool(ddmpc_u) and _kept(pid_u) == len(pid_u) and \
-        _kept(ddmpc_u) == len(ddmpc_u)
+    both_kept = _all_kept(pid_u) and _all_kept(ddmpc_u)
     out.append(Claim(
         "000", "fig8_less_oscillation",
         "With this gentler controller, the robotic arm moved with less oscillation, which can "
@@ -241,7 +245,7 @@ def _claims_000(rows: dict[str, list[dict]], analyses: dict, ladder: list[float]
         f"bottles through the file's three pushes: runs that kept the bottle.",
         "every run", kept / len(mass) if mass else None, f"{kept} / {len(mass)} kept",
         _range(_values(mass, "rms_position_error_m"), 1e3, unit=" mm") + " (RMS error)",
-        len(mass), bool(mass) and kept == len(mass), ("mass.png",)))
+        len(mass), _all_kept(mass), ("mass.png",)))
     law = analyses["law"]
     err, share = law.get("prediction_error"), law.get("collector_share")
     out.append(Claim(
@@ -366,7 +370,7 @@ def _claims_beyond(rows: dict[str, list[dict]], analyses: dict) -> list[Claim]:
         f"DDMPC {kd} / {len(bd)}, PID {kp} / {len(bp)} kept",
         f"RMS distance DDMPC {_range(_values(bd, 'rms_position_error_m'), 1e3, unit=' mm')}; "
         f"PID {_range(_values(bp, 'rms_position_error_m'), 1e3, unit=' mm')}",
-        len(bp) + len(bd), bool(bp) and bool(bd) and kp == len(bp) and kd == len(bd),
+        len(bp) + len(bd), _all_kept(bp) and _all_kept(bd),
         ("ball_ddmpc.png", "ball_pid.png")))
     points = analyses["map"]["points"]
     held = [p["id"] for p in points if all(p["claims"].values())]
