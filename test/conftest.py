@@ -21,6 +21,23 @@ HERE = Path(__file__).resolve().parent
 TIERS = ("core", "nodes", "graph")
 
 
+@pytest.fixture
+def saved_figures(monkeypatch):
+    """Every matplotlib figure a test's code saves, by file name, to look into what it drew
+    (the files are written as before)."""
+    import matplotlib.figure
+
+    saved = {}
+    real_savefig = matplotlib.figure.Figure.savefig
+
+    def keep(fig, fname, *args, **kwargs):
+        saved[Path(fname).name] = fig
+        return real_savefig(fig, fname, *args, **kwargs)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", keep)
+    return saved
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         tier = Path(item.fspath).resolve().relative_to(HERE).parts[0]

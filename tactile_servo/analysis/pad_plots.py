@@ -11,6 +11,7 @@ import numpy as np
 from tactile_servo.analysis.demonstration import teach_frames
 from tactile_servo.analysis.pad import (HALTS, STEPS_FILE, PadSeries, demonstration,
                                        ncc_threshold, poses)
+from tactile_servo.core.pad.jacobian_servo import Demonstration
 from tactile_servo.spec.experiment import Experiment
 
 __all__ = ["PadFigure", "run_figure", "plot"]
@@ -29,10 +30,11 @@ class PadFigure:
     steps_total: int
 
 
-def run_figure(s: PadSeries, exp: Experiment, overrides: dict | None = None) -> PadFigure:
-    """:class:`PadFigure` of a servo run."""
+def run_figure(s: PadSeries, exp: Experiment, overrides: dict | None = None,
+               demo: Demonstration | None = None) -> PadFigure:
+    """:class:`PadFigure` of a servo run (``demo``: its demonstration, if already loaded)."""
     overrides = overrides or {}
-    demo = demonstration(exp, overrides)
+    demo = demo if demo is not None else demonstration(exp, overrides)
     threshold = ncc_threshold(exp, overrides)
     halted = next(((float(r["t"]), r["status"]) for r in s.status if r["status"] in HALTS),
                   None)
@@ -68,7 +70,7 @@ def plot(s: PadSeries, exp: Experiment, seed: int, out: Path, overrides: dict | 
         plt.close(fig)
         return None
     demo = demonstration(exp, overrides)
-    f = run_figure(s, exp, overrides)
+    f = run_figure(s, exp, overrides, demo)
     t = np.array([r["t"] for r in s.status])
     steps = np.array([int(r["step"]) for r in s.status])
     ncc = np.array([float(r["ncc"]) for r in s.status])

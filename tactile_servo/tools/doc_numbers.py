@@ -60,6 +60,8 @@ _QUOTE = re.compile(r"paper[^\"]{0,40}\"[^\"]{1,120}\"|\"[^\"]{1,120}\"[^\"]{0,4
 _OPEN_GENERATED = re.compile(r"<!--\s*(?:generated|claims table)\b")
 _OPEN_RECORD = re.compile(r"<!--\s*record\s+(20\d\d-\d\d-\d\d)\b")
 _END = re.compile(r"<!--\s*end\b")
+_MARKS = re.compile(f"(?P<generated>{_OPEN_GENERATED.pattern})|(?P<record>"
+                    f"{_OPEN_RECORD.pattern})|(?P<end>{_END.pattern})")
 _RECORD_NOTE = re.compile(r"(?i)^\W*(?:a\s+)?record\b[^.]*\b20\d\d-\d\d-\d\d")
 
 
@@ -145,11 +147,9 @@ def units(path: str, text: str) -> list[Unit]:
     lines = text.splitlines()
     region_of_line: dict[int, str] = {}
     region = ""
-    marks = re.compile(f"(?P<generated>{_OPEN_GENERATED.pattern})|(?P<record>"
-                       f"{_OPEN_RECORD.pattern})|(?P<end>{_END.pattern})")
     for number, line in enumerate(lines, 1):
         inside = region
-        for m in marks.finditer(line):  # in their order: a region may open and end on a line
+        for m in _MARKS.finditer(line):  # in their order: a region may open and end on a line
             if m.lastgroup == "end":
                 region = ""
             else:
@@ -185,13 +185,6 @@ def _prose(text: str) -> str:
     text = _INLINE_CODE.sub(" ", text)
     text = _IMAGE.sub(" ", text)
     return _LINK_TARGET.sub("]", text)
-
-
-def _blank(text: str, spans) -> str:
-    out = list(text)
-    for start, end in spans:
-        out[start:end] = " " * (end - start)
-    return "".join(out)
 
 
 def audit(documents: dict[str, str], facts=None) -> Audit:

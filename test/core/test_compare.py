@@ -1,7 +1,5 @@
 """The comparison's table and figures: aggregation over seeds, the markdown and the plots
 (no runs)."""
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -70,13 +68,12 @@ def bottle_series(t, c, alpha):
                         np.zeros((n, 7)))
 
 
-def test_the_comparison_figures_draw_every_run_of_every_experiment(tmp_path, monkeypatch):
+def test_the_comparison_figures_draw_every_run_of_every_experiment(tmp_path, saved_figures):
     """Figs. 7 and 8 have a panel per experiment with a line per seed, its position error (mm,
     about that experiment's reference) and its tilt command (mrad, as in run.png), over the
     runs' span, with the pushes that acted, the set point and a cross where a run fell;
     ``metrics.png`` a bar per experiment and seed; from series written here, so the expected
     curves are known."""
-    import matplotlib.figure
     from PIL import Image
 
     from tactile_servo.studies.comparison import bottle_figures, metrics_figure
@@ -93,14 +90,7 @@ def test_the_comparison_figures_draw_every_run_of_every_experiment(tmp_path, mon
             folder = tmp_path / n / f"seed-{s}"
             folder.mkdir(parents=True)
             bottle_series(t, c, alpha).save(folder / "series.npz")
-    saved = {}
-    real_savefig = matplotlib.figure.Figure.savefig
-
-    def keep(fig, fname, *args, **kwargs):  # saves as before; keeps the figure to look into
-        saved[Path(fname).name] = fig
-        return real_savefig(fig, fname, *args, **kwargs)
-
-    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", keep)
+    saved = saved_figures
     runs = {n: [run(0.001 * (i + 1) * s, 0.5 * (i + s)) for s in seeds]
             for i, n in enumerate(names)}
     # ddmpc's seed 2 lost the bottle 1 s into its run (at 1.5 s)
@@ -152,16 +142,10 @@ def test_the_comparison_figures_draw_every_run_of_every_experiment(tmp_path, mon
     assert not np.array_equal(before, np.asarray(Image.open(tmp_path / "fig7_position_error.png")))
 
 
-def test_the_pad_comparison_marks_where_each_servo_stopped_the_pad(tmp_path, monkeypatch):
-    import matplotlib.figure
-
+def test_the_pad_comparison_marks_where_each_servo_stopped_the_pad(tmp_path, saved_figures):
     from tactile_servo.studies.comparison import pad_figures
 
-    saved = {}
-    real_savefig = matplotlib.figure.Figure.savefig
-    monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
-                        lambda fig, fname, *a, **k: (saved.__setitem__(Path(fname).name, fig),
-                                                     real_savefig(fig, fname, *a, **k))[1])
+    saved = saved_figures
     for seed, (stop, status) in ((1, (40, "COMPLETE")), (2, (25, "FAILED"))):
         folder = tmp_path / "updated" / f"seed-{seed}"
         folder.mkdir(parents=True)

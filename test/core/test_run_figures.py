@@ -2,28 +2,12 @@
 acted (with their size and direction), the set points or the step threshold, and a marker where
 the ball fell or the servo stopped the pad; checked from what each figure drew (the bottle's:
 test_bottle_analysis.py; the comparisons': test_compare.py)."""
-import matplotlib.figure
 import numpy as np
-import pytest
 
 from tactile_servo.analysis.bottle import BottleSeries
 from tactile_servo.analysis.pad import PadSeries
 from tactile_servo.paths import resolve_config_path
 from tactile_servo.spec.experiment import load_experiment
-
-
-@pytest.fixture
-def drawn(monkeypatch):
-    """The figures saved, by file name, to look into."""
-    saved = {}
-    real_savefig = matplotlib.figure.Figure.savefig
-
-    def keep(fig, fname, *args, **kwargs):
-        saved[str(fname).rsplit("/", 1)[-1]] = fig
-        return real_savefig(fig, fname, *args, **kwargs)
-
-    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", keep)
-    return saved
 
 
 def _verticals(ax, color):
@@ -33,7 +17,7 @@ def _verticals(ax, color):
 
 
 def test_the_ball_figure_spans_the_run_shows_the_pushes_that_acted_and_marks_the_fall(
-        tmp_path, drawn):
+        tmp_path, saved_figures):
     from tactile_servo.analysis.ball_plots import plot
 
     exp = load_experiment(resolve_config_path("experiments/ball_pid.yaml"))
@@ -50,7 +34,7 @@ def test_the_ball_figure_spans_the_run_shows_the_pushes_that_acted_and_marks_the
     assert f.span_s == (0.5, t[-1])
     assert f.pushes == [(1.0, -0.02, 0.005)]  # 0.2 s: before the run; 5 s: after the fall
     assert f.fell_at_s == t[np.argmax(t >= 4.0)]
-    axes = drawn["run.png"].axes
+    axes = saved_figures["run.png"].axes
     for ax in axes:
         assert ax.get_xlim() == f.span_s
         assert _verticals(ax, "0.6") == [1.0]  # the push
@@ -69,7 +53,7 @@ def _pad_series(t, steps, statuses):
                       for a, b, c in zip(t, steps, statuses)])
 
 
-def test_the_pad_figure_spans_the_run_and_marks_where_the_servo_stopped_the_pad(tmp_path, drawn):
+def test_the_pad_figure_spans_the_run_and_marks_where_the_servo_stopped_the_pad(tmp_path, saved_figures):
     from tactile_servo.analysis.pad_plots import plot
 
     exp = load_experiment(resolve_config_path("experiments/jacobian_object1.yaml"))
@@ -84,7 +68,7 @@ def test_the_pad_figure_spans_the_run_and_marks_where_the_servo_stopped_the_pad(
     assert f.halted == (t[stop], "FAILED")
     assert (f.steps_matched, f.steps_total) == (120, 1570)
     assert f.ncc_threshold == 0.85
-    axes = drawn["run.png"].axes
+    axes = saved_figures["run.png"].axes
     for ax in axes:
         assert ax.get_xlim() == f.span_s
         assert _verticals(ax, "C3") == [t[stop]]
@@ -92,4 +76,4 @@ def test_the_pad_figure_spans_the_run_and_marks_where_the_servo_stopped_the_pad(
         f"jacobian_object1, seed 2: 120 of 1570 steps matched, FAILED at {t[stop]:.2f} s"
     following = plot(_pad_series(t, steps, ["FOLLOWING"] * len(t)), exp, 2, tmp_path)
     assert following.halted is None
-    assert drawn["run.png"].axes[0].get_title().endswith("still following")
+    assert saved_figures["run.png"].axes[0].get_title().endswith("still following")
