@@ -15,12 +15,16 @@ def test_a_short_soak_samples_every_node_and_reads_the_loop_per_minute(tmp_path)
     for name in nodes:
         rss = report["nodes"][name]["rss_mb"]
         assert 10.0 < rss["first"] < 2000.0 and math.isfinite(rss["ratio"]), (name, rss)
-    # every node sampled all along: one sample per period of the run's wall time (the sampler
-    # starts before the nodes and stops after them: at most two periods without them)
-    wall = max(t for t, *_ in report["samples"])
+    # every node sampled all along: all samples of one tick share its time; a node is in every
+    # tick from its first to its last, and misses at most the first and the last of the ticks
+    # that saw any node (they start and stop one after another)
+    ticks = sorted({t for t, *_ in report["samples"]})
+    alive = sorted({t for t, n, *_ in report["samples"] if n in nodes})
     for name in nodes:
-        times = [t for t, n, *_ in report["samples"] if n == name]
-        assert len(times) >= wall / 2.0 - 2, (name, len(times), wall)
+        seen = sorted({t for t, n, *_ in report["samples"] if n == name})
+        first, last = ticks.index(seen[0]), ticks.index(seen[-1])
+        assert seen == ticks[first:last + 1], (name, "a tick without it", seen)
+        assert len(seen) >= len(alive) - 2, (name, len(seen), len(alive))
     (minute,) = loop_minutes(tmp_path / "soak" / "bag")  # one full minute of sim time
     assert minute["minute"] == 1 and 60.0 <= minute["sim_time_s"] < 62.0
     # the simulator's frame count at that status: 250 Hz of sim time, to the frame
