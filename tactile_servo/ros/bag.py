@@ -372,7 +372,9 @@ def _read_file(path: Path, log_time_order: bool,
             reader = None
             if log_time_order:
                 try:
-                    reader = make_reader(f)
+                    # checksums checked: a damaged chunk can decompress into garbage (the
+                    # rest of its buffer undefined) that parses differently on every read
+                    reader = make_reader(f, validate_crcs=True)
                     if reader.get_summary() is None:
                         reader = None
                 except Exception:  # noqa: BLE001 - no usable summary: stream it
